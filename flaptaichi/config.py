@@ -1,0 +1,360 @@
+"""Configuration: TOML -> validated, frozen dataclasses.
+
+The shipped file `configs/flap_mechanism.toml` holds every parameter. A user file is a layer over it: any key it
+sets replaces the shipped value, so a file of two lines is enough to change mu and the wear. This module is the
+one place that validates; every problem raises `ConfigError` with one line naming the key, the value and what is
+allowed.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from .layout import HINGES
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown, of the wrong type or out of range."""
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A normal parameter: mean `nominal`, standard deviation `tolerance / 3` (paper, Table 1)."""
+
+    nominal: float
+    tolerance: float
+
+    @property
+    def sigma(self) -> float:
+        return self.tolerance / 3.0
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    l1: Distribution
+    l2: Distribution
+    l3: Distribution
+    l4: Distribution
+    l5: Distribution
+    w1: Distribution
+    w2: Distribution
+    w3: Distribution
+    alpha_deg: Distribution
+    aero_load: Distribution
+    masses: tuple[float, float, float, float, float]
+    theta_c_deg: float
+    theta_k_deg: float
+    gravity: float
+    centroid_fraction: float
+    rc3: float
+    flap_inertia: float
+
+    RANDOM = ("l1", "l2", "l3", "l4", "l5", "w1", "w2", "w3", "alpha_deg", "aero_load")
+
+
+@dataclass(frozen=True)
+class Clearance:
+    hinges: tuple[str, ...]
+    tolerance: float
+
+    @property
+    def sigma(self) -> float:
+        return self.tolerance / 3.0
+
+
+@dataclass(frozen=True)
+class BranchSeed:
+    crank_deg: float
+    th2_deg: float
+    th3_deg: float
+    th5_deg: float
+    s: float
+
+
+@dataclass(frozen=True)
+class Motion:
+    kind: str
+    stroke_time: float
+    retracted_crank_deg: float
+    takeoff_deflection_deg: float
+    full_deflection_deg: float
+    branch_seed: BranchSeed
+    assembly_increment_deg: float
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    steps: int
+
+
+@dataclass(frozen=True)
+class Numerics:
+    newton_tol: float
+    newton_max_iter: int
+    velocity_deadband: float
+    pivot_tol: float
+    project: bool
+
+
+@dataclass(frozen=True)
+class Friction:
+    mu: float
+
+
+@dataclass(frozen=True)
+class Wear:
+    delta: float
+
+
+@dataclass(frozen=True)
+class Limits:
+    deflection_error_deg: float
+    seizure_torque: float
+    seizure_window_deg: tuple[float, float]
+    confidence: float
+
+
+@dataclass(frozen=True)
+class Config:
+    mechanism: Mechanism
+    clearance: Clearance
+    motion: Motion
+    time: TimeGrid
+    numerics: Numerics
+    friction: Friction
+    wear: Wear
+    limits: Limits
+    toml_text: str = dataclasses.field(default="", compare=False, repr=False)
+
+    def with_values(self, *, mu: float | None = None, wear: float | None = None,
+                    steps: int | None = None) -> "Config":
+        """A copy with friction mu, wear delta (m) or time steps replaced, validated like the file."""
+        raw = _to_raw(self)
+        if mu is not None:
+            raw["friction"]["mu"] = mu
+        if wear is not None:
+            raw["wear"]["delta"] = wear
+        if steps is not None:
+            raw["time"]["steps"] = steps
+        return parse_config(raw, toml_text=self.toml_text)
+
+
+# ----------------------------------------------------------------------------------------------- checks
+Check = Callable[[Any], str | None]
+
+
+def _positive(v: float) -> str | None:
+    return None if v > 0 else "must be > 0"
+
+
+def _non_negative(v: float) -> str | None:
+    return None if v >= 0 else "must be >= 0"
+
+
+def _in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Check:
+    def check(v: float) -> str | None:
+        ok = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        return None if ok else f"must be in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+    return check
+
+
+def _any(v: Any) -> str | None:
+    return None
+
+
+def _dist(positive_nominal: bool) -> dict[str, tuple[type, Check]]:
+    return {"nominal": (float, _positive if positive_nominal else _any), "tolerance": (float, _non_negative)}
+
+
+SCHEMA: dict[str, Any] = {
+    "mechanism": {
+        **{name: _dist(True) for name in ("l1", "l2", "l3", "l4", "l5", "w1", "w2", "w3")},
+        "alpha_deg": {"nominal": (float, _in_range(-89.0, 89.0)), "tolerance": (float, _non_negative)},
+        "aero_load": {"nominal": (float, _any), "tolerance": (float, _non_negative)},
+        "masses": (list, None),
+        "theta_c_deg": (float, _in_range(-360.0, 360.0)),
+        "theta_k_deg": (float, _in_range(-360.0, 360.0)),
+        "gravity": (float, _non_negative),
+        "centroid_fraction": (float, _in_range(0.0, 1.0)),
+        "rc3": (float, _non_negative),
+        "flap_inertia": (float, _positive),
+    },
+    "clearance": {"hinges": (list, None), "tolerance": (float, _non_negative)},
+    "motion": {
+        "kind": (str, lambda v: None if v == "cycloidal" else "must be 'cycloidal'"),
+        "stroke_time": (float, _positive),
+        "retracted_crank_deg": (float, _in_range(-360.0, 360.0)),
+        "takeoff_deflection_deg": (float, _positive),
+        "full_deflection_deg": (float, _positive),
+        "branch_seed": {
+            "crank_deg": (float, _in_range(-360.0, 360.0)),
+            "th2_deg": (float, _in_range(-360.0, 360.0)),
+            "th3_deg": (float, _in_range(-360.0, 360.0)),
+            "th5_deg": (float, _in_range(-360.0, 360.0)),
+            "s": (float, _any),
+        },
+        "assembly_increment_deg": (float, _in_range(0.0, 10.0, lo_open=True)),
+    },
+    "time": {"steps": (int, _in_range(4, 1_000_000))},
+    "numerics": {
+        "newton_tol": (float, _in_range(0.0, 1e-6, lo_open=True)),
+        "newton_max_iter": (int, _in_range(1, 1000)),
+        "velocity_deadband": (float, _non_negative),
+        "pivot_tol": (float, _non_negative),
+        "project": (bool, _any),
+    },
+    "friction": {"mu": (float, _in_range(0.0, 1.0, hi_open=True))},
+    "wear": {"delta": (float, _in_range(0.0, 0.1))},
+    "limits": {
+        "deflection_error_deg": (float, _positive),
+        "seizure_torque": (float, _any),
+        "seizure_window_deg": (list, None),
+        "confidence": (float, _in_range(0.0, 1.0, lo_open=True, hi_open=True)),
+    },
+}
+
+
+def _fail(key: str, value: Any, allowed: str) -> ConfigError:
+    return ConfigError(f"config: {key} = {value!r}: {allowed}")
+
+
+def _scalar(key: str, value: Any, kind: type, check: Check | None) -> Any:
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise _fail(key, value, "must be true or false")
+        return value
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _fail(key, value, "must be an integer")
+    elif kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise _fail(key, value, "must be a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise _fail(key, value, "must be a finite number")
+    elif kind is str and not isinstance(value, str):
+        raise _fail(key, value, "must be a string")
+    elif kind is list and not isinstance(value, list):
+        raise _fail(key, value, "must be a list")
+    if check is not None:
+        problem = check(value)
+        if problem:
+            raise _fail(key, value, problem)
+    return value
+
+
+def _validate(raw: Any, schema: dict[str, Any], prefix: str) -> dict[str, Any]:
+    if not isinstance(raw, dict):
+        raise _fail(prefix.rstrip("."), raw, "must be a table")
+    for key in raw:
+        if key not in schema:
+            raise _fail(prefix + key, raw[key], f"unknown key; allowed: {', '.join(schema)}")
+    out: dict[str, Any] = {}
+    for key, spec in schema.items():
+        if key not in raw:
+            raise ConfigError(f"config: {prefix}{key} is missing: it is required")
+        out[key] = (_validate(raw[key], spec, f"{prefix}{key}.") if isinstance(spec, dict)
+                    else _scalar(prefix + key, raw[key], *spec))
+    return out
+
+
+def _numbers(key: str, values: list, count: int, check: Check) -> tuple[float, ...]:
+    if len(values) != count:
+        raise _fail(key, values, f"must hold {count} numbers")
+    return tuple(_scalar(f"{key}[{i}]", v, float, check) for i, v in enumerate(values))
+
+
+def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
+    """Validate a complete configuration mapping and build the frozen `Config`."""
+    v = _validate(raw, SCHEMA, "")
+    m = v["mechanism"]
+    masses = _numbers("mechanism.masses", m["masses"], 5, _positive)
+    hinges = v["clearance"]["hinges"]
+    for h in hinges:
+        if h not in HINGES or hinges.count(h) > 1:
+            raise _fail("clearance.hinges", hinges, f"must be distinct names from {', '.join(HINGES)}")
+    lo, hi = _numbers("limits.seizure_window_deg", v["limits"]["seizure_window_deg"], 2, _non_negative)
+    mo = v["motion"]
+    if not lo < hi:
+        raise _fail("limits.seizure_window_deg", [lo, hi], "must be [low, high] with low < high")
+    if not hi < mo["full_deflection_deg"]:
+        raise _fail("limits.seizure_window_deg", [lo, hi], "must end below motion.full_deflection_deg")
+    if not mo["takeoff_deflection_deg"] < mo["full_deflection_deg"]:
+        raise _fail("motion.takeoff_deflection_deg", mo["takeoff_deflection_deg"],
+                    "must be below motion.full_deflection_deg")
+    if not v["wear"]["delta"] < m["w3"]["nominal"]:
+        raise _fail("wear.delta", v["wear"]["delta"], "must be below mechanism.w3.nominal")
+    mechanism = Mechanism(
+        **{name: Distribution(**m[name]) for name in Mechanism.RANDOM},
+        masses=masses,  # type: ignore[arg-type]
+        **{k: m[k] for k in ("theta_c_deg", "theta_k_deg", "gravity", "centroid_fraction", "rc3", "flap_inertia")},
+    )
+    limits = v["limits"]
+    return Config(
+        mechanism=mechanism,
+        clearance=Clearance(hinges=tuple(hinges), tolerance=v["clearance"]["tolerance"]),
+        motion=Motion(**{**mo, "branch_seed": BranchSeed(**mo["branch_seed"])}),
+        time=TimeGrid(**v["time"]),
+        numerics=Numerics(**v["numerics"]),
+        friction=Friction(**v["friction"]),
+        wear=Wear(**v["wear"]),
+        limits=Limits(deflection_error_deg=limits["deflection_error_deg"], seizure_torque=limits["seizure_torque"],
+                      seizure_window_deg=(lo, hi), confidence=limits["confidence"]),
+        toml_text=toml_text,
+    )
+
+
+def _merge(base: dict[str, Any], layer: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in layer.items():
+        out[key] = _merge(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) else value
+    return out
+
+
+def _to_raw(config: Config) -> dict[str, Any]:
+    raw = dataclasses.asdict(config)
+    raw.pop("toml_text")
+    raw["mechanism"]["masses"] = list(raw["mechanism"]["masses"])
+    raw["clearance"]["hinges"] = list(raw["clearance"]["hinges"])
+    raw["limits"]["seizure_window_deg"] = list(raw["limits"]["seizure_window_deg"])
+    return raw
+
+
+def default_config_path() -> Path:
+    """The shipped configuration file."""
+    return Path(str(resources.files("flaptaichi.configs").joinpath("flap_mechanism.toml")))
+
+
+def _read_toml(path: Path) -> tuple[dict[str, Any], str]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"config: file {str(path)!r}: does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config: file {str(path)!r}: cannot be read ({exc.__class__.__name__})") from None
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config: file {str(path)!r}: not valid TOML ({exc})") from None
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """The shipped configuration, with the user's TOML file at `path` (if any) layered over it."""
+    base, base_text = _read_toml(default_config_path())
+    if path is None:
+        return parse_config(base, toml_text=base_text)
+    layer, text = _read_toml(Path(path))
+    for key in layer:
+        if key not in SCHEMA:
+            raise _fail(key, layer[key], f"unknown section; allowed: {', '.join(SCHEMA)}")
+    merged_text = f"# shipped defaults\n{base_text}\n# user layer: {path}\n{text}"
+    return parse_config(_merge(base, layer), toml_text=merged_text)

@@ -1,0 +1,1 @@
+"""Taichi kernels of the flap mechanism (shipped as flaptaichi.kernels)."""
