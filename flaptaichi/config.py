@@ -145,7 +145,8 @@ class Config:
             raw["wear"]["delta"] = wear
         if steps is not None:
             raw["time"]["steps"] = steps
-        return parse_config(raw, toml_text=self.toml_text)
+        config = parse_config(raw)
+        return dataclasses.replace(config, toml_text=to_toml(config))
 
 
 # ----------------------------------------------------------------------------------------------- checks
@@ -329,6 +330,27 @@ def _to_raw(config: Config) -> dict[str, Any]:
     return raw
 
 
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+
+
+def to_toml(config: Config) -> str:
+    """The effective configuration as a complete TOML document (loadable with load_config)."""
+    lines = ["# flaptaichi effective configuration"]
+    for section, table in _to_raw(config).items():
+        lines.append(f"\n[{section}]")
+        lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
+    return "\n".join(lines) + "\n"
+
+
 def default_config_path() -> Path:
     """The shipped configuration file."""
     return Path(str(resources.files("flaptaichi.configs").joinpath("flap_mechanism.toml")))
@@ -356,5 +378,5 @@ def load_config(path: str | Path | None = None) -> Config:
     for key in layer:
         if key not in SCHEMA:
             raise _fail(key, layer[key], f"unknown section; allowed: {', '.join(SCHEMA)}")
-    merged_text = f"# shipped defaults\n{base_text}\n# user layer: {path}\n{text}"
-    return parse_config(_merge(base, layer), toml_text=merged_text)
+    config = parse_config(_merge(base, layer))
+    return dataclasses.replace(config, toml_text=to_toml(config))

@@ -1,0 +1,271 @@
+"""The Monte Carlo job: chunks of samples through the engine, checkpointed, reduced, written to HDF5.
+
+Sample i's inputs depend on (seed, i) only (flaptaichi.sampling), so the chunk size, the thread count, the order
+in which chunks finish and resuming never change a per-sample number.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from . import engine, store
+from .config import Config
+from .layout import C, CHANNELS, N_CHANNELS, O, STATUS
+from .limit_states import reliabilities
+from .reduce import RunningStats
+from .reliability import ReliabilityEstimate
+from .sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
+
+OUTPUT_UNITS: dict[str, str] = {
+    "takeoff_deflection_error_deg": "deg",
+    "takeoff_deflection_deg": "deg",
+    "seizure_torque": "N m",
+    "peak_hinge_B_force": "N",
+    "peak_hinge_C_force": "N",
+    "peak_hinge_D_force": "N",
+    "peak_track_force": "N",
+    "end_deflection_deg": "deg",
+    "end_flap_omega": "deg/s",
+    "end_flap_alpha": "deg/s^2",
+    "max_loop_residual": "m",
+}
+MAX_SAMPLES = 10**9
+
+
+class RunError(RuntimeError):
+    """The run cannot start or continue (an existing result, a mismatching checkpoint)."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that decides the numbers of a run (and what --resume must match)."""
+
+    config: Config
+    samples: int
+    seed: int = 0
+    chunk: int = 4096
+    family: int = 100
+    arch: str = "cpu"
+    threads: int | None = None
+
+    @property
+    def steps(self) -> int:
+        return self.config.time.steps
+
+    @property
+    def n_chunks(self) -> int:
+        return math.ceil(self.samples / self.chunk)
+
+    def chunk_range(self, index: int) -> tuple[int, int]:
+        start = index * self.chunk
+        return start, min(self.chunk, self.samples - start)
+
+    def identity(self) -> dict[str, Any]:
+        """What a resumed run must share with the interrupted one."""
+        return {"format": store.FORMAT, "config_sha256": config_digest(self.config), "samples": self.samples,
+                "seed": self.seed, "chunk": self.chunk, "family": self.family, "steps": self.steps}
+
+
+def config_digest(config: Config) -> str:
+    """SHA-256 of the configuration's values (not of its comments)."""
+    return hashlib.sha256(repr(config).encode()).hexdigest()
+
+
+@dataclass
+class NominalRun:
+    """The design mechanism (no scatter, no wear): reference of the error curves and the take-off error."""
+
+    settings: engine.RunSettings
+    channels: np.ndarray          # (steps + 1, N_CHANNELS)
+    takeoff_deflection_deg: float
+    trace_state: np.ndarray
+    trace_x: np.ndarray
+
+
+def nominal_run(config: Config, wear: bool = False) -> NominalRun:
+    """Simulate the nominal mechanism (the unworn design unless wear=True) with its full trace."""
+    cfg = config if wear else config.with_values(wear=0.0)
+    settings = engine.run_settings(config)
+    result = engine.run_chunk(parameter_table(cfg, nominal_inputs(cfg)), settings, config.time.steps, n_trace=1)
+    if result.status[0] != STATUS["ok"]:
+        raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(result.status[0])})")
+    return NominalRun(settings, result.channels[0], float(result.outputs[0, O["takeoff_deflection_deg"]]),
+                      result.trace_state[0], result.trace_x[0])
+
+
+def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> dict[str, np.ndarray]:
+    """Simulate chunk `index` and reduce it: per-sample inputs/outputs, per-step statistics, family rows."""
+    engine.init_taichi(spec.arch, spec.threads)
+    start, count = spec.chunk_range(index)
+    inputs = sample_inputs(spec.config, spec.seed, start, count)
+    result = engine.run_chunk(parameter_table(spec.config, inputs), nominal.settings, spec.steps)
+    out = result.outputs
+    outputs = {
+        "takeoff_deflection_error_deg": out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg,
+        **{name: out[:, O[name]] for name in OUTPUT_UNITS if name in O},
+    }
+    ok = result.status == STATUS["ok"]
+    error = result.channels[:, :, C["deflection_deg"]] - nominal.channels[None, :, C["deflection_deg"]]
+    curves = np.concatenate([result.channels, error[:, :, None]], axis=2)
+    stats = RunningStats.of(curves[ok])
+    n_family = max(0, min(spec.family - start, count))
+    return {
+        "index": np.array(index), "start": np.array(start),
+        "inputs": np.stack([inputs[name] for name in INPUT_NAMES], axis=1),
+        "outputs": np.stack([outputs[name] for name in OUTPUT_UNITS], axis=1),
+        "status": result.status,
+        "family": result.channels[:n_family],
+        **{f"stats_{key}": value for key, value in stats.to_arrays().items()},
+    }
+
+
+def outputs_of(chunk: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {name: chunk["outputs"][:, j] for j, name in enumerate(OUTPUT_UNITS)}
+
+
+# ------------------------------------------------------------------------------------------------ executors
+ChunkSource = Callable[[RunSpec, NominalRun, list[int]], Iterator[dict[str, np.ndarray]]]
+
+
+def in_process(spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[dict[str, np.ndarray]]:
+    """Compute the chunks one after another in this process."""
+    for index in indices:
+        yield compute_chunk(spec, nominal, index)
+
+
+# ------------------------------------------------------------------------------------------------ the job
+@dataclass
+class MCSummary:
+    path: Path
+    samples: int
+    ok: int
+    failed: int
+    wall_time_s: float
+    computed_samples: int
+    reliability: dict[str, ReliabilityEstimate] = field(default_factory=dict)
+
+    @property
+    def samples_per_second(self) -> float:
+        return self.computed_samples / self.wall_time_s if self.wall_time_s > 0 else math.nan
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                              cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
+def _versions() -> dict[str, str]:
+    import h5py
+    import taichi
+
+    from . import __version__
+
+    return {"flaptaichi_version": __version__, "taichi_version": taichi.__version__,
+            "numpy_version": np.__version__, "h5py_version": h5py.__version__, "python_version": platform.python_version()}
+
+
+def prepare_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> set[int]:
+    """Check the output path; return the chunks already done (resume) or start a fresh checkpoint."""
+    partial = store.partial_dir(out)
+    if force:
+        store.discard(out)
+    elif out.exists():
+        raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
+    if partial.exists() and not force:
+        if not resume:
+            raise RunError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; "
+                           "use --resume to finish it or --force to start again")
+        meta = store.read_checkpoint_meta(out)
+        for key, value in spec.identity().items():
+            if meta.get(key) != value:
+                raise RunError(f"--resume: {key} = {value!r} differs from the interrupted run's "
+                               f"{meta.get(key)!r}; repeat its command line or use --force")
+        return store.done_chunks(out, spec.n_chunks)
+    store.start_checkpoint(out, spec.identity())
+    return set()
+
+
+def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool = False,
+           source: ChunkSource = in_process, progress: Callable[[int], None] | None = None,
+           command: str = "") -> MCSummary:
+    """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
+    out = Path(out)
+    t0 = time.perf_counter()
+    engine.init_taichi(spec.arch, spec.threads)
+    nominal = nominal_run(spec.config)
+    done = prepare_output(spec, out, resume, force)
+    if progress:
+        progress(sum(spec.chunk_range(i)[1] for i in done))
+    todo = [i for i in range(spec.n_chunks) if i not in done]
+    computed = 0
+    for chunk in source(spec, nominal, todo):
+        store.save_chunk(out, int(chunk["index"]), chunk)
+        computed += len(chunk["status"])
+        if progress:
+            progress(len(chunk["status"]))
+    summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
+    summary.computed_samples = computed
+    return summary
+
+
+def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall: float) -> MCSummary:
+    """Merge the saved chunks in index order into the HDF5 file; remove the checkpoint."""
+    steps = spec.steps
+    stats = RunningStats.empty((steps + 1, N_CHANNELS + 1))
+    family = np.full((min(spec.family, spec.samples), steps + 1, N_CHANNELS), np.nan)
+    counts = {code: 0 for code in STATUS.values()}
+    all_outputs = {name: np.empty(spec.samples) for name in ("takeoff_deflection_error_deg", "seizure_torque")}
+    status_all = np.empty(spec.samples, dtype=np.int8)
+    with store.ResultWriter(out, spec.samples, INPUT_UNITS, OUTPUT_UNITS) as writer:
+        for _, chunk in store.iter_chunks(out, spec.n_chunks):
+            start = int(chunk["start"])
+            outputs = outputs_of(chunk)
+            writer.write_samples(start, {n: chunk["inputs"][:, j] for j, n in enumerate(INPUT_NAMES)}, outputs,
+                                 chunk["status"])
+            stats = stats.merge(RunningStats.from_arrays(
+                {key: chunk[f"stats_{key}"] for key in ("count", "mean", "m2", "min", "max")}))
+            fam = chunk["family"]
+            family[start:start + len(fam)] = fam
+            stop = start + len(chunk["status"])
+            for name in all_outputs:
+                all_outputs[name][start:stop] = outputs[name]
+            status_all[start:stop] = chunk["status"]
+        nominal_curves = {name: nominal.channels[:, j] for j, (name, _) in enumerate(CHANNELS)}
+        writer.write_curves(engine.time_grid(spec.config), nominal_curves, stats, family)
+        rel = reliabilities(all_outputs, status_all, spec.config)
+        for name, est in rel.items():
+            writer.write_group(f"reliability/{name}", {})
+            for key, value in est.to_dict().items():
+                writer.file[f"reliability/{name}"].attrs[key] = "" if value is None else value
+        for code in counts:
+            counts[code] = int(np.count_nonzero(status_all == code))
+        writer.set_attrs({
+            "format": store.FORMAT, "format_version": store.FORMAT_VERSION,
+            "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config),
+            "seed": spec.seed, "samples": spec.samples, "chunk": spec.chunk, "family": spec.family,
+            "steps": steps, "mu": spec.config.friction.mu, "wear": spec.config.wear.delta,
+            "th1_takeoff_deg": math.degrees(nominal.settings.th1_takeoff),
+            "th1_full_deg": math.degrees(nominal.settings.th1_full),
+            "nominal_takeoff_deflection_deg": nominal.takeoff_deflection_deg,
+            "command": command or " ".join(sys.argv), "arch": spec.arch, "threads": spec.threads or 0,
+            "git_commit": _git_commit(), "wall_time_s": wall,
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "status_counts": str({name: counts[code] for name, code in STATUS.items()}),
+            **_versions(),
+        })
+    store.discard_checkpoint(out)
+    ok = counts[STATUS["ok"]]
+    return MCSummary(out, spec.samples, ok, spec.samples - ok, wall, 0, rel)

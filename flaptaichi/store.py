@@ -1,0 +1,277 @@
+"""The only module that writes or reads result files.
+
+While a run is going, every finished chunk is saved atomically (write to a temporary name, then rename) as one
+`.npz` file in the directory `PATH.partial/`, beside `run.json` describing the run. A killed run (Ctrl-C,
+`kill -9`, power loss) keeps every finished chunk; `--resume` computes only the missing ones. When all chunks
+exist, the HDF5 file is assembled chunk by chunk (bounded memory) into `PATH.tmp`, renamed to PATH, and the
+partial directory is removed. (HDF5 files updated in place are not crash-safe: a kill during a metadata write can
+make the whole file unreadable, which is why the checkpoints are separate files.) The HDF5 layout is documented
+in README.md ("The HDF5 file").
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+import h5py
+import numpy as np
+
+from .layout import CHANNELS, STATUS
+from .reduce import RunningStats
+
+FORMAT = "flaptaichi-mc"
+SWEEP_FORMAT = "flaptaichi-sweep"
+FORMAT_VERSION = 1
+CHANNEL_UNITS = dict(CHANNELS)
+STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
+STAT_UNITS = {**CHANNEL_UNITS, "deflection_error_deg": "deg"}
+
+
+class StoreError(ValueError):
+    """A result or checkpoint file is missing, corrupt, foreign, or does not match the run."""
+
+
+# ------------------------------------------------------------------------------------------------ checkpoints
+def partial_dir(path: Path) -> Path:
+    return path.with_name(path.name + ".partial")
+
+
+def start_checkpoint(path: Path, meta: dict[str, Any]) -> Path:
+    """Create PATH.partial/ with run.json (the run's identity, compared on --resume)."""
+    directory = partial_dir(path)
+    directory.mkdir(parents=True, exist_ok=False)
+    _atomic_write_text(directory / "run.json", json.dumps(meta, indent=1, sort_keys=True))
+    return directory
+
+
+def read_checkpoint_meta(path: Path) -> dict[str, Any]:
+    file = partial_dir(path) / "run.json"
+    try:
+        return json.loads(file.read_text())
+    except FileNotFoundError:
+        raise StoreError(f"checkpoint {str(file)!r}: missing, so the interrupted run cannot be resumed; "
+                         "use --force to start again") from None
+    except (OSError, ValueError) as exc:
+        raise StoreError(f"checkpoint {str(file)!r}: unreadable ({exc.__class__.__name__}); "
+                         "use --force to start again") from None
+
+
+def _atomic_write_text(file: Path, text: str) -> None:
+    tmp = file.with_name(file.name + ".tmp")
+    tmp.write_text(text)
+    _fsync_replace(tmp, file)
+
+
+def _fsync_replace(tmp: Path, file: Path) -> None:
+    with open(tmp, "rb+") as handle:
+        os.fsync(handle.fileno())
+    os.replace(tmp, file)
+
+
+def _chunk_file(directory: Path, index: int) -> Path:
+    return directory / f"chunk-{index:07d}.npz"
+
+
+def save_chunk(path: Path, index: int, arrays: dict[str, np.ndarray]) -> None:
+    """Save one finished chunk atomically."""
+    file = _chunk_file(partial_dir(path), index)
+    tmp = file.with_name(file.name + ".tmp.npz")
+    np.savez(tmp, **arrays)
+    _fsync_replace(tmp, file)
+
+
+def load_chunk(path: Path, index: int) -> dict[str, np.ndarray] | None:
+    """A saved chunk, or None if it is missing or unreadable (it is then recomputed)."""
+    file = _chunk_file(partial_dir(path), index)
+    try:
+        with np.load(file) as data:
+            return {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError):
+        return None
+    except Exception:  # zipfile.BadZipFile and friends from a damaged file
+        return None
+
+
+def done_chunks(path: Path, n_chunks: int) -> set[int]:
+    """Indices of the chunks already saved."""
+    directory = partial_dir(path)
+    return {i for i in range(n_chunks) if _chunk_file(directory, i).exists()}
+
+
+def discard_checkpoint(path: Path) -> None:
+    """Remove the checkpoint directory once the result file is complete."""
+    shutil.rmtree(partial_dir(path), ignore_errors=True)
+
+
+def discard(path: Path) -> None:
+    """Remove a result and its checkpoint directory (for --force)."""
+    shutil.rmtree(partial_dir(path), ignore_errors=True)
+    path.with_name(path.name + ".tmp").unlink(missing_ok=True)
+    path.unlink(missing_ok=True)
+
+
+# ------------------------------------------------------------------------------------------------ HDF5 writing
+def _dataset(group: h5py.Group, name: str, data: np.ndarray, unit: str | None = None, **attrs: Any) -> h5py.Dataset:
+    data = np.asarray(data)
+    kwargs: dict[str, Any] = {}
+    if data.ndim >= 1 and data.size >= 64:
+        kwargs = {"chunks": True, "compression": "gzip", "compression_opts": 4, "shuffle": True}
+    ds = group.create_dataset(name, data=data, **kwargs)
+    if unit is not None:
+        ds.attrs["units"] = unit
+    for key, value in attrs.items():
+        ds.attrs[key] = value
+    return ds
+
+
+def _attach_time(ds: h5py.Dataset, time: h5py.Dataset, axis: int) -> None:
+    ds.dims[axis].attach_scale(time)
+
+
+@dataclass
+class ResultWriter:
+    """Assembles the final HDF5 file; per-sample datasets are filled chunk by chunk."""
+
+    path: Path
+    samples: int
+    input_units: dict[str, str]
+    output_units: dict[str, str]
+
+    def __enter__(self) -> "ResultWriter":
+        self.tmp = self.path.with_name(self.path.name + ".tmp")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.file = h5py.File(self.tmp, "w")
+        g = self.file.create_group("samples")
+        opts = {"chunks": (min(self.samples, 65536),), "compression": "gzip", "compression_opts": 4, "shuffle": True}
+        for group_name, units in (("inputs", self.input_units), ("outputs", self.output_units)):
+            sub = g.create_group(group_name)
+            for name, unit in units.items():
+                ds = sub.create_dataset(name, shape=(self.samples,), dtype="f8", **opts)
+                ds.attrs["units"] = unit
+        status = g["outputs"].create_dataset("status", shape=(self.samples,), dtype="i1", **opts)
+        status.attrs["codes"] = json.dumps(STATUS)
+        for code_name, code in STATUS.items():
+            status.attrs[f"code_{code}"] = code_name
+        return self
+
+    def write_samples(self, start: int, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray],
+                      status: np.ndarray) -> None:
+        stop = start + len(status)
+        for name, values in inputs.items():
+            self.file["samples/inputs"][name][start:stop] = values
+        for name, values in outputs.items():
+            self.file["samples/outputs"][name][start:stop] = values
+        self.file["samples/outputs/status"][start:stop] = status
+
+    def write_curves(self, time: np.ndarray, nominal: dict[str, np.ndarray], stats: RunningStats,
+                     family: np.ndarray) -> None:
+        """/time, /nominal/<channel>, /stats/<channel>/{mean,std,min,max}, /family/<channel>."""
+        t = _dataset(self.file, "time", time, "s")
+        t.make_scale("time")
+        g_nom = self.file.create_group("nominal")
+        for name, values in nominal.items():
+            _attach_time(_dataset(g_nom, name, values, STAT_UNITS.get(name)), t, 0)
+        g_stats = self.file.create_group("stats")
+        g_stats.attrs["count"] = stats.count
+        for j, name in enumerate(STAT_CHANNELS):
+            g = g_stats.create_group(name)
+            for key, values in (("mean", stats.mean[:, j]), ("std", stats.std[:, j]), ("min", stats.min[:, j]),
+                                ("max", stats.max[:, j])):
+                _attach_time(_dataset(g, key, values, STAT_UNITS[name]), t, 0)
+        g_fam = self.file.create_group("family")
+        for j, (name, unit) in enumerate(CHANNELS):
+            ds = _dataset(g_fam, name, family[:, :, j], unit)
+            _attach_time(ds, t, 1)
+
+    def write_group(self, name: str, arrays: dict[str, np.ndarray]) -> None:
+        g = self.file.create_group(name)
+        for key, values in arrays.items():
+            _dataset(g, key, values)
+
+    def set_attrs(self, attrs: dict[str, Any]) -> None:
+        for key, value in attrs.items():
+            self.file.attrs[key] = value
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.file.close()
+        if exc_type is None:
+            os.replace(self.tmp, self.path)
+        else:
+            self.tmp.unlink(missing_ok=True)
+
+
+# ------------------------------------------------------------------------------------------------ reading
+@dataclass
+class MCResult:
+    """A Monte Carlo result file read into NumPy arrays."""
+
+    path: Path
+    attrs: dict[str, Any]
+    time: np.ndarray
+    nominal: dict[str, np.ndarray]
+    stats: dict[str, dict[str, np.ndarray]]
+    family: dict[str, np.ndarray]
+    inputs: dict[str, np.ndarray]
+    outputs: dict[str, np.ndarray]
+    status: np.ndarray
+
+
+def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
+    """Open a result file for reading, with a clear StoreError if it is missing, corrupt or foreign."""
+    path = Path(path)
+    if not path.exists():
+        raise StoreError(f"file {str(path)!r}: does not exist")
+    if path.is_dir():
+        raise StoreError(f"file {str(path)!r}: is a directory, not an HDF5 result")
+    try:
+        handle = h5py.File(path, "r")
+    except OSError:
+        raise StoreError(f"file {str(path)!r}: not a readable HDF5 file (corrupt, truncated or another format)") from None
+    found = handle.attrs.get("format")
+    if found != kind:
+        handle.close()
+        what = f"a {found!r} file" if found else "not written by flaptaichi (no 'format' attribute)"
+        raise StoreError(f"file {str(path)!r}: {what}; expected a {kind!r} file")
+    return handle
+
+
+def _read_group(group: h5py.Group) -> dict[str, np.ndarray]:
+    return {name: group[name][()] for name in group if isinstance(group[name], h5py.Dataset)}
+
+
+def read_mc(path: str | Path) -> MCResult:
+    """Read a `flaptaichi mc` result (samples, curves, attributes) into NumPy arrays."""
+    with open_h5(path) as f:
+        try:
+            return _read_mc_group(Path(path), f)
+        except KeyError as exc:
+            raise StoreError(f"file {str(path)!r}: incomplete flaptaichi result ({exc})") from None
+
+
+def _read_mc_group(path: Path, f: h5py.Group) -> MCResult:
+    outputs = _read_group(f["samples/outputs"])
+    status = outputs.pop("status", None)
+    return MCResult(
+        path=path,
+        attrs=dict(f.attrs),
+        time=f["time"][()] if "time" in f else np.array([]),
+        nominal=_read_group(f["nominal"]),
+        stats={name: _read_group(f["stats"][name]) for name in f["stats"]} if "stats" in f else {},
+        family=_read_group(f["family"]) if "family" in f else {},
+        inputs=_read_group(f["samples/inputs"]),
+        outputs=outputs,
+        status=status if status is not None else np.zeros(0, np.int8),
+    )
+
+
+def iter_chunks(path: Path, n_chunks: int) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+    """The saved chunks in index order (raises StoreError if one is missing)."""
+    for index in range(n_chunks):
+        arrays = load_chunk(path, index)
+        if arrays is None:
+            raise StoreError(f"checkpoint chunk {index} of {str(path)!r} is missing or unreadable")
+        yield index, arrays
