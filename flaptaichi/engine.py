@@ -4,6 +4,8 @@ The same `run_chunk` is what a cluster worker calls; it takes and returns plain 
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 from dataclasses import dataclass
@@ -17,12 +19,17 @@ from .sampling import nominal_inputs, parameter_table
 _TAICHI: dict[str, object] = {}
 
 
+class EngineError(RuntimeError):
+    """Taichi cannot run on the asked device, or the nominal mechanism does not reach its deflections."""
+
+
 def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
     """Initialise Taichi once per process (f64; explicit CPU thread count). Re-init only if arch/threads change."""
     want = (arch, threads)
     if _TAICHI.get("key") == want:
         return
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+    os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
     import taichi as ti
 
     kwargs = dict(arch=getattr(ti, arch), default_fp=ti.f64, offline_cache=True, log_level=ti.WARN,
@@ -30,7 +37,10 @@ def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
                   advanced_optimization=os.environ.get("FLAPTAICHI_ADVANCED_OPT", "0") == "1")
     if arch == "cpu":
         kwargs["cpu_max_num_threads"] = threads or os.cpu_count() or 1
-    ti.init(**kwargs)
+    with contextlib.redirect_stdout(io.StringIO()):  # ti.init prints its arch on stdout
+        ti.init(**kwargs)
+    if arch != "cpu" and ti.lang.impl.current_cfg().arch != getattr(ti, arch):
+        raise EngineError(f"--arch {arch}: no {arch} device is available to Taichi on this machine")
     _TAICHI["key"] = want
 
 
@@ -69,10 +79,6 @@ def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.n
     for name, value in values.items():
         s[SET[name]] = value
     return s
-
-
-class EngineError(RuntimeError):
-    """The nominal mechanism cannot be assembled or does not reach the commanded deflections."""
 
 
 def run_settings(config: Config) -> RunSettings:

@@ -204,9 +204,9 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
     """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
     out = Path(out)
     t0 = time.perf_counter()
+    done = prepare_output(spec, out, resume, force)
     engine.init_taichi(spec.arch, spec.threads)
     nominal = nominal_run(spec.config)
-    done = prepare_output(spec, out, resume, force)
     if progress:
         progress(sum(spec.chunk_range(i)[1] for i in done))
     todo = [i for i in range(spec.n_chunks) if i not in done]
@@ -269,3 +269,24 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     store.discard_checkpoint(out)
     ok = counts[STATUS["ok"]]
     return MCSummary(out, spec.samples, ok, spec.samples - ok, wall, 0, rel)
+
+
+def run_nominal(config: Config, out: str | Path, *, arch: str = "cpu", threads: int | None = None,
+                force: bool = False) -> Path:
+    """Simulate the nominal mechanism of `config` (wear applied) and store its full trajectory."""
+    from .layout import STATE_NAMES, UNKNOWNS
+
+    out = Path(out)
+    if out.exists() and not force:
+        raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
+    engine.init_taichi(arch, threads)
+    run = nominal_run(config, wear=True)
+    store.write_nominal(
+        out, engine.time_grid(config),
+        {name: run.channels[:, j] for j, (name, _) in enumerate(CHANNELS)},
+        {name: run.trace_state[:, j] for j, name in enumerate(STATE_NAMES)},
+        {name: run.trace_x[:, j] for j, name in enumerate(UNKNOWNS)},
+        {"config_toml": config.toml_text, "config_sha256": config_digest(config), "steps": config.time.steps,
+         "takeoff_deflection_deg": run.takeoff_deflection_deg, "arch": arch,
+         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **_versions()})
+    return out

@@ -275,3 +275,26 @@ def iter_chunks(path: Path, n_chunks: int) -> Iterator[tuple[int, dict[str, np.n
         if arrays is None:
             raise StoreError(f"checkpoint chunk {index} of {str(path)!r} is missing or unreadable")
         yield index, arrays
+
+
+NOMINAL_FORMAT = "flaptaichi-nominal"
+
+
+def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray], state: dict[str, np.ndarray],
+                  unknowns: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
+    """One nominal trajectory: /time, /nominal/<channel>, /nominal/state/<q>, /nominal/unknowns/<x>."""
+    tmp = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with h5py.File(tmp, "w") as f:
+        t = _dataset(f, "time", time, "s")
+        t.make_scale("time")
+        g = f.create_group("nominal")
+        for name, values in channels.items():
+            _attach_time(_dataset(g, name, values, STAT_UNITS.get(name)), t, 0)
+        for group_name, arrays in (("state", state), ("unknowns", unknowns)):
+            sub = g.create_group(group_name)
+            for name, values in arrays.items():
+                _attach_time(_dataset(sub, name, values), t, 0)
+        for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
+            f.attrs[key] = value
+    os.replace(tmp, path)

@@ -1,0 +1,4 @@
+"""`python -m flaptaichi` is the `flaptaichi` command."""
+from .cli import main
+
+main()

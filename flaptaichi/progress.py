@@ -1,0 +1,41 @@
+"""Terminal output of a run: the progress bar (rich) and the closing summary."""
+from __future__ import annotations
+
+import contextlib
+from typing import Callable, Iterator
+
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskProgressColumn, TextColumn,
+                           TimeElapsedColumn, TimeRemainingColumn)
+
+from .montecarlo import MCSummary
+
+
+@contextlib.contextmanager
+def bar(total: int, quiet: bool) -> Iterator[Callable[[int], None]]:
+    """A progress bar over `total` samples with samples/s and ETA; yields advance(n_samples)."""
+    if quiet:
+        yield lambda n: None
+        return
+    columns = (TextColumn("samples"), BarColumn(), MofNCompleteColumn(), TaskProgressColumn(),
+               TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
+    with Progress(*columns, transient=False) as progress:
+        task = progress.add_task("mc", total=total, rate="")
+
+        def advance(n: int) -> None:
+            progress.update(task, advance=n)
+            speed = progress.tasks[0].speed
+            progress.update(task, rate=f"{speed:,.0f} samples/s" if speed else "")
+
+        yield advance
+
+
+def summary_lines(summary: MCSummary) -> list[str]:
+    """The closing summary of `flaptaichi mc`."""
+    lines = [f"wrote {summary.path}",
+             f"samples: {summary.samples} ({summary.ok} ok, {summary.failed} failed)",
+             f"wall time: {summary.wall_time_s:.1f} s, {summary.samples_per_second:,.0f} samples/s"
+             f" ({summary.computed_samples} computed in this run)"]
+    labels = {"deflection_accuracy": "deflection accuracy", "seizure": "seizure"}
+    for name, est in summary.reliability.items():
+        lines.append(f"{labels[name]}: {est.summary()}")
+    return lines

@@ -1,0 +1,26 @@
+"""Text views of result files (`flaptaichi info`)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import store
+from .limit_states import LIMIT_STATES
+from .reliability import ReliabilityEstimate
+
+
+def info_lines(path: Path) -> list[str]:
+    """What a result holds: samples, seed, config digest, status counts, run time, reliabilities."""
+    with store.open_h5(path) as f:
+        a = f.attrs
+        lines = [
+            f"file: {path}",
+            f"samples: {a['samples']}  seed: {a['seed']}  chunk: {a['chunk']}  steps: {a['steps']}",
+            f"mu: {a['mu']}  wear: {a['wear']} m  config sha256: {a['config_sha256'][:16]}",
+            f"status: {a['status_counts']}",
+            f"run: {a['wall_time_s']:.1f} s on {a['arch']} ({a['threads'] or 'all'} threads), created {a['created']}",
+        ]
+        for name in LIMIT_STATES:
+            r = f["reliability"][name].attrs
+            est = ReliabilityEstimate(int(r["failures"]), int(r["samples"]), confidence=float(r["confidence"]))
+            lines.append(f"{name}: {est.summary()}")
+    return lines
