@@ -68,6 +68,8 @@ SAMPLE_OUTPUTS: tuple[tuple[str, str], ...] = (
     ("peak_hinge_C_force", "N"),
     ("peak_hinge_D_force", "N"),
     ("peak_track_force", "N"),             # max |FN|
+    ("peak_flap_omega", "deg/s"),          # max |flap angular velocity| over the stroke
+    ("peak_flap_alpha", "deg/s^2"),        # max |flap angular acceleration| over the stroke
     ("end_deflection_deg", "deg"),
     ("end_flap_omega", "deg/s"),
     ("end_flap_alpha", "deg/s^2"),

@@ -34,6 +34,8 @@ OUTPUT_UNITS: dict[str, str] = {
     "peak_hinge_C_force": "N",
     "peak_hinge_D_force": "N",
     "peak_track_force": "N",
+    "peak_flap_omega": "deg/s",
+    "peak_flap_alpha": "deg/s^2",
     "end_deflection_deg": "deg",
     "end_flap_omega": "deg/s",
     "end_flap_alpha": "deg/s^2",

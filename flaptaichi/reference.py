@@ -481,6 +481,8 @@ def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
     for h in "BCD":
         out[:, O[f"peak_hinge_{h}_force"]] = np.max(ch[..., C[f"hinge_{h}_force"]], axis=1)
     out[:, O["peak_track_force"]] = np.max(np.abs(ch[..., C["track_force"]]), axis=1)
+    out[:, O["peak_flap_omega"]] = np.max(np.abs(ch[..., C["flap_omega"]]), axis=1)
+    out[:, O["peak_flap_alpha"]] = np.max(np.abs(ch[..., C["flap_alpha"]]), axis=1)
     out[:, O["end_deflection_deg"]] = ch[:, -1, C["deflection_deg"]]
     out[:, O["end_flap_omega"]] = ch[:, -1, C["flap_omega"]]
     out[:, O["end_flap_alpha"]] = ch[:, -1, C["flap_alpha"]]

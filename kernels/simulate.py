@@ -182,7 +182,7 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         seizure = -1e308
         in_window = 0
         takeoff = ti.math.nan
-        peak = ti.Vector.zero(ti.f64, 4)
+        peak = ti.Vector.zero(ti.f64, 6)  # |F| at B, C, D, |FN|, |flap omega|, |flap alpha|
         max_res = 0.0
         last = ti.Vector.zero(ti.f64, N_CHANNELS)
         x_grid = ti.Vector.zero(ti.f64, N_UNKNOWNS)
@@ -248,6 +248,8 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 for j in ti.static(range(3)):
                     peak[j] = ti.max(peak[j], v[C["hinge_B_force"] + j])
                 peak[3] = ti.max(peak[3], ti.abs(v[C["track_force"]]))
+                peak[4] = ti.max(peak[4], ti.abs(v[C["flap_omega"]]))
+                peak[5] = ti.max(peak[5], ti.abs(v[C["flap_alpha"]]))
                 max_res = ti.max(max_res, residual)
                 if st[SET["window_lo"]] <= delta and delta <= st[SET["window_hi"]]:
                     seizure = ti.max(seizure, x_grid[X["M"]])
@@ -283,7 +285,8 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                             code = STATUS["failed_to_assemble"]
         if code == OK and (in_window == 0 or not (ti.abs(takeoff) <= 1e300)):
             code = STATUS["non_finite"]  # the window or the take-off position was never reached
-        out = ti.Vector([takeoff, seizure, peak[0], peak[1], peak[2], peak[3], last[C["deflection_deg"]],
+        out = ti.Vector([takeoff, seizure, peak[0], peak[1], peak[2], peak[3], peak[4], peak[5],
+                         last[C["deflection_deg"]],
                          last[C["flap_omega"]], last[C["flap_alpha"]], max_res, th3_ret])
         for j in ti.static(range(N_OUTPUTS)):
             outputs[i, j] = out[j] if code == OK else ti.math.nan
