@@ -19,7 +19,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from .layout import HINGES
+from .layout import HINGES, INTEGRATORS
 
 
 class ConfigError(ValueError):
@@ -103,6 +103,7 @@ class Numerics:
     velocity_deadband: float
     pivot_tol: float
     project: bool
+    integrator: str
 
 
 @dataclass(frozen=True)
@@ -212,6 +213,7 @@ SCHEMA: dict[str, Any] = {
         "velocity_deadband": (float, _non_negative),
         "pivot_tol": (float, _non_negative),
         "project": (bool, _any),
+        "integrator": (str, lambda v: None if v in INTEGRATORS else f"must be one of {', '.join(INTEGRATORS)}"),
     },
     "friction": {"mu": (float, _in_range(0.0, 1.0, hi_open=True))},
     "wear": {"delta": (float, _in_range(0.0, 0.1))},

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import Config
-from .layout import N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET
+from .layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET
 from .sampling import nominal_inputs, parameter_table
 
 _TAICHI: dict[str, object] = {}
@@ -75,6 +75,7 @@ def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.n
         "assembly_increment": math.radians(mo.assembly_increment_deg),
         "newton_tol": nu.newton_tol, "newton_max_iter": nu.newton_max_iter,
         "velocity_deadband": nu.velocity_deadband, "pivot_tol": nu.pivot_tol, "project": float(nu.project),
+        "integrator": float(INTEGRATORS.index(nu.integrator)),
     }
     for name, value in values.items():
         s[SET[name]] = value

@@ -97,7 +97,9 @@ SETTING_NAMES: tuple[str, ...] = (
     "newton_max_iter",      # Newton iteration cap
     "velocity_deadband",    # |s_dot| below this is rest: no kinetic friction, m/s
     "pivot_tol",            # |pivot| below this: singular system
-    "project",              # 1: project onto the position/velocity constraints after each step; 0: free RK4
+    "project",              # 1: project onto the position/velocity constraints after each step; 0: free integration
+    "integrator",           # 0: classical RK4; 1: Taylor step from the solved accelerations (global order 1)
 )
+INTEGRATORS = ("rk4", "taylor")
 SET = {name: i for i, name in enumerate(SETTING_NAMES)}
 N_SETTINGS = len(SETTING_NAMES)

@@ -97,10 +97,9 @@ def assemble(p, st):
 
 
 @ti.func
-def locate(p, st, on_crank: ti.i32, target: ti.f64, th3_ret: ti.f64, t_lo: ti.f64, t_hi: ti.f64, q0,
-           guess: ti.f64):
-    """Time in [t_lo, t_hi] where the deflection (on_crank = 0) or the crank angle (on_crank = 1) equals target
-    (rad): Newton on t, with d(delta)/dt = -w3 or d(th1)/dt = w1. Returns (t, q, qd, ok)."""
+def locate(p, st, on_crank: ti.i32, target: ti.f64, th3_ret: ti.f64, q0, guess: ti.f64):
+    """Time where the deflection (on_crank = 0) or the crank angle (on_crank = 1) equals target (rad): Newton
+    on t from guess, kept within the stroke, with d(delta)/dt = -w3 or d(th1)/dt = w1. Returns (t, q, qd, ok)."""
     t = guess
     q = q0
     qd = ti.Vector.zero(ti.f64, 4)
@@ -119,7 +118,7 @@ def locate(p, st, on_crank: ti.i32, target: ti.f64, th3_ret: ti.f64, t_lo: ti.f6
         if ti.abs(miss) <= st[SET["newton_tol"]]:
             ok = 1
             break
-        t = ti.min(ti.max(t - miss / slope, t_lo), t_hi)
+        t = ti.min(ti.max(t - miss / slope, 0.0), st[SET["stroke_time"]])
     return t, q, qd, ok
 
 
@@ -213,8 +212,8 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                     te, qe, qde = t, q, qd
                     if point > 0:
                         found = 0
-                        te, qe, qde, found = locate(p, st, 1 if point == 3 else 0, target, th3_ret, t - h, t,
-                                                    q_prev, t - h + frac * h)
+                        te, qe, qde, found = locate(p, st, 1 if point == 3 else 0, target, th3_ret, q_prev,
+                                                    t - h + frac * h)
                         if found == 0:
                             code = STATUS["failed_to_assemble"]
                     if point == 3:
@@ -259,24 +258,28 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                 delta_prev = delta
                 th1_prev = th1
                 if k < n_steps:
-                    # RK4 on (q, qd); stage 1 takes the accelerations of the 28x28 solve, stages 2..4 the
-                    # same loop rows solved alone.
+                    # Stage 1 takes the accelerations of the 28x28 solve; RK4's stages 2..4 the same loop rows
+                    # solved alone; Taylor-2 stops at stage 1.
                     k1v = ti.Vector([x_grid[X["alpha2"]], x_grid[X["alpha3"]], x_grid[X["alpha5"]],
                                      x_grid[X["xc_dd"]] * u[0] + x_grid[X["yc_dd"]] * u[1]])
-                    dq_sum = qd
-                    dv_sum = k1v
-                    kq = qd
-                    kv = k1v
-                    for stage in range(3):
-                        frac = 0.5 if stage < 2 else 1.0
-                        weight = 2.0 if stage < 2 else 1.0
-                        vs = qd + frac * h * kv
-                        kv = kinematic_acceleration(p, st, t + frac * h, q + frac * h * kq, vs)
-                        kq = vs
-                        dq_sum = dq_sum + weight * kq
-                        dv_sum = dv_sum + weight * kv
-                    q = q + h / 6.0 * dq_sum
-                    qd = qd + h / 6.0 * dv_sum
+                    if st[SET["integrator"]] < 0.5:
+                        dq_sum = qd
+                        dv_sum = k1v
+                        kq = qd
+                        kv = k1v
+                        for stage in range(3):
+                            frac = 0.5 if stage < 2 else 1.0
+                            weight = 2.0 if stage < 2 else 1.0
+                            vs = qd + frac * h * kv
+                            kv = kinematic_acceleration(p, st, t + frac * h, q + frac * h * kq, vs)
+                            kq = vs
+                            dq_sum = dq_sum + weight * kq
+                            dv_sum = dv_sum + weight * kv
+                        q = q + h / 6.0 * dq_sum
+                        qd = qd + h / 6.0 * dv_sum
+                    else:
+                        q = q + h * qd + 0.5 * h * h * k1v
+                        qd = qd + h * k1v
                     if st[SET["project"]] > 0.5:
                         th1n, w1n, _a1n = motion(st, t + h)
                         q, projected = solve_positions(p, st, th1n, q)

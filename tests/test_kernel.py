@@ -1,6 +1,7 @@
 """The Taichi kernel against the laws of mechanics, the NumPy reference and MODEL.md's nominal figures."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -89,23 +90,21 @@ def test_velocities_are_derivatives_of_positions(random_run):
         assert np.max(np.abs(fd - exact)) <= 2e-3 * np.max(np.abs(exact)), q
 
 
-def test_free_rk4_error_falls_at_fourth_order(taichi_cpu, config):
-    """Without projection, the position error against the exact assembly falls ~16x per halved step."""
-    cfg = config
+@pytest.mark.parametrize("integrator, order", [("rk4", 4.0), ("taylor", 1.0)])
+def test_free_integration_error_falls_at_the_scheme_order(taichi_cpu, config, integrator, order):
+    """Without projection, the position error against the exact assembly falls 2^order per halved step."""
+    cfg = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, integrator=integrator,
+                                                                   project=False))
     params = sampling.parameter_table(cfg, sampling.nominal_inputs(cfg))
     settings = engine.run_settings(cfg)
-    free = engine.RunSettings(settings.th1_takeoff, settings.th1_full, settings.array.copy())
-    free.array[SET["project"]] = 0.0
     errors = []
     for steps in (25, 50, 100):
-        run = engine.run_chunk(params, free, steps, n_trace=1)
-        th1 = run.trace_state[0, :, S["th1"]]
-        q = run.trace_state[0, :, [S["th2"], S["th3"], S["th5"], S["s"]]].T
-        exact, ok = reference.solve_positions(np.repeat(params, len(th1), axis=0), th1, q, settings.array)
-        assert np.all(ok)
-        errors.append(np.max(np.abs(q - exact)))
+        run = engine.run_chunk(params, settings, steps, n_trace=1)
+        columns = [S["th2"], S["th3"], S["th5"], S["s"]]
+        exact = reference.simulate(params, settings.array, steps)["state"][0][:, columns]
+        errors.append(np.max(np.abs(run.trace_state[0][:, columns] - exact)))
     orders = [math.log2(errors[i] / errors[i + 1]) for i in range(2)]
-    assert all(3.5 < order < 4.6 for order in orders), (errors, orders)
+    assert all(order - 0.5 < measured < order + 0.6 for measured in orders), (errors, orders)
 
 
 def test_nominal_facts_of_model_md(taichi_cpu, config):
