@@ -5,9 +5,20 @@ Position unknowns q = (th2, th3, th5, s); their rates qd; the crank (th1, w1, a1
 """
 import taichi as ti
 
-from flaptaichi.layout import N_UNKNOWNS, P, X
+from flaptaichi.layout import N_UNKNOWNS, P, UNKNOWNS, X
 
 NU = N_UNKNOWNS
+
+# Elimination order (a permutation of MODEL.md's rows and unknowns): the six kinematic rows and accelerations,
+# then the eight centroid accelerations, then the fourteen force rows. In this order the system is block lower
+# triangular: BLOCKS lists the diagonal blocks; nothing above them is ever written or read.
+_COL_ORDER = ("alpha2", "alpha3", "alpha4", "alpha5", "xc_dd", "yc_dd", "a1x", "a1y", "a2x", "a2y", "a3x", "a3y",
+              "a5x", "a5y", "F01x", "F01y", "F12x", "F12y", "F23x", "F23y", "F34x", "F34y", "F35x", "F35y",
+              "F05x", "F05y", "FN", "M")
+_ROW_ORDER = (14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 0, 1, 3, 4, 6, 7, 9, 10, 11, 12, 13, 8, 5, 2)
+CP = [_COL_ORDER.index(name) for name in UNKNOWNS]   # MODEL.md unknown index -> elimination column
+RP = [_ROW_ORDER.index(r) for r in range(NU)]          # MODEL.md row index -> elimination row
+BLOCKS = ((0, 6), (6, 14), (14, NU))
 
 
 @ti.func
@@ -96,12 +107,14 @@ def build_system(A: ti.template(), b: ti.template(), p, th1: ti.f64, w1: ti.f64,
                  sgn_fn: ti.f64, deadband: ti.f64):
     """Fill A, b (local 28x28 matrix and vector) with the system of MODEL.md at one state.
 
+    Row r and unknown j of MODEL.md are stored at RP[r] and CP[j] (the elimination order, see BLOCKS).
+
     Unknowns in layout.UNKNOWNS order. sgn_fn is the assumed sign of FN; friction opposes the carriage velocity
     s_dot (zero inside the deadband).
     """
-    for r in range(NU):
+    for r in range(NU):  # zero the block lower triangle (the part the solver reads)
         b[r] = 0.0
-        for c in range(NU):
+        for c in range(6 if r < 6 else (14 if r < 14 else NU)):
             A[r, c] = 0.0
     m1, m2, m3, m4, m5 = p[P["m1"]], p[P["m2"]], p[P["m3"]], p[P["m4"]], p[P["m5"]]
     g = p[P["g"]]
@@ -125,113 +138,113 @@ def build_system(A: ti.template(), b: ti.template(), p, th1: ti.f64, w1: ti.f64,
     f_aero = p[P["F"]] * ek
 
     # Crank: F01 - F12 - m1 a1 = (0, m1 g); moments about G1.
-    A[0, X["F01x"]] = 1.0
-    A[0, X["F12x"]] = -1.0
-    A[0, X["a1x"]] = -m1
-    A[1, X["F01y"]] = 1.0
-    A[1, X["F12y"]] = -1.0
-    A[1, X["a1y"]] = -m1
-    b[1] = m1 * g
+    A[RP[0], CP[X["F01x"]]] = 1.0
+    A[RP[0], CP[X["F12x"]]] = -1.0
+    A[RP[0], CP[X["a1x"]]] = -m1
+    A[RP[1], CP[X["F01y"]]] = 1.0
+    A[RP[1], CP[X["F12y"]]] = -1.0
+    A[RP[1], CP[X["a1y"]]] = -m1
+    b[RP[1]] = m1 * g
     r_o = -rc1 * e1
     r_a = (l1 - rc1) * e1
-    A[2, X["F01x"]] = -r_o[1]
-    A[2, X["F01y"]] = r_o[0]
-    A[2, X["F12x"]] = r_a[1]
-    A[2, X["F12y"]] = -r_a[0]
-    A[2, X["M"]] = 1.0
-    b[2] = p[P["I1"]] * a1
+    A[RP[2], CP[X["F01x"]]] = -r_o[1]
+    A[RP[2], CP[X["F01y"]]] = r_o[0]
+    A[RP[2], CP[X["F12x"]]] = r_a[1]
+    A[RP[2], CP[X["F12y"]]] = -r_a[0]
+    A[RP[2], CP[X["M"]]] = 1.0
+    b[RP[2]] = p[P["I1"]] * a1
     # Link 2: F12 - F23 - m2 a2 = (0, m2 g); moments about G2.
-    A[3, X["F12x"]] = 1.0
-    A[3, X["F23x"]] = -1.0
-    A[3, X["a2x"]] = -m2
-    A[4, X["F12y"]] = 1.0
-    A[4, X["F23y"]] = -1.0
-    A[4, X["a2y"]] = -m2
-    b[4] = m2 * g
+    A[RP[3], CP[X["F12x"]]] = 1.0
+    A[RP[3], CP[X["F23x"]]] = -1.0
+    A[RP[3], CP[X["a2x"]]] = -m2
+    A[RP[4], CP[X["F12y"]]] = 1.0
+    A[RP[4], CP[X["F23y"]]] = -1.0
+    A[RP[4], CP[X["a2y"]]] = -m2
+    b[RP[4]] = m2 * g
     r_a2 = -rc2 * e2
     r_b = (l2 - rc2) * e2
-    A[5, X["F12x"]] = -r_a2[1]
-    A[5, X["F12y"]] = r_a2[0]
-    A[5, X["F23x"]] = r_b[1]
-    A[5, X["F23y"]] = -r_b[0]
-    A[5, X["alpha2"]] = -p[P["I2"]]
+    A[RP[5], CP[X["F12x"]]] = -r_a2[1]
+    A[RP[5], CP[X["F12y"]]] = r_a2[0]
+    A[RP[5], CP[X["F23x"]]] = r_b[1]
+    A[RP[5], CP[X["F23y"]]] = -r_b[0]
+    A[RP[5], CP[X["alpha2"]]] = -p[P["I2"]]
     # Flap: F23 + F34 + F35 - m3 a3 = -F_aero + (0, m3 g); moments about K.
-    A[6, X["F23x"]] = 1.0
-    A[6, X["F34x"]] = 1.0
-    A[6, X["F35x"]] = 1.0
-    A[6, X["a3x"]] = -m3
-    b[6] = -f_aero[0]
-    A[7, X["F23y"]] = 1.0
-    A[7, X["F34y"]] = 1.0
-    A[7, X["F35y"]] = 1.0
-    A[7, X["a3y"]] = -m3
-    b[7] = -f_aero[1] + m3 * g
+    A[RP[6], CP[X["F23x"]]] = 1.0
+    A[RP[6], CP[X["F34x"]]] = 1.0
+    A[RP[6], CP[X["F35x"]]] = 1.0
+    A[RP[6], CP[X["a3x"]]] = -m3
+    b[RP[6]] = -f_aero[0]
+    A[RP[7], CP[X["F23y"]]] = 1.0
+    A[RP[7], CP[X["F34y"]]] = 1.0
+    A[RP[7], CP[X["F35y"]]] = 1.0
+    A[RP[7], CP[X["a3y"]]] = -m3
+    b[RP[7]] = -f_aero[1] + m3 * g
     r_bk = -l3 * e3 - rc3 * ek
     r_ck = -rc3 * ek
     r_dk = -l4 * e4 - rc3 * ek
-    A[8, X["F23x"]] = -r_bk[1]
-    A[8, X["F23y"]] = r_bk[0]
-    A[8, X["F34x"]] = -r_ck[1]
-    A[8, X["F34y"]] = r_ck[0]
-    A[8, X["F35x"]] = -r_dk[1]
-    A[8, X["F35y"]] = r_dk[0]
-    A[8, X["alpha3"]] = -p[P["I3"]]
+    A[RP[8], CP[X["F23x"]]] = -r_bk[1]
+    A[RP[8], CP[X["F23y"]]] = r_bk[0]
+    A[RP[8], CP[X["F34x"]]] = -r_ck[1]
+    A[RP[8], CP[X["F34y"]]] = r_ck[0]
+    A[RP[8], CP[X["F35x"]]] = -r_dk[1]
+    A[RP[8], CP[X["F35y"]]] = r_dk[0]
+    A[RP[8], CP[X["alpha3"]]] = -p[P["I3"]]
     # Carriage: -F34 + FN [n - sigma mu sgn(FN) u] - m4 (xc'', yc'') = (0, m4 g).
     dirn = nrm - sigma * mu * sgn_fn * u
-    A[9, X["F34x"]] = -1.0
-    A[9, X["FN"]] = dirn[0]
-    A[9, X["xc_dd"]] = -m4
-    A[10, X["F34y"]] = -1.0
-    A[10, X["FN"]] = dirn[1]
-    A[10, X["yc_dd"]] = -m4
-    b[10] = m4 * g
+    A[RP[9], CP[X["F34x"]]] = -1.0
+    A[RP[9], CP[X["FN"]]] = dirn[0]
+    A[RP[9], CP[X["xc_dd"]]] = -m4
+    A[RP[10], CP[X["F34y"]]] = -1.0
+    A[RP[10], CP[X["FN"]]] = dirn[1]
+    A[RP[10], CP[X["yc_dd"]]] = -m4
+    b[RP[10]] = m4 * g
     # Link 5: F05 - F35 - m5 a5 = (0, m5 g); moments about G5.
-    A[11, X["F05x"]] = 1.0
-    A[11, X["F35x"]] = -1.0
-    A[11, X["a5x"]] = -m5
-    A[12, X["F05y"]] = 1.0
-    A[12, X["F35y"]] = -1.0
-    A[12, X["a5y"]] = -m5
-    b[12] = m5 * g
+    A[RP[11], CP[X["F05x"]]] = 1.0
+    A[RP[11], CP[X["F35x"]]] = -1.0
+    A[RP[11], CP[X["a5x"]]] = -m5
+    A[RP[12], CP[X["F05y"]]] = 1.0
+    A[RP[12], CP[X["F35y"]]] = -1.0
+    A[RP[12], CP[X["a5y"]]] = -m5
+    b[RP[12]] = m5 * g
     r_e = -rc5 * e5
     r_d = (l5 - rc5) * e5
-    A[13, X["F05x"]] = -r_e[1]
-    A[13, X["F05y"]] = r_e[0]
-    A[13, X["F35x"]] = r_d[1]
-    A[13, X["F35y"]] = -r_d[0]
-    A[13, X["alpha5"]] = -p[P["I5"]]
+    A[RP[13], CP[X["F05x"]]] = -r_e[1]
+    A[RP[13], CP[X["F05y"]]] = r_e[0]
+    A[RP[13], CP[X["F35x"]]] = r_d[1]
+    A[RP[13], CP[X["F35y"]]] = -r_d[0]
+    A[RP[13], CP[X["alpha5"]]] = -p[P["I5"]]
     # Loop 1 and loop 2, second derivatives.
     rhs1 = -l1 * a1 * n1 + l1 * w1 * w1 * e1 + l2 * w2 * w2 * e2 + l3 * w3 * w3 * e3
     rhs2 = l5 * w5 * w5 * e5 + l4 * w3 * w3 * e4
     for k in ti.static(range(2)):
-        A[14 + k, X["alpha2"]] = l2 * n2[k]
-        A[14 + k, X["alpha3"]] = l3 * n3[k]
-        A[14 + k, X["xc_dd"] + k] = -1.0
-        b[14 + k] = rhs1[k]
-        A[16 + k, X["alpha5"]] = l5 * n5[k]
-        A[16 + k, X["alpha4"]] = l4 * n4[k]
-        A[16 + k, X["xc_dd"] + k] = -1.0
-        b[16 + k] = rhs2[k]
+        A[RP[14 + k], CP[X["alpha2"]]] = l2 * n2[k]
+        A[RP[14 + k], CP[X["alpha3"]]] = l3 * n3[k]
+        A[RP[14 + k], CP[X["xc_dd"] + k]] = -1.0
+        b[RP[14 + k]] = rhs1[k]
+        A[RP[16 + k], CP[X["alpha5"]]] = l5 * n5[k]
+        A[RP[16 + k], CP[X["alpha4"]]] = l4 * n4[k]
+        A[RP[16 + k], CP[X["xc_dd"] + k]] = -1.0
+        b[RP[16 + k]] = rhs2[k]
     # Rigid flap and straight track.
-    A[18, X["alpha3"]] = 1.0
-    A[18, X["alpha4"]] = -1.0
-    A[19, X["xc_dd"]] = ti.tan(alpha)
-    A[19, X["yc_dd"]] = 1.0
+    A[RP[18], CP[X["alpha3"]]] = 1.0
+    A[RP[18], CP[X["alpha4"]]] = -1.0
+    A[RP[19], CP[X["xc_dd"]]] = ti.tan(alpha)
+    A[RP[19], CP[X["yc_dd"]]] = 1.0
     # Centroid accelerations.
     c1 = rc1 * (a1 * n1 - w1 * w1 * e1)
     c2 = l1 * (a1 * n1 - w1 * w1 * e1) - rc2 * w2 * w2 * e2
     c3 = -rc3 * w3 * w3 * ek
     c5 = -rc5 * w5 * w5 * e5
     for k in ti.static(range(2)):
-        A[20 + k, X["a1x"] + k] = 1.0
-        b[20 + k] = c1[k]
-        A[22 + k, X["a2x"] + k] = 1.0
-        A[22 + k, X["alpha2"]] = -rc2 * n2[k]
-        b[22 + k] = c2[k]
-        A[24 + k, X["a3x"] + k] = 1.0
-        A[24 + k, X["xc_dd"] + k] = -1.0
-        A[24 + k, X["alpha3"]] = -rc3 * nk[k]
-        b[24 + k] = c3[k]
-        A[26 + k, X["a5x"] + k] = 1.0
-        A[26 + k, X["alpha5"]] = -rc5 * n5[k]
-        b[26 + k] = c5[k]
+        A[RP[20 + k], CP[X["a1x"] + k]] = 1.0
+        b[RP[20 + k]] = c1[k]
+        A[RP[22 + k], CP[X["a2x"] + k]] = 1.0
+        A[RP[22 + k], CP[X["alpha2"]]] = -rc2 * n2[k]
+        b[RP[22 + k]] = c2[k]
+        A[RP[24 + k], CP[X["a3x"] + k]] = 1.0
+        A[RP[24 + k], CP[X["xc_dd"] + k]] = -1.0
+        A[RP[24 + k], CP[X["alpha3"]]] = -rc3 * nk[k]
+        b[RP[24 + k]] = c3[k]
+        A[RP[26 + k], CP[X["a5x"] + k]] = 1.0
+        A[RP[26 + k], CP[X["alpha5"]]] = -rc5 * n5[k]
+        b[RP[26 + k]] = c5[k]

@@ -7,8 +7,8 @@ import taichi as ti
 
 from flaptaichi.layout import C, N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, O, SET, STATUS, X
 
-from .linalg import solve_dense
-from .mechanism import (acceleration_rhs, build_system, loop_jacobian, loop_residual, max_abs4, track_dir,
+from .linalg import solve_block_lower, solve_dense
+from .mechanism import (BLOCKS, CP, acceleration_rhs, build_system, loop_jacobian, loop_residual, max_abs4, track_dir,
                         velocity_rhs)
 
 DEG = 57.29577951308232  # degrees per radian
@@ -71,11 +71,14 @@ def solve_dynamics(p, st, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd):
     """The 28 unknowns at one state; FN > 0 assumed first, re-solved with sgn(FN) = -1 if FN < 0."""
     A = ti.Matrix.zero(ti.f64, N_UNKNOWNS, N_UNKNOWNS)
     x = ti.Vector.zero(ti.f64, N_UNKNOWNS)
+    y = ti.Vector.zero(ti.f64, N_UNKNOWNS)
     ok = 1
     sgn = 1.0
     for _attempt in range(2):
-        build_system(A, x, p, th1, w1, a1, q, qd, sgn, st[SET["velocity_deadband"]])
-        ok = solve_dense(A, x, st[SET["pivot_tol"]])
+        build_system(A, y, p, th1, w1, a1, q, qd, sgn, st[SET["velocity_deadband"]])
+        ok = solve_block_lower(A, y, BLOCKS, st[SET["pivot_tol"]])
+        for j in ti.static(range(N_UNKNOWNS)):
+            x[j] = y[CP[j]]
         if x[X["FN"]] >= 0.0 or sgn < 0.0:
             break
         sgn = -1.0
