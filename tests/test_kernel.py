@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flaptaichi import engine, reference, sampling
-from flaptaichi.layout import C, CHANNELS, O, S, SAMPLE_OUTPUTS, SET, STATUS
+from flaptaichi.layout import C, CHANNELS, O, P, S, SAMPLE_OUTPUTS, SET, STATUS, X
 
 STEPS = 200
 N_RANDOM = 100
@@ -88,6 +88,24 @@ def test_velocities_are_derivatives_of_positions(random_run):
         fd = (pos[:, 2:] - pos[:, :-2]) / (2 * h)
         exact = kernel.trace_state[:, 1:-1, S[rate]]
         assert np.max(np.abs(fd - exact)) <= 2e-3 * np.max(np.abs(exact)), q
+
+
+def test_solved_accelerations_are_derivatives_of_velocities(random_run):
+    """The kinematic rows of the 28x28 solve (which power balance cannot see) against central differences."""
+    _, settings, kernel, _ = random_run
+    h = settings.array[SET["stroke_time"]] / STEPS
+    params = random_run[0]
+    u = np.stack([np.cos(params[:, P["alpha"]]), -np.sin(params[:, P["alpha"]])], axis=1)
+    s_dd = kernel.trace_x[:, :, X["xc_dd"]] * u[:, None, 0] + kernel.trace_x[:, :, X["yc_dd"]] * u[:, None, 1]
+    pairs = (("omega2", kernel.trace_x[:, :, X["alpha2"]]), ("omega3", kernel.trace_x[:, :, X["alpha3"]]),
+             ("omega5", kernel.trace_x[:, :, X["alpha5"]]), ("s_dot", s_dd))
+    for rate, acc in pairs:
+        vel = kernel.trace_state[:, :, S[rate]]
+        fd = (vel[:, 2:] - vel[:, :-2]) / (2 * h)
+        assert np.max(np.abs(fd - acc[:, 1:-1])) <= 5e-3 * np.max(np.abs(acc)), rate
+    # the carriage stays on its track: (xc_dd, yc_dd) is along u
+    normal = -kernel.trace_x[:, :, X["xc_dd"]] * u[:, None, 1] + kernel.trace_x[:, :, X["yc_dd"]] * u[:, None, 0]
+    assert np.max(np.abs(normal)) <= 1e-9 * np.max(np.abs(s_dd))
 
 
 @pytest.mark.parametrize("integrator, order", [("rk4", 4.0), ("taylor", 1.0)])
