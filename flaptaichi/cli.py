@@ -1,15 +1,17 @@
 """The `flaptaichi` command line: thin typer commands over the library. Bad input: one line, exit code 2."""
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import shlex
 import sys
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Iterator, Optional
 
 import typer
 
+from .cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from .config import ConfigError, load_config
 from .engine import EngineError
 from .montecarlo import MAX_SAMPLES, RunError, RunSpec
@@ -50,6 +52,27 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
         steps=None if steps is None else count("--steps", steps, 4, 1_000_000))
 
 
+def _check_scheduler(scheduler: Optional[str]) -> None:
+    """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
+    if scheduler is not None:
+        from . import cluster
+
+        cluster.parse_scheduler(scheduler)
+        cluster.require_dask()
+
+
+@contextlib.contextmanager
+def _source(scheduler: Optional[str]) -> Iterator[dict]:
+    """{"source": the --scheduler's ChunkSource} ({} for in-process), closing the cluster connection at the end."""
+    if scheduler is None:
+        yield {}
+        return
+    from . import cluster
+
+    with cluster.dask_source(scheduler) as source:
+        yield {"source": source}
+
+
 @app.command()
 @user_errors
 def mc(
@@ -68,6 +91,8 @@ def mc(
     force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
     nominal: bool = typer.Option(False, "--nominal", help="Run the nominal mechanism only, with its trajectory."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Run the chunks on Dask: local:N or "
+                                            "tcp://HOST:PORT (needs the cluster extra)."),
 ) -> None:
     """Run the Monte Carlo study and write one self-describing HDF5 file."""
     from . import montecarlo, progress
@@ -75,6 +100,7 @@ def mc(
     cfg = _config(config, mu, wear, steps)
     arch = choice("--arch", arch, ("cpu", "cuda"))
     n_threads = _threads(threads)
+    _check_scheduler(scheduler)
     if nominal:
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
         typer.echo(f"nominal trajectory written to {path}")
@@ -84,11 +110,15 @@ def mc(
                    arch=arch, threads=n_threads)
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
-        with progress.bar(spec.samples, quiet) as advance:
-            summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance, command=command)
+        with _source(scheduler) as source, progress.bar(spec.samples, quiet) as advance:
+            summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance, command=command,
+                                        **source)
     except KeyboardInterrupt:
         fail(f"interrupted: finished chunks are kept in {partial_dir(out)}; "
              "run the same command with --resume to finish", code=130)
+    except TaskFailed as exc:  # a chunk failed for good on the cluster
+        fail(f"{exc}; the finished chunks are kept in {partial_dir(out)}; "
+             "fix the cause and run the same command with --resume to finish", code=1)
     for line in progress.summary_lines(summary):
         typer.echo(line)
 
@@ -106,3 +136,158 @@ def info(file: Path = typer.Argument(..., help="A result file written by flaptai
 def main() -> None:  # pragma: no cover - entry point
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     app()
+
+
+# ------------------------------------------------------------------------------------------------ studies
+@app.command()
+@user_errors
+def convergence(
+    file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
+    points: str = typer.Option("60", "--points", help="Sample counts n, log-spaced from 1e2 to N."),
+) -> None:
+    """CV (std/mean) of delta_end, peak |omega|, peak |alpha| and the reliabilities vs. the first n samples."""
+    from . import store
+    from .convergence import convergence_lines, convergence_study
+
+    study = convergence_study(store.read_mc(file), count("--points", points, 2, 10_000))
+    for line in convergence_lines(study):
+        typer.echo(line)
+
+
+@app.command("wear")
+@user_errors
+def wear_projection(
+    file: Optional[Path] = typer.Argument(None, help="A result file (its mean curves give gamma); "
+                                          "without it, a nominal simulation of --config."),
+    hinge: str = typer.Option(..., "--hinge", help="Hinge C wear |e| (m)."),
+    track: str = typer.Option(..., "--track", help="Track and roller wear Delta2 (m)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config "
+                                          "(without FILE)."),
+    steps: Optional[str] = typer.Option(None, "--steps", help="Time steps of the nominal simulation (without FILE)."),
+) -> None:
+    """Project hinge C wear on the track wear direction (paper Fig. 9): gamma, Delta1, Delta and the w3 shift."""
+    import math
+
+    from . import store
+    from .convergence import result_config
+    from .layout import CHANNELS
+    from .wear import contact_direction_deg, gamma_from_direction, project_wear
+
+    e = number("--hinge", hinge, 0.0, 0.1)
+    d2 = number("--track", track, 0.0, 0.1)
+    if file is not None:
+        result = store.read_mc(file)
+        cfg = result_config(result)
+        channels = {name: result.stats[name]["mean"] for name in ("hinge_C_force", "hinge_C_angle_deg")}
+        source = f"the mean curves of {file} (mu = {cfg.friction.mu:g}, wear = {cfg.wear.delta:g} m)"
+    else:
+        from . import engine, montecarlo
+
+        cfg = _config(config, None, None, steps)
+        engine.init_taichi("cpu", None)
+        run = montecarlo.nominal_run(cfg)
+        names = [name for name, _ in CHANNELS]
+        channels = {name: run.channels[:, names.index(name)] for name in ("hinge_C_force", "hinge_C_angle_deg")}
+        source = f"a nominal simulation (mu = {cfg.friction.mu:g})"
+    direction = contact_direction_deg(channels)
+    w = project_wear(e, d2, gamma_from_direction(direction), cfg.mechanism.alpha_deg.nominal,
+                     cfg.mechanism.w3.nominal)
+    typer.echo(f"contact force direction at C: {direction:.2f} deg from +X (force-weighted mean over the stroke, "
+               f"from {source})")
+    typer.echo(f"gamma = {w.gamma_deg:.2f} deg (from the downward chord normal, on the side of the track's "
+               f"inward normal, which is at alpha = {w.alpha_deg:g} deg)")
+    typer.echo(f"Delta1 = |e| cos(gamma - alpha) = {w.hinge_wear:g} * {math.cos(math.radians(w.gamma_deg - w.alpha_deg)):.5f}"
+               f" = {w.delta1:.6f} m")
+    typer.echo(f"Delta = Delta1 + Delta2 = {w.delta1:.6f} + {w.track_wear:g} = {w.delta:.6f} m")
+    typer.echo(f"w3 mean: {w.w3_nominal:.6f} -> {w.w3_mean_after:.6f} m (lowered by Delta; "
+               f"run flaptaichi mc --wear {w.delta:.6f})")
+
+
+sweep_app = typer.Typer(no_args_is_help=True, help="Parameter sweeps: Table 2 (wear) and Table 3 (friction).")
+app.add_typer(sweep_app, name="sweep")
+
+
+def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
+                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str] = None) -> None:
+    from . import progress, sweeps
+    from .options import value_range
+
+    low, high = (0.0, 0.1) if parameter == "wear" else (0.0, 0.999)
+    vals = value_range("--values", values, low, high)
+    n = count("--samples", samples, 1, MAX_SAMPLES)
+    path = out if out is not None else sweeps.default_out(parameter)
+    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    _check_scheduler(scheduler)
+    try:
+        with _source(scheduler) as source, progress.bar(n * len(vals), quiet) as advance:
+            table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
+                                     chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
+                                     force=force, progress=advance, command=command, **source)
+    except KeyboardInterrupt:
+        fail(f"interrupted: finished points are kept in {sweeps.points_dir(path)}; "
+             "run the same command again to finish", code=130)
+    except TaskFailed as exc:  # a chunk failed for good on the cluster
+        fail(f"{exc}; finished points and chunks are kept in {sweeps.points_dir(path)}; "
+             "fix the cause and run the same command again to finish", code=1)
+    for line in table.lines():
+        typer.echo(line)
+    typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
+
+
+@sweep_app.command("wear")
+@user_errors
+def sweep_wear(
+    values: str = typer.Option(..., "--values", help="Wear Delta (m): START:STOP:STEP or a,b,c."),
+    samples: str = typer.Option("1e5", "--samples", help="Samples per point."),
+    seed: str = typer.Option("0", "--seed", help="Seed, the same at every point (common random numbers)."),
+    mu: str = typer.Option("0.05", "--mu", help="Track friction coefficient (paper 4.1: 0.05)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config."),
+    steps: Optional[str] = typer.Option(None, "--steps", help="Time steps over the stroke (default: config)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Sweep file (default results/sweep-wear.h5)."),
+    chunk: str = typer.Option("4096", "--chunk", help="Samples per kernel launch and checkpoint."),
+    threads: Optional[str] = typer.Option(None, "--threads", help="CPU threads (default: all cores)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Run the chunks on Dask: local:N or "
+                                            "tcp://HOST:PORT (needs the cluster extra)."),
+) -> None:
+    """Reliability of deflection accuracy vs. wear (paper Table 2); one full MC per value, same seed."""
+    _run_sweep_command("wear", values, _config(config, mu, None, steps), samples, seed, out, chunk, threads,
+                       quiet, force, scheduler)
+
+
+@sweep_app.command("friction")
+@user_errors
+def sweep_friction(
+    values: str = typer.Option(..., "--values", help="Friction coefficient mu: START:STOP:STEP or a,b,c."),
+    wear: str = typer.Option("0.012", "--wear", help="Total wear Delta (m) (paper 4.2: 0.012)."),
+    samples: str = typer.Option("1e5", "--samples", help="Samples per point."),
+    seed: str = typer.Option("0", "--seed", help="Seed, the same at every point (common random numbers)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config."),
+    steps: Optional[str] = typer.Option(None, "--steps", help="Time steps over the stroke (default: config)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Sweep file (default results/sweep-friction.h5)."),
+    chunk: str = typer.Option("4096", "--chunk", help="Samples per kernel launch and checkpoint."),
+    threads: Optional[str] = typer.Option(None, "--threads", help="CPU threads (default: all cores)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Run the chunks on Dask: local:N or "
+                                            "tcp://HOST:PORT (needs the cluster extra)."),
+) -> None:
+    """Reliability against seizure vs. the friction coefficient (paper Table 3); one full MC per value."""
+    _run_sweep_command("friction", values, _config(config, None, wear, steps), samples, seed, out, chunk, threads,
+                       quiet, force, scheduler)
+
+
+# ------------------------------------------------------------------------------------------------ report
+@app.command()
+@user_errors
+def report(
+    file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
+    sweeps: Optional[list[Path]] = typer.Argument(None, help="Sweep files written by flaptaichi sweep (any number)."),
+    out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
+) -> None:
+    """The paper's figures 4-10 (PNG) and report.md (tables vs. the paper and MODEL.md) from a result and sweeps."""
+    from .report import write_report
+
+    path = write_report(file, list(sweeps or []), out)
+    typer.echo(f"report written to {path}")

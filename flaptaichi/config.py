@@ -100,6 +100,7 @@ class TimeGrid:
 class Numerics:
     newton_tol: float
     newton_max_iter: int
+    locate_tol: float
     velocity_deadband: float
     pivot_tol: float
     project: bool
@@ -210,6 +211,7 @@ SCHEMA: dict[str, Any] = {
     "numerics": {
         "newton_tol": (float, _in_range(0.0, 1e-6, lo_open=True)),
         "newton_max_iter": (int, _in_range(1, 1000)),
+        "locate_tol": (float, _in_range(0.0, 1e-4, lo_open=True)),
         "velocity_deadband": (float, _non_negative),
         "pivot_tol": (float, _non_negative),
         "project": (bool, _any),

@@ -73,7 +73,7 @@ def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.n
         "th1_branch": math.radians(seed.crank_deg), "th2_branch": math.radians(seed.th2_deg),
         "th3_branch": math.radians(seed.th3_deg), "th5_branch": math.radians(seed.th5_deg), "s_branch": seed.s,
         "assembly_increment": math.radians(mo.assembly_increment_deg),
-        "newton_tol": nu.newton_tol, "newton_max_iter": nu.newton_max_iter,
+        "newton_tol": nu.newton_tol, "newton_max_iter": nu.newton_max_iter, "locate_tol": nu.locate_tol,
         "velocity_deadband": nu.velocity_deadband, "pivot_tol": nu.pivot_tol, "project": float(nu.project),
         "integrator": float(INTEGRATORS.index(nu.integrator)),
     }

@@ -95,6 +95,7 @@ SETTING_NAMES: tuple[str, ...] = (
     "assembly_increment",   # crank increment of the continuation from the seed to the retracted angle, rad
     "newton_tol",           # position Newton tolerance on the loop residual, m
     "newton_max_iter",      # Newton iteration cap
+    "locate_tol",           # tolerance of the window-edge and take-off location (deflection or crank angle), rad
     "velocity_deadband",    # |s_dot| below this is rest: no kinetic friction, m/s
     "pivot_tol",            # |pivot| below this: singular system
     "project",              # 1: project onto the position/velocity constraints after each step; 0: free integration

@@ -298,3 +298,83 @@ def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray],
         for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
             f.attrs[key] = value
     os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------------------------------------ sweeps
+SWEEP_COPIED = ("time", "nominal", "stats", "samples/outputs", "reliability")
+
+
+def read_attrs(path: str | Path, kind: str = FORMAT) -> dict[str, Any]:
+    """The root attributes of a result file of format `kind` (StoreError if missing, corrupt or foreign)."""
+    with open_h5(path, kind) as f:
+        return dict(f.attrs)
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write a small text file (a CSV or Markdown table) atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _atomic_write_text(path, text)
+    return path
+
+
+def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str, Path, dict[str, Any]]]) -> Path:
+    """A sweep file: root attrs (format = SWEEP_FORMAT, parameter, limit state, ...), one group per point.
+
+    Each point is (group name, its complete `mc` result file, extra attrs). The group `points/<name>` holds a
+    copy of that file's /time, /nominal, /stats, /samples/outputs (per-sample outputs and status) and
+    /reliability (attrs per limit state); its attrs are the MC file's root attrs plus the extra ones. The
+    per-sample inputs and family curves stay in the point files (they follow from the seed).
+    """
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with h5py.File(tmp, "w") as f:
+            group = f.create_group("points")
+            for name, point_file, extra in points:
+                g = group.create_group(name)
+                with open_h5(point_file) as src:
+                    for item in SWEEP_COPIED:
+                        if item in src:
+                            parent = g.require_group(item.rsplit("/", 1)[0]) if "/" in item else g
+                            src.copy(src[item], parent, name=item.rsplit("/", 1)[-1])
+                    for key, value in src.attrs.items():
+                        g.attrs[key] = value
+                for key, value in extra.items():
+                    g.attrs[key] = value
+            for key, value in {"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
+                f.attrs[key] = value
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+@dataclass
+class SweepPointData:
+    """One point of a sweep file as stored: group attrs, reliability attrs per limit state, outputs, status."""
+
+    name: str
+    attrs: dict[str, Any]
+    reliability: dict[str, dict[str, Any]]
+    outputs: dict[str, np.ndarray]
+    status: np.ndarray
+
+
+def read_sweep_file(path: str | Path) -> tuple[dict[str, Any], list[SweepPointData]]:
+    """Root attrs and the points (in stored order) of a sweep file written by write_sweep."""
+    with open_h5(path, SWEEP_FORMAT) as f:
+        try:
+            points = []
+            for name in sorted(f["points"]):
+                g = f["points"][name]
+                outputs = _read_group(g["samples/outputs"])
+                status = outputs.pop("status")
+                points.append(SweepPointData(
+                    name, dict(g.attrs), {ls: dict(g["reliability"][ls].attrs) for ls in g["reliability"]},
+                    outputs, status))
+            return dict(f.attrs), points
+        except KeyError as exc:
+            raise StoreError(f"file {str(path)!r}: incomplete flaptaichi sweep ({exc})") from None

@@ -118,7 +118,7 @@ def locate(p, st, on_crank: ti.i32, target: ti.f64, th3_ret: ti.f64, q0, guess: 
             slope = -qd[1]
         if solved == 0:
             break
-        if ti.abs(miss) <= st[SET["newton_tol"]]:
+        if ti.abs(miss) <= st[SET["locate_tol"]]:
             ok = 1
             break
         t = ti.min(ti.max(t - miss / slope, 0.0), st[SET["stroke_time"]])
@@ -332,7 +332,7 @@ def crank_angles_at_deflections(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                     for _it in range(ti.cast(st[SET["newton_max_iter"]], ti.i32)):
                         qq, ok = solve_positions(p, st, th, qq)
                         miss = -(qq[1] - th3_ret) - target
-                        if ti.abs(miss) <= st[SET["newton_tol"]]:
+                        if ti.abs(miss) <= st[SET["locate_tol"]]:
                             result = th
                             found = 1
                             break

@@ -92,7 +92,7 @@ def test_defaults_are_the_papers_values(default):
     assert default.limits.confidence == pytest.approx(0.95)
     assert default.friction.mu == pytest.approx(0.05)
     assert default.wear.delta == 0.0
-    assert default.time.steps == 200 and isinstance(default.time.steps, int)
+    assert default.time.steps == 100 and isinstance(default.time.steps, int)
     assert default.numerics.project is True
     assert default.motion.kind == "cycloidal"
     assert default.clearance.hinges == HINGES

@@ -137,12 +137,13 @@ def test_killed_run_resumes_to_identical_file(tmp_path, reference_run):
                             cwd=Path(__file__).parent)
     partial = store.partial_dir(path)
     deadline = time.time() + 240
-    while time.time() < deadline and len(list(partial.glob("chunk-*.npz"))) < 2 and proc.poll() is None:
+    n_chunks = SMALL // 20
+    while time.time() < deadline and len(store.done_chunks(path, n_chunks)) < 2 and proc.poll() is None:
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    saved = len(list(partial.glob("chunk-*.npz")))
-    assert 2 <= saved < SMALL // 20, "the run should be killed part-way"
+    saved = len(store.done_chunks(path, n_chunks))
+    assert 2 <= saved < n_chunks, "the run should be killed part-way"
     assert not path.exists()
     assert cli(*args).returncode == 2  # an interrupted run exists: refuses without --resume
     done = cli(*args, "--resume")

@@ -1,0 +1,193 @@
+"""Chunks as Dask tasks: `--scheduler tcp://host:8786` (a running cluster) or `--scheduler local:N`.
+
+`dask_source(scheduler)` is a montecarlo.ChunkSource. Each task runs montecarlo.compute_chunk on a worker (Taichi
+initialised once per worker process, one CPU thread unless --threads says otherwise) and returns the chunk dict;
+the client is the only writer: run_mc saves each chunk as it arrives, in any order, and assembles the file in
+chunk-index order, so the result is bit-identical to a single-process run with the same seed and chunk size.
+
+Dask itself is an optional extra (`pip install 'flaptaichi[cluster]'`): nothing here imports it at module import
+time, and the single-machine path never does.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import logging
+import re
+import threading
+import uuid
+from typing import Any, Iterator
+
+import numpy as np
+
+from .montecarlo import NominalRun, RunError, RunSpec
+from .options import OptionError
+
+INSTALL_HINT = "pip install 'flaptaichi[cluster]'"
+MAX_LOCAL_WORKERS = 256
+RETRIES = 3
+CONNECT_TIMEOUT_S = 30
+_LOCAL = re.compile(r"^local:(\d+)$")
+_ADDRESS = re.compile(r"^(tcp|tls|ucx)://[^\s/]+$")
+
+
+class ClusterError(RunError):
+    """The cluster cannot be used (Dask missing, scheduler unreachable) or a task failed for good."""
+
+
+class TaskFailed(ClusterError):
+    """A chunk failed on the cluster after all its retries; the chunks finished before are saved."""
+
+
+def parse_scheduler(text: str) -> str:
+    """Validate --scheduler: 'local:N' (1 <= N <= 256) or a tcp:// / tls:// / ucx:// address."""
+    match = _LOCAL.match(text)
+    if match and 1 <= int(match.group(1)) <= MAX_LOCAL_WORKERS:
+        return text
+    if not match and _ADDRESS.match(text):
+        return text
+    raise OptionError(f"--scheduler = {text!r}: must be local:N with 1 <= N <= {MAX_LOCAL_WORKERS} "
+                      "(a local cluster of N worker processes) or a Dask scheduler address "
+                      "tcp://HOST:PORT, tls://HOST:PORT or ucx://HOST:PORT")
+
+
+def require_dask() -> None:
+    """Raise ClusterError (one line, with the install command) if dask.distributed is not importable."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ClusterError(f"--scheduler needs Dask (dask.distributed), which is not installed; "
+                           f"install it with: {INSTALL_HINT}") from None
+
+
+# ------------------------------------------------------------------------------------------------ worker side
+_WORKER_LOCK = threading.Lock()  # one Taichi launch at a time per worker process, whatever its --nthreads
+
+
+def worker_threads(spec: RunSpec) -> RunSpec:
+    """The spec a worker runs: one Taichi CPU thread per worker unless --threads was given."""
+    return spec if spec.threads else dataclasses.replace(spec, threads=1)
+
+
+def run_chunk_task(spec: RunSpec, nominal: NominalRun, index: int) -> dict[str, np.ndarray]:
+    """The task: compute chunk `index` on this worker (Taichi initialised once per process)."""
+    from . import engine, montecarlo
+
+    with _WORKER_LOCK:
+        engine.init_taichi(spec.arch, spec.threads)
+        return montecarlo.compute_chunk(spec, nominal, index)
+
+
+def slim_nominal(nominal: NominalRun) -> NominalRun:
+    """What a task needs of the nominal run (its full trace is not shipped with every task)."""
+    empty = np.zeros((0,) + nominal.trace_state.shape[1:])
+    return dataclasses.replace(nominal, trace_state=empty, trace_x=np.zeros((0,) + nominal.trace_x.shape[1:]))
+
+
+# ------------------------------------------------------------------------------------------------ client side
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    if len(text) > 300:
+        text = text[:297] + "..."
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+class DaskSource:
+    """A montecarlo.ChunkSource running each chunk as a Dask task; yields the chunk dicts as they complete.
+
+    `scheduler` is 'local:N' (a LocalCluster of N worker processes, one thread each, started on first use), a
+    scheduler address (tcp://HOST:PORT, tls://, ucx://), or an existing distributed.Client (used as it is and
+    left open). The connection is made on the first call and kept for later calls (the points of a sweep);
+    close() (or leaving a `with` block) closes what this object opened.
+    """
+
+    def __init__(self, scheduler: Any, retries: int = RETRIES):
+        require_dask()
+        if isinstance(scheduler, str):
+            parse_scheduler(scheduler)
+        self.scheduler = scheduler
+        self.retries = retries
+        self._client: Any = None
+        self._stack = contextlib.ExitStack()
+
+    def __call__(self, spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[dict[str, np.ndarray]]:
+        if not indices:
+            return
+        yield from _run_tasks(self.client(), spec, nominal, indices, self.retries)
+
+    def client(self) -> Any:
+        """The distributed.Client, connecting (or starting the local cluster) on first use."""
+        if self._client is None:
+            self._client = self._connect()
+        return self._client
+
+    def _connect(self) -> Any:
+        from distributed import Client, LocalCluster
+
+        if isinstance(self.scheduler, Client):
+            return self.scheduler
+        match = _LOCAL.match(self.scheduler)
+        try:
+            if match:
+                logging.getLogger("distributed").setLevel(logging.ERROR)
+                cluster = self._stack.enter_context(LocalCluster(
+                    n_workers=int(match.group(1)), threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR))
+                return self._stack.enter_context(Client(cluster))
+            return self._stack.enter_context(Client(self.scheduler, timeout=CONNECT_TIMEOUT_S))
+        except (OSError, TimeoutError) as exc:
+            self.close()
+            raise ClusterError(f"--scheduler = {self.scheduler!r}: cannot connect to the Dask scheduler "
+                               f"({_one_line(exc)})") from None
+
+    def close(self) -> None:
+        self._client = None
+        self._stack.close()
+
+    def __enter__(self) -> "DaskSource":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def dask_source(scheduler: Any, retries: int = RETRIES) -> DaskSource:
+    """The ChunkSource of --scheduler (see DaskSource)."""
+    return DaskSource(scheduler, retries)
+
+
+def _run_tasks(client: Any, spec: RunSpec, nominal: NominalRun, indices: list[int],
+               retries: int) -> Iterator[dict[str, np.ndarray]]:
+    from distributed import as_completed
+
+    task_spec, task_nominal = worker_threads(spec), slim_nominal(nominal)
+    run = uuid.uuid4().hex[:12]
+    futures = {client.submit(run_chunk_task, task_spec, task_nominal, index, key=f"flaptaichi-chunk-{run}-{index}",
+                             pure=False, retries=retries): index for index in indices}
+    try:
+        for future in as_completed(futures):
+            index = futures.pop(future)
+            try:
+                # result() also waits for a result recomputed because its worker died after finishing it
+                chunk = future.result()
+            except (KeyboardInterrupt, SystemExit, GeneratorExit):
+                raise
+            except BaseException as exc:  # the task's error after its retries, KilledWorker, cancelled
+                yield from _finished(futures)  # keep what has already finished (the caller saves it), then stop
+                raise TaskFailed(f"chunk {index} failed on the cluster after {retries + 1} tries: "
+                                 f"{_one_line(exc)}") from None
+            future.release()
+            yield chunk
+    finally:
+        if futures:
+            client.cancel(list(futures))
+
+
+def _finished(futures: dict[Any, int]) -> Iterator[dict[str, np.ndarray]]:
+    for future in [f for f in futures if f.status == "finished"]:
+        futures.pop(future)
+        try:
+            chunk = future.result(timeout=60)
+        except Exception:
+            continue
+        yield chunk

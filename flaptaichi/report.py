@@ -1,0 +1,343 @@
+"""`flaptaichi report`: the paper's figures 4-10 and a Markdown report from a Monte Carlo result and its sweeps.
+
+`write_report(mc_file, sweep_files, out_dir)` reads the files through flaptaichi.store (read_mc) and
+flaptaichi.sweeps (read_sweep), runs the studies (convergence, error curves, force families, wear projection),
+draws each figure with flaptaichi.plots and writes `report.md` beside the PNGs. Every comparison value below is
+quoted from the paper or from MODEL.md's prototype ("reference") for the reader; none enters a computation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from . import plots, store
+from .config import tomllib
+from .reliability import ReliabilityEstimate, estimate
+
+LIMIT_STATES = ("deflection_accuracy", "seizure")
+
+# MODEL.md, "Reference figures (prototype, vectorised NumPy)": nominal extension, mu = 0.05.
+REFERENCE_PEAK_FORCE = {"B": 113.0, "C": 202.0, "D": 58.0, "track": 295.0}
+REFERENCE_C_DIRECTION_DEG = (-114.0, -102.0)
+REFERENCE_TORQUE_RANGE = (-40.9, 6.6)
+REFERENCE_STD_PEAK_DEG = 22.0            # relative to the sample's own retracted position (17 deg in absolute attitude)
+REFERENCE_TABLE2 = {0.0: 1.00000, 0.004: 0.99982, 0.008: 0.99229, 0.012: 0.91323, 0.016: 0.61314, 0.020: 0.22335}
+REFERENCE_TABLE3 = {0.14: 1.000, 0.16: 1.000, 0.18: 0.944, 0.20: 0.011, 0.22: 0.0, 0.24: 0.0, 0.26: 0.0}
+# The paper (text of section 3.2 and 4).
+PAPER_CLAIMS = {
+    "cv": "coefficient of variation stable beyond 8×10⁴ simulations",
+    "error_peak": "mean error and std of δ peak together at δ = 14–20°",
+    "C_ratio": "peak force at C ≈ 3 × B and D",
+    "track": "track peak only slightly above B and D",
+    "C_direction": "−91…−97°",
+    "torque": "maximum drive torque at δ = 8–12°",
+}
+
+
+@dataclass
+class Figure:
+    name: str
+    title: str
+    path: Path
+
+
+def _limits(attrs: dict[str, Any]) -> dict[str, float]:
+    """[dtheta], [T] and the interval level of the run, from the effective configuration it stores."""
+    try:
+        raw = tomllib.loads(str(attrs.get("config_toml", "")))["limits"]
+        return {"deflection_error_deg": float(raw["deflection_error_deg"]),
+                "seizure_torque": float(raw["seizure_torque"]), "confidence": float(raw.get("confidence", 0.95))}
+    except (KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        from .config import load_config
+
+        limits = load_config().limits
+        return {"deflection_error_deg": limits.deflection_error_deg, "seizure_torque": limits.seizure_torque,
+                "confidence": limits.confidence}
+
+
+def reliabilities(result: store.MCResult) -> dict[str, ReliabilityEstimate]:
+    """Both limit states over the samples that simulated (status 0)."""
+    limits = _limits(result.attrs)
+    valid = result.status == 0
+    failed = {
+        "deflection_accuracy": np.abs(result.outputs["takeoff_deflection_error_deg"]) > limits["deflection_error_deg"],
+        "seizure": result.outputs["seizure_torque"] > limits["seizure_torque"],
+    }
+    return {name: estimate(failed[name] & valid, valid, limits["confidence"]) for name in LIMIT_STATES}
+
+
+# ------------------------------------------------------------------------------------------------ formatting
+def _f(value: Any, fmt: str = ".4g") -> str:
+    if value is None:
+        return "–"
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    if not math.isfinite(v):
+        return "–"
+    return format(v, fmt)
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    lines = ["| " + " | ".join(h.replace("|", "\\|") for h in header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _attr(attrs: dict[str, Any], key: str, default: Any = "–") -> Any:
+    value = attrs.get(key, default)
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, np.ndarray):
+        value = ".".join(str(v) for v in value.tolist())
+    return value
+
+
+def _digits(n: int) -> int:
+    return max(3, math.ceil(math.log10(max(n, 10))))
+
+
+def _lookup(table: dict[float, float], value: float) -> float | None:
+    for key, ref in table.items():
+        if abs(key - value) < 1e-9:
+            return ref
+    return None
+
+
+# ------------------------------------------------------------------------------------------------ sections
+def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]) -> list[str]:
+    a = result.attrs
+    n_ok = int(np.count_nonzero(result.status == 0))
+    rows = [
+        ("file", f"`{result.path}`"),
+        ("samples (ok)", f"{len(result.status):,} ({n_ok:,})"),
+        ("status counts", _attr(a, "status_counts")),
+        ("seed", _attr(a, "seed")),
+        ("time steps over the stroke", _attr(a, "steps")),
+        ("friction μ", _attr(a, "mu")),
+        ("wear Δ (m)", _attr(a, "wear")),
+        ("take-off crank angle (deg)", _f(a.get("th1_takeoff_deg"), ".3f")),
+        ("family curves stored", _attr(a, "family")),
+        ("config sha256", f"`{str(_attr(a, 'config_sha256'))[:16]}…`"),
+        ("arch / threads", f"{_attr(a, 'arch')} / {_attr(a, 'threads')}"),
+        ("wall time (s)", _f(a.get("wall_time_s"), ".1f")),
+        ("created", _attr(a, "created")),
+        ("flaptaichi / Taichi", f"{_attr(a, 'flaptaichi_version')} / {_attr(a, 'taichi_version')}"),
+        ("command", f"`{_attr(a, 'command')}`"),
+    ]
+    out = ["## Run summary", "", _table(("quantity", "value"), rows), ""]
+    limits = _limits(a)
+    what = {"deflection_accuracy": f"|take-off error| ≤ {limits['deflection_error_deg']:g}°",
+            "seizure": f"T ≤ {limits['seizure_torque']:g} N·m"}
+    rows = []
+    for name, est in rel.items():
+        d = _digits(est.samples)
+        lo, hi = est.reliability_interval
+        cov = est.coefficient_of_variation
+        rows.append((name, what[name], est.failures, f"{est.samples:,}", f"{est.reliability:.{d}f}",
+                     f"[{lo:.{d}f}, {hi:.{d}f}]", f"{est.pf_upper_bound:.3g}", _f(cov, ".3g")))
+    out += [f"## Reliability ({100 * limits['confidence']:g} % Clopper–Pearson intervals)", "",
+            _table(("limit state", "safe when", "failures", "samples", "R", "interval for R", "Pf upper bound",
+                    "c.o.v. of Pf"), rows), ""]
+    ok = result.status == 0
+    rows = []
+    for name, label, unit in (("takeoff_deflection_error_deg", "take-off deflection error", "deg"),
+                              ("seizure_torque", "seizure torque T (largest M in the 8–12° window)", "N·m")):
+        v = np.asarray(result.outputs[name], dtype=float)[ok]
+        rows.append((label, unit, _f(v.mean(), ".4f"), _f(v.std(ddof=1) if v.size > 1 else math.nan, ".4f"),
+                     _f(v.min(), ".4f"), _f(v.max(), ".4f")))
+    out += ["Per-sample outputs of the limit states:", "",
+            _table(("output", "unit", "mean", "std", "min", "max"), rows), ""]
+    return out
+
+
+def _convergence_section(study: Any) -> list[str]:
+    rows = []
+    for key in plots.KIN:
+        stable = study.stable_from.get(key)
+        rows.append((plots.KIN_LABEL[key], _f(study.final_cv.get(key), ".4g"),
+                     "not within this run" if stable is None else f"{int(stable):,}"))
+    n = int(np.max(study.samples)) if len(study.samples) else 0
+    return ["## Convergence (Fig. 4)", "",
+            f"Coefficient of variation of δ at the stroke end and of the stroke peaks of ω and α (the rest-to-rest "
+            f"law ends with ω = α = 0, so their end values carry no information), over the first n of {n:,} "
+            f"samples. Paper: {PAPER_CLAIMS['cv']}.", "",
+            _table(("quantity", "final c.o.v.", "stable from n"), rows), ""]
+
+
+def _error_section(curves: Any) -> list[str]:
+    def peak(value: Any, key: str) -> Any:
+        return value.get(key) if isinstance(value, dict) else (value if key == "deflection" else None)
+
+    rows = []
+    for key in plots.KIN:
+        mean, std = np.asarray(curves.mean_error[key]), np.asarray(curves.std[key])
+        unit = plots._unit(getattr(curves, "units", {}), key, plots.KIN_UNIT[key])
+        rows.append((plots.KIN_LABEL[key], f"{_f(np.nanmax(np.abs(mean)), '.3g')} {unit}",
+                     _f(peak(curves.peak_mean_error_at_deg, key), ".1f"), f"{_f(np.nanmax(std), '.3g')} {unit}",
+                     _f(peak(curves.peak_std_at_deg, key), ".1f")))
+    return ["## Error curves (Fig. 5)", "",
+            f"Sample minus nominal at the same time step, against the nominal deflection. Paper: "
+            f"{PAPER_CLAIMS['error_peak']}; MODEL.md reference: std of δ peaks at δ ≈ {REFERENCE_STD_PEAK_DEG:g}° "
+            "relative to the sample's own retracted position, as here (≈ 17° in absolute attitude).", "",
+            _table(("quantity", "max |mean error|", "at δ (deg)", "max std", "at δ (deg)"), rows), ""]
+
+
+def _force_section(fam: Any) -> list[str]:
+    peaks = fam.peak_mean_force
+    rows = [(f"peak {'|F| at hinge ' + k if k != 'track' else 'track support force FN'} (N)", _f(peaks.get(k), ".1f"),
+             _f(REFERENCE_PEAK_FORCE[k], ".0f"), "–") for k in ("B", "C", "D", "track")]
+    lo, hi = fam.hinge_C_angle_range_deg
+    tlo, thi = fam.torque_range
+    rows += [
+        ("peak C / peak B", _f(fam.ratio_C_to_B, ".2f"),
+         _f(REFERENCE_PEAK_FORCE["C"] / REFERENCE_PEAK_FORCE["B"], ".2f"), "≈ 3"),
+        ("peak C / peak D", _f(fam.ratio_C_to_D, ".2f"),
+         _f(REFERENCE_PEAK_FORCE["C"] / REFERENCE_PEAK_FORCE["D"], ".2f"), "≈ 3"),
+        ("track peak / max(B, D)", _f(peaks["track"] / max(peaks["B"], peaks["D"]), ".2f"),
+         _f(REFERENCE_PEAK_FORCE["track"] / REFERENCE_PEAK_FORCE["B"], ".2f"), "slightly above 1"),
+        ("direction of the flap's force at C (deg)", f"{lo:.1f} … {hi:.1f}",
+         f"{REFERENCE_C_DIRECTION_DEG[0]:g} … {REFERENCE_C_DIRECTION_DEG[1]:g}", PAPER_CLAIMS["C_direction"]),
+        ("drive torque M (N·m)", f"{tlo:.1f} … {thi:.1f}",
+         f"{REFERENCE_TORQUE_RANGE[0]:g} … {REFERENCE_TORQUE_RANGE[1]:g}", "max at δ = 8–12°"),
+    ]
+    return ["## Forces and torque (Figs. 6–8)", "",
+            "Peaks of the mean curves over the extension stroke (μ and wear of this run; the MODEL.md reference is "
+            "the nominal mechanism at μ = 0.05, no wear). MODEL.md notes that the paper's force claims contradict "
+            "each other under its own masses.", "",
+            _table(("quantity", "this run", "MODEL.md reference", "paper"), rows), ""]
+
+
+def _wear_section(wear: Any) -> list[str]:
+    rows = [("hinge C wear |e| (mm)", _f(wear.hinge_wear * 1e3, ".3f")),
+            ("γ, from the contact-force direction at C (deg)", _f(wear.gamma_deg, ".2f")),
+            ("α, track angle (deg)", _f(wear.alpha_deg, ".2f")),
+            ("Δ1 = |e| cos(γ − α) (mm)", _f(wear.delta1 * 1e3, ".3f")),
+            ("Δ2, roller/track wear (mm)", _f(wear.track_wear * 1e3, ".3f")),
+            ("Δ = Δ1 + Δ2 (mm)", _f(wear.delta * 1e3, ".3f")),
+            ("mean of w3 after wear (m)", _f(wear.w3_mean_after, ".4f"))]
+    return ["## Wear projection (Fig. 9)", "",
+            "γ is the angle of hinge C's wear vector e (along the force-weighted mean direction of the mean "
+            "curve of the contact force at C) from the downward chord normal, in the sense of α. The paper gives no wear "
+            "amounts: unless chosen, |e| and Δ2 are equal and add up (after projection) to the run's Δ, or to "
+            f"Table 3's Δ = {ILLUSTRATIVE_WEAR:g} m for an unworn run.", "",
+            _table(("quantity", "value"), rows), ""]
+
+
+def _sweep_section(table: Any) -> list[str]:
+    wear = table.parameter == "wear"
+    reference = REFERENCE_TABLE2 if wear else REFERENCE_TABLE3
+    rows = []
+    for r in table.rows:
+        n = int(r["samples"])
+        d = _digits(n)
+        value = float(r["value"])
+        rows.append((f"{value:g}", f"{float(r['reliability']):.{d}f}",
+                     f"[{float(r['ci_low']):.{d}f}, {float(r['ci_high']):.{d}f}]", f"{int(r['failures'])} / {n:,}",
+                     _f(r.get("mean"), ".3f"), _f(r.get("std"), ".3f"), _f(r.get("paper"), ".5f"),
+                     _f(_lookup(reference, value), ".5f")))
+    if wear:
+        title, param, stat = "Table 2: reliability of deflection accuracy versus wear (μ = 0.05)", "Δ (m)", "err (deg)"
+    else:
+        title, param, stat = "Table 3: reliability against seizure versus friction", "μ", "T (N·m)"
+    return [f"## {title}", "", f"Limit state `{table.limit_state}`; interval: 95 % Clopper–Pearson.", "",
+            _table((param, "R", "interval", "failures", f"mean {stat}", f"std {stat}", "paper R",
+                    "MODEL.md reference R"), rows), ""]
+
+
+# ------------------------------------------------------------------------------------------------ the report
+ILLUSTRATIVE_WEAR = 0.012   # m: Table 3's total wear, used for Fig. 9 when the run itself has none
+WEAR_NOTE = ("The paper gives no wear amounts: |e| and Δ2 are illustrative,\nchosen equal so that Δ is the run's wear "
+             f"(or {ILLUSTRATIVE_WEAR * 1e3:g} mm, Table 3's,\nfor an unworn run). γ comes from the simulated force at C.")
+
+
+def wear_projection(result: store.MCResult, hinge_wear: float | None = None, track_wear: float | None = None):
+    """Fig. 9 for this result: γ from the nominal contact-force direction at C, α and w3 from its configuration.
+
+    The paper gives no wear amounts. Unless given, |e| and Δ2 are chosen equal and such that Δ is the run's wear
+    (or, for an unworn run, Table 3's Δ = 0.012 m): an illustration of the projection, not a wear model.
+    """
+    from . import convergence, wear
+
+    config = convergence.result_config(result)
+    gamma = wear.contact_angle_gamma_deg({name: result.stats[name]["mean"]
+                                          for name in ("hinge_C_force", "hinge_C_angle_deg")})
+    alpha = config.mechanism.alpha_deg.nominal
+    if hinge_wear is None or track_wear is None:
+        target = config.wear.delta if config.wear.delta > 0 else ILLUSTRATIVE_WEAR
+        share = target / (1.0 + math.cos(math.radians(gamma - alpha)))
+        hinge_wear = share if hinge_wear is None else hinge_wear
+        track_wear = share if track_wear is None else track_wear
+    return wear.project_wear(hinge_wear, track_wear, gamma, alpha, config.mechanism.w3.nominal)
+
+
+def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
+                 hinge_wear: float | None = None, track_wear: float | None = None) -> Path:
+    """Write the figures (PNG) and `report.md` for one Monte Carlo result and any sweep files; return report.md."""
+    from . import convergence, curves
+
+    result = store.read_mc(mc_file)
+    tables: list[Any] = []
+    if sweep_files:
+        from . import sweeps
+
+        tables = [sweeps.read_sweep(path) for path in sweep_files]  # every input is checked before writing
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rel = reliabilities(result)
+    study = convergence.convergence_study(result)
+    errors = curves.error_curves(result)
+    families = curves.force_families(result)
+    projection = wear_projection(result, hinge_wear, track_wear)
+    limits = _limits(result.attrs)
+
+    figures: list[Figure] = []
+
+    def emit(name: str, title: str, fig) -> None:
+        figures.append(Figure(name, title, plots.save(fig, out / f"{name}.png")))
+
+    emit("fig4_convergence", "Fig. 4 — convergence of the coefficients of variation and of R",
+         plots.fig4_convergence(study))
+    emit("fig5_error_curves", "Fig. 5 — mean error and standard deviation", plots.fig5_error_curves(errors))
+    emit("fig6_hinge_forces", "Fig. 6 — contact force and direction at hinges B, C, D",
+         plots.fig6_hinge_forces(families))
+    emit("fig7_track_force", "Fig. 7 — track support force", plots.fig7_track_force(families))
+    emit("fig8_drive_torque", "Fig. 8 — drive torque", plots.fig8_drive_torque(families, limits["seizure_torque"]))
+    emit("fig9_wear_projection", "Fig. 9 — wear projection", plots.fig9_wear_projection(
+        projection, note=WEAR_NOTE if hinge_wear is None or track_wear is None else None))
+    sections: list[str] = []
+    for i, table in enumerate(tables):
+        suffix = f"_{i + 1}" if sum(t.parameter == table.parameter for t in tables) > 1 else ""
+        if table.parameter == "wear":
+            ref = [REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in table.rows]
+            emit(f"table2_wear_sweep{suffix}", "Table 2 — reliability of deflection accuracy versus wear",
+                 plots.fig_wear_sweep(table, limits["deflection_error_deg"],
+                                      ref if all(v is not None for v in ref) else None))
+        else:
+            ref = [REFERENCE_TABLE3.get(round(float(r["value"]), 6)) for r in table.rows]
+            emit(f"fig10_friction_sweep{suffix}", "Fig. 10 — failure probability of seizure versus friction",
+                 plots.fig10_friction_sweep(table, limits["seizure_torque"],
+                                            ref if all(v is not None for v in ref) else None))
+        sections += _sweep_section(table)
+
+    lines = ["# flaptaichi report", "",
+             f"Monte Carlo result `{result.path}`" + (f" and {len(tables)} sweep file(s): " +
+                                                       ", ".join(f"`{p}`" for p in sweep_files) if tables else "") +
+             ". Paper: *Analysis of Flap Mechanism Reliability*; model conventions: MODEL.md.", ""]
+    lines += _summary_section(result, rel)
+    lines += _convergence_section(study)
+    lines += _error_section(errors)
+    lines += _force_section(families)
+    lines += _wear_section(projection)
+    lines += sections
+    lines += ["## Figures", ""]
+    for fig in figures:
+        lines += [f"### {fig.title}", "", f"![{fig.title}]({fig.path.name})", ""]
+    report = out / "report.md"
+    report.write_text("\n".join(lines))
+    return report

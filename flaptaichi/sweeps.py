@@ -1,0 +1,273 @@
+"""Parameter sweeps reproducing the paper's Table 2 (wear) and Table 3 (friction).
+
+Each point is a full `run_mc` with the same seed (common random numbers: sample i has the same tolerances,
+clearances and load at every point, only the swept parameter differs), into its own MC file
+`PATH.points/<parameter>-<value>.h5`. A point whose MC file is complete and was made with the same settings is
+not recomputed, and an interrupted point is resumed from its checkpoint, so a killed sweep is finished by running
+the same command again. When every point is done the sweep file PATH (format `store.SWEEP_FORMAT`) is written
+with one group per point, and beside it PATH.csv and PATH.md with the columns
+`value,reliability,ci_low,ci_high,failures,samples,paper`.
+
+- wear: the total wear Δ (m) lowers the mean of w3; limit state deflection_accuracy ([Δθ] = 1.5°, μ = 0.05);
+  its variable is the take-off deflection error (deg).
+- friction: the track friction coefficient μ; limit state seizure ([T] = 9 N m, Δ = 0.012); its variable is T,
+  the largest driving torque while δ is in 8..12° (N m).
+
+`paper` is the paper's published reliability (Tables 2 and 3 below) where the sweep matches the paper's setting
+(μ = 0.05 and [Δθ] = 1.5° for wear; Δ = 0.012 and [T] = 9 N m for friction), empty otherwise.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from . import store
+from .config import Config
+from .convergence import result_config
+from .limit_states import failed
+from .montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
+from .reliability import ReliabilityEstimate, estimate
+
+#: The paper's Table 2: reliability of flap deflection accuracy (μ = 0.05, [Δθ] = 1.5°, m = 1e5) by wear Δ (m).
+PAPER_TABLE2: dict[float, float] = {0.000: 0.99995, 0.004: 0.99915, 0.008: 0.98090, 0.012: 0.84414,
+                                    0.016: 0.48511, 0.020: 0.14292}
+#: The paper's Table 3: reliability against seizure (Δ = 0.012, [T] = 9 N m, m = 1e5) by friction coefficient μ.
+PAPER_TABLE3: dict[float, float] = {0.14: 1.0, 0.16: 0.99456, 0.18: 0.81690, 0.20: 0.25962, 0.22: 0.01658,
+                                    0.24: 0.00014, 0.26: 0.0}
+
+PARAMETERS: dict[str, dict[str, str]] = {
+    "wear": {"limit_state": "deflection_accuracy", "variable": "takeoff_deflection_error_deg", "unit": "deg",
+             "value_unit": "m"},
+    "friction": {"limit_state": "seizure", "variable": "seizure_torque", "unit": "N m", "value_unit": ""},
+}
+CSV_COLUMNS = ("value", "reliability", "ci_low", "ci_high", "failures", "samples", "paper")
+
+
+def _lookup(table: dict[float, float], value: float) -> float | None:
+    for key, r in table.items():
+        if abs(key - value) < 1e-9:
+            return r
+    return None
+
+
+def paper_value(parameter: str, value: float, config: Config) -> float | None:
+    """The paper's reliability for this point, or None where the paper gives none for this setting."""
+    if parameter == "wear":
+        same = abs(config.friction.mu - 0.05) < 1e-12 and abs(config.limits.deflection_error_deg - 1.5) < 1e-12
+        return _lookup(PAPER_TABLE2, value) if same else None
+    same = abs(config.wear.delta - 0.012) < 1e-12 and abs(config.limits.seizure_torque - 9.0) < 1e-12
+    return _lookup(PAPER_TABLE3, value) if same else None
+
+
+def point_config(parameter: str, value: float, config: Config) -> Config:
+    """The configuration of one sweep point."""
+    if parameter == "wear":
+        return config.with_values(wear=value)
+    return config.with_values(mu=value)
+
+
+def default_out(parameter: str) -> Path:
+    return Path(f"results/sweep-{parameter}.h5")
+
+
+def points_dir(out: Path) -> Path:
+    """Where the points' MC files of the sweep file `out` live."""
+    return out.with_name(out.name + ".points")
+
+
+def point_file(out: Path, parameter: str, value: float) -> Path:
+    return points_dir(out) / f"{parameter}-{value:.6g}.h5"
+
+
+@dataclass
+class SweepPoint:
+    """One point: the swept value, its reliability estimate, mean/std of the limit-state variable."""
+
+    value: float
+    estimate: ReliabilityEstimate
+    mean: float
+    std: float
+    paper: float | None = None
+    file: Path | None = None
+
+    @property
+    def reliability(self) -> float:
+        return self.estimate.reliability
+
+    @property
+    def ci_low(self) -> float:
+        return self.estimate.reliability_interval[0]
+
+    @property
+    def ci_high(self) -> float:
+        return self.estimate.reliability_interval[1]
+
+    def row(self) -> dict[str, Any]:
+        """The CSV columns plus 'mean' and 'std'."""
+        return {"value": self.value, "reliability": self.reliability, "ci_low": self.ci_low, "ci_high": self.ci_high,
+                "failures": self.estimate.failures, "samples": self.estimate.samples, "paper": self.paper,
+                "mean": self.mean, "std": self.std}
+
+
+@dataclass
+class SweepTable:
+    """A sweep's table: one SweepPoint per value, in the order swept."""
+
+    parameter: str
+    limit_state: str
+    points: list[SweepPoint]
+    variable: str = ""
+    unit: str = ""
+    attrs: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        return [p.row() for p in self.points]
+
+    def _cells(self, row: dict[str, Any]) -> list[str]:
+        digits = max(5, math.ceil(math.log10(max(row["samples"], 10))))
+        return [f"{row['value']:g}", *(f"{row[k]:.{digits}f}" for k in ("reliability", "ci_low", "ci_high")),
+                str(row["failures"]), str(row["samples"]), "" if row["paper"] is None else f"{row['paper']:g}"]
+
+    def csv_text(self) -> str:
+        return "\n".join([",".join(CSV_COLUMNS), *(",".join(self._cells(r)) for r in self.rows)]) + "\n"
+
+    def markdown_text(self) -> str:
+        lines = ["| " + " | ".join(CSV_COLUMNS) + " |", "|" + "---|" * len(CSV_COLUMNS)]
+        lines += ["| " + " | ".join(self._cells(r)) + " |" for r in self.rows]
+        return "\n".join(lines) + "\n"
+
+    def lines(self) -> list[str]:
+        """The table for the terminal, with mean and std of the limit-state variable per point."""
+        a = self.attrs
+        head = (f"sweep of {self.parameter} ({PARAMETERS[self.parameter]['value_unit'] or 'mu'}), limit state "
+                f"{self.limit_state}; {a.get('samples', '?')} samples per point, seed {a.get('seed', '?')}, "
+                f"common random numbers")
+        cols = (*CSV_COLUMNS, f"mean {self.variable}", "std")
+        out = [head, "  ".join(f"{c:>12}" for c in cols)]
+        for r in self.rows:
+            out.append("  ".join(f"{c:>12}" for c in (*self._cells(r), f"{r['mean']:.4f}", f"{r['std']:.4f}")))
+        out.append(f"({self.variable} in {self.unit}; R and its 95 % Clopper-Pearson interval over the valid samples; "
+                   "paper = the paper's published value where it gives one)")
+        return out
+
+
+def _point_from_result(parameter: str, value: float, est: ReliabilityEstimate, outputs: dict[str, np.ndarray],
+                       status: np.ndarray, paper: float | None, file: Path | None) -> SweepPoint:
+    x = np.asarray(outputs[PARAMETERS[parameter]["variable"]])[status == 0]
+    mean = float(x.mean()) if x.size else math.nan
+    std = float(x.std(ddof=1)) if x.size > 1 else math.nan
+    return SweepPoint(float(value), est, mean, std, paper, file)
+
+
+def _complete(path: Path, spec: RunSpec) -> bool:
+    """True if `path` is a complete MC result of `spec`; RunError if it is one of different settings."""
+    if not path.exists():
+        return False
+    try:
+        attrs = store.read_attrs(path)
+    except store.StoreError:
+        return False  # unreadable: recomputed (it is overwritten below)
+    want = {"config_sha256": config_digest(spec.config), "samples": spec.samples, "seed": spec.seed,
+            "steps": spec.steps}
+    for key, value in want.items():
+        if attrs.get(key) != value:
+            raise RunError(f"sweep point {str(path)!r}: {key} = {attrs.get(key)!r} differs from this sweep's "
+                           f"{value!r}; use --force to recompute the sweep or another --out")
+    return True
+
+
+def run_sweep(parameter: str, values: list[float], config: Config, samples: int, seed: int = 0,
+              out: str | Path | None = None, *, chunk: int = 4096, threads: int | None = None, arch: str = "cpu",
+              family: int = 0, force: bool = False, progress: Callable[[int], None] | None = None,
+              source: ChunkSource = in_process, command: str = "") -> SweepTable:
+    """Run one MC per value (same seed) and write the sweep file `out` with its .csv and .md tables.
+
+    `config` holds the fixed settings (μ for a wear sweep, Δ for a friction sweep, steps); `source` is passed
+    to every run_mc (a scheduler's ChunkSource). Resumable point by point unless `force` (which recomputes all).
+    """
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter {parameter!r}: allowed {', '.join(PARAMETERS)}")
+    if not values:
+        raise ValueError("values must hold at least one value")
+    out = Path(out) if out is not None else default_out(parameter)
+    limit_state = PARAMETERS[parameter]["limit_state"]
+    if force:
+        store.discard(out)
+        for p in (out.with_suffix(".csv"), out.with_suffix(".md")):
+            p.unlink(missing_ok=True)
+        for value in values:
+            store.discard(point_file(out, parameter, value))
+    elif out.exists():
+        raise RunError(f"--out {str(out)!r}: a sweep result already exists; use --force to overwrite it")
+    points: list[SweepPoint] = []
+    groups: list[tuple[str, Path, dict[str, Any]]] = []
+    for i, value in enumerate(values):
+        cfg = point_config(parameter, value, config)
+        spec = RunSpec(cfg, samples=samples, seed=seed, chunk=chunk, family=family, arch=arch, threads=threads)
+        path = point_file(out, parameter, value)
+        if _complete(path, spec):
+            if progress:
+                progress(samples)
+        else:
+            resume = store.partial_dir(path).exists()
+            if not resume:
+                store.discard(path)  # an unreadable leftover
+            run_mc(spec, path, resume=resume, source=source, progress=progress,
+                   command=command or " ".join(sys.argv))
+        result = store.read_mc(path)
+        rel = point_estimate(result, limit_state)
+        paper = paper_value(parameter, value, config)
+        point = _point_from_result(parameter, value, rel, result.outputs, result.status, paper, path)
+        points.append(point)
+        groups.append((f"{i:03d}", path, {
+            "index": i, "parameter": parameter, "value": float(value), "limit_state": limit_state,
+            "reliability": point.reliability, "ci_low": point.ci_low, "ci_high": point.ci_high,
+            "failures": point.estimate.failures, "valid_samples": point.estimate.samples,
+            "paper": math.nan if paper is None else paper, "variable": PARAMETERS[parameter]["variable"],
+            "variable_mean": point.mean, "variable_std": point.std, "point_file": str(path)}))
+    attrs = {"parameter": parameter, "limit_state": limit_state, "variable": PARAMETERS[parameter]["variable"],
+             "values": np.asarray(values, dtype=float), "samples": samples, "seed": seed, "chunk": chunk,
+             "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta,
+             "base_config_toml": config.toml_text, "base_config_sha256": config_digest(config),
+             "command": command or " ".join(sys.argv),
+             "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    store.write_sweep(out, attrs, groups)
+    table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
+                       PARAMETERS[parameter]["unit"], attrs, out)
+    store.write_text(out.with_suffix(".csv"), table.csv_text())
+    store.write_text(out.with_suffix(".md"), table.markdown_text())
+    return table
+
+
+def point_estimate(result: store.MCResult, limit_state: str) -> ReliabilityEstimate:
+    """The limit state's reliability estimate over the valid samples of one point's MC result."""
+    ok = result.status == 0
+    cfg = result_config(result)
+    return estimate(failed(limit_state, result.outputs, cfg) & ok, ok, cfg.limits.confidence)
+
+
+def read_sweep(path: str | Path) -> SweepTable:
+    """A sweep file written by run_sweep, as a SweepTable (points in the order swept)."""
+    attrs, data = store.read_sweep_file(path)
+    try:
+        parameter = str(attrs["parameter"])
+        limit_state = str(attrs["limit_state"])
+        points = []
+        for d in data:
+            a = d.attrs
+            est = ReliabilityEstimate(int(a["failures"]), int(a["valid_samples"]))
+            paper = float(a["paper"])
+            points.append(_point_from_result(parameter, float(a["value"]), est, d.outputs, d.status,
+                                             None if math.isnan(paper) else paper, Path(str(a["point_file"]))))
+    except (KeyError, ValueError) as exc:
+        raise store.StoreError(f"file {str(path)!r}: incomplete flaptaichi sweep ({exc})") from None
+    return SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
+                      PARAMETERS[parameter]["unit"], attrs, Path(path))

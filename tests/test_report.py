@@ -1,0 +1,122 @@
+"""`flaptaichi report`: every figure is written as a real PNG, report.md holds its tables, bad input exits 2."""
+from __future__ import annotations
+
+import os
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from flaptaichi import report, sweeps
+from flaptaichi.montecarlo import RunSpec, run_mc
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+FIGURES = ("fig4_convergence", "fig5_error_curves", "fig6_hinge_forces", "fig7_track_force", "fig8_drive_torque",
+           "fig9_wear_projection")
+
+
+def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """Run the installed command line (from a neutral directory, so the source tree is not imported)."""
+    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
+    return subprocess.run([sys.executable, "-m", "flaptaichi", *args], capture_output=True, text=True,
+                          timeout=timeout, env=env, cwd=Path(__file__).parent)
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """(width, height) from a PNG's IHDR chunk, after checking the signature."""
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path.name} is not a PNG"
+    assert data[12:16] == b"IHDR"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
+
+
+@pytest.fixture(scope="module")
+def small_config(config):
+    return config.with_values(steps=40)
+
+
+@pytest.fixture(scope="module")
+def mc_file(tmp_path_factory, taichi_cpu, small_config):
+    path = tmp_path_factory.mktemp("report") / "mc.h5"
+    run_mc(RunSpec(small_config, samples=300, seed=1, chunk=150, family=30, threads=2), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def sweep_files(tmp_path_factory, taichi_cpu, small_config):
+    root = tmp_path_factory.mktemp("sweeps")
+    wear = sweeps.run_sweep("wear", [0.0, 0.016], small_config, samples=100, seed=2, out=root / "wear.h5",
+                            chunk=100, threads=2)
+    friction = sweeps.run_sweep("friction", [0.18, 0.20], small_config.with_values(wear=0.012), samples=100, seed=2,
+                                out=root / "friction.h5", chunk=100, threads=2)
+    return wear.path, friction.path
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory, mc_file, sweep_files):
+    out = tmp_path_factory.mktemp("out") / "report"
+    return report.write_report(mc_file, list(sweep_files), out)
+
+
+def test_every_figure_is_a_sensible_png(written):
+    out = written.parent
+    for name in (*FIGURES, "table2_wear_sweep", "fig10_friction_sweep"):
+        path = out / f"{name}.png"
+        assert path.exists(), name
+        width, height = png_size(path)
+        assert 600 <= width <= 2500 and 400 <= height <= 1600, (name, width, height)
+        assert path.stat().st_size > 20_000, name     # a drawn figure, not an empty canvas
+
+
+def test_report_holds_the_tables_and_embeds_every_png(written, mc_file):
+    text = written.read_text()
+    for heading in ("## Run summary", "## Reliability", "## Convergence (Fig. 4)", "## Error curves (Fig. 5)",
+                    "## Forces and torque (Figs. 6–8)", "## Wear projection (Fig. 9)", "## Table 2", "## Table 3"):
+        assert heading in text, heading
+    for name in (*FIGURES, "table2_wear_sweep", "fig10_friction_sweep"):
+        assert f"]({name}.png)" in text, name
+    assert "| deflection_accuracy |" in text and "| seizure |" in text
+    assert "stable from n" in text and "MODEL.md reference" in text and "paper R" in text
+    # the paper's Table 2 value at zero wear and Table 3's at mu = 0.18 appear in the sweep tables
+    assert "0.99995" in text and "0.81690" in text
+    # Markdown tables: every row of a table has as many cells as its header
+    for block in text.split("\n\n"):
+        rows = [line for line in block.splitlines() if line.startswith("|")]
+        if rows:
+            cells = {len(line.replace("\\|", "").split("|")) for line in rows}
+            assert len(cells) == 1, block
+
+
+def test_plots_leave_no_pyplot_figures(written):
+    import matplotlib.pyplot as plt
+
+    assert plt.get_fignums() == []
+
+
+def test_cli_report_without_sweeps(tmp_path, mc_file):
+    result = cli("report", str(mc_file), "--out", str(tmp_path / "cli"))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == f"report written to {tmp_path / 'cli' / 'report.md'}"
+    assert sorted(p.stem for p in (tmp_path / "cli").glob("*.png")) == sorted(FIGURES)
+    text = (tmp_path / "cli" / "report.md").read_text()
+    assert "## Wear projection (Fig. 9)" in text and "## Table 2" not in text
+
+
+@pytest.mark.parametrize("case", ["missing", "not_hdf5", "mc_as_sweep"])
+def test_cli_report_bad_input(tmp_path, mc_file, case):
+    text_file = tmp_path / "notes.h5"
+    text_file.write_text("not an HDF5 file\n")
+    args = {
+        "missing": [str(tmp_path / "nope.h5")],
+        "not_hdf5": [str(text_file)],
+        "mc_as_sweep": [str(mc_file), str(mc_file)],
+    }[case]
+    out = tmp_path / "out"
+    result = cli("report", *args, "--out", str(out))
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("flaptaichi: error: "), result.stderr
+    assert not out.exists()   # nothing is written before every input has been read

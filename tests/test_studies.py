@@ -1,0 +1,203 @@
+"""Studies of one result: convergence vs. n (Fig. 4), error curves and families (Figs. 5-8), wear projection
+(Fig. 9), and their command-line views with bad-input errors."""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flaptaichi import store
+from flaptaichi.convergence import convergence_study, cumulative_cv, sample_counts, stable_from
+from flaptaichi.curves import error_curves, force_families
+from flaptaichi.limit_states import failed
+from flaptaichi.montecarlo import RunSpec, run_mc
+from flaptaichi.reliability import estimate_curve
+from flaptaichi.wear import contact_angle_gamma_deg, contact_direction_deg, project_wear
+
+N = 400
+
+
+def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
+    return subprocess.run([sys.executable, "-m", "flaptaichi", *args], capture_output=True, text=True,
+                          timeout=timeout, env=env, cwd=Path(__file__).parent)
+
+
+def cli_many(calls: list[tuple[str, ...]], timeout: float = 120) -> list[subprocess.CompletedProcess]:
+    """Run several command lines at once (they are independent; each only starts Python)."""
+    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
+    procs = [subprocess.Popen([sys.executable, "-m", "flaptaichi", *a], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=env, cwd=Path(__file__).parent) for a in calls]
+    out = []
+    for args, p in zip(calls, procs):
+        stdout, stderr = p.communicate(timeout=timeout)
+        out.append(subprocess.CompletedProcess(args, p.returncode, stdout, stderr))
+    return out
+
+
+def assert_user_error(r: subprocess.CompletedProcess, *words: str) -> None:
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2, (r.args, r.returncode, r.stderr)
+    assert len(lines) == 1 and lines[0].startswith("flaptaichi: error: "), (r.args, r.stderr)
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory, taichi_cpu, config):
+    """400 samples, 40 steps, some failures of both limit states (wear 0.012, mu 0.18)."""
+    path = tmp_path_factory.mktemp("studies") / "small.h5"
+    cfg = config.with_values(steps=40, wear=0.012, mu=0.18)
+    run_mc(RunSpec(cfg, samples=N, seed=3, chunk=200, family=25, threads=2), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def result(small):
+    return store.read_mc(small)
+
+
+# ------------------------------------------------------------------------------------------------ wear
+def test_wear_projection_math():
+    w = project_wear(0.010, 0.002, 20.0, 15.0, 0.648)
+    assert w.delta1 == pytest.approx(0.010 * math.cos(math.radians(5.0)), rel=1e-15)
+    assert w.delta == pytest.approx(w.delta1 + 0.002, rel=1e-15)
+    assert w.w3_mean_after == pytest.approx(0.648 - w.delta, rel=1e-15)
+    assert (w.gamma_deg, w.alpha_deg, w.hinge_wear, w.track_wear) == (20.0, 15.0, 0.010, 0.002)
+    assert project_wear(0.01, 0.0, 15.0, 15.0, 0.648).delta1 == pytest.approx(0.01)  # e along the track wear
+    assert project_wear(0.01, 0.0, 105.0, 15.0, 0.648).delta1 == pytest.approx(0.0, abs=1e-15)  # across it
+    with pytest.raises(ValueError, match="hinge_wear"):
+        project_wear(-0.001, 0.0, 0.0, 15.0, 0.648)
+
+
+def test_contact_angle_gamma_is_force_weighted_and_measured_from_the_downward_normal():
+    # a constant direction -108 deg (down, forward) is 18 deg from -Y on the track normal's side
+    assert contact_angle_gamma_deg({"hinge_C_force": np.full(5, 200.0),
+                                    "hinge_C_angle_deg": np.full(5, -108.0)}) == pytest.approx(18.0, abs=1e-12)
+    # weights 3:1 at -100 and -120 deg: direction of the resultant of the force vectors
+    ch = {"hinge_C_force": np.array([300.0, 100.0]), "hinge_C_angle_deg": np.array([-100.0, -120.0])}
+    a = np.radians(ch["hinge_C_angle_deg"])
+    expect = math.degrees(math.atan2(np.sum(ch["hinge_C_force"] * np.sin(a)), np.sum(ch["hinge_C_force"] * np.cos(a))))
+    assert contact_direction_deg(ch) == pytest.approx(expect, abs=1e-12)
+    assert -110.0 < expect < -104.0
+    assert contact_angle_gamma_deg(ch) == pytest.approx(-90.0 - expect, abs=1e-12)
+
+
+# ------------------------------------------------------------------------------------------------ convergence
+def test_convergence_cv_equals_numpy(result):
+    study = convergence_study(result, points=20)
+    ok = result.status == 0
+    n_ok = int(ok.sum())
+    assert study.samples[0] == 100 and study.samples[-1] == n_ok and np.all(np.diff(study.samples) > 0)
+    for key, name in (("deflection", "end_deflection_deg"), ("omega", "peak_flap_omega"),
+                      ("alpha", "peak_flap_alpha")):
+        x = result.outputs[name][ok]
+        direct = np.array([np.std(x[:n], ddof=1) / np.mean(x[:n]) for n in study.samples])
+        np.testing.assert_allclose(study.cv[key], direct, rtol=1e-12)
+        assert study.final_cv[key] == pytest.approx(np.std(x, ddof=1) / np.mean(x), rel=1e-12)
+        assert 0 < study.final_cv[key] < 0.1
+        assert study.stable_from[key] == stable_from(study.samples, study.cv[key], 0.01)
+    # at the end position of the rest-to-rest motion omega and alpha vanish: the study uses their peaks
+    assert np.all(result.outputs["end_flap_omega"][ok] == 0.0)
+    for name, curve in study.reliability.items():
+        ref = estimate_curve(failed(name, result.outputs, _config(result))[ok], study.samples)
+        for a, b in zip(curve, ref):
+            np.testing.assert_array_equal(a, b)
+        assert np.all(curve.lower <= curve.reliability) and np.all(curve.reliability <= curve.upper)
+        assert 0 < curve.reliability[-1] < 1  # both limit states fail sometimes in this run
+
+
+def _config(result):
+    from flaptaichi.convergence import result_config
+
+    return result_config(result)
+
+
+def test_stable_from_synthetic():
+    ns = np.array([100, 200, 400, 800, 1600, 3200])
+    cv = np.array([0.020, 0.0102, 0.0098, 0.0105, 0.01005, 0.0100])
+    assert stable_from(ns, cv, 0.01) == 1600  # 0.0105 at n = 800 is 5 % off
+    cv2 = np.array([0.0100, 0.0101, 0.0099, 0.0100, 0.0100, 0.0100])
+    assert stable_from(ns, cv2, 0.01) == 100  # inside the band throughout
+    cv3 = np.array([0.01, 0.01, 0.01, 0.01, 0.02, 0.01])
+    assert stable_from(ns, cv3, 0.01) == 3200  # only the final point
+    assert stable_from(ns, np.zeros(6)) is None
+    assert stable_from(ns, np.array([1, 1, 1, 1, 1, math.nan])) is None
+    np.testing.assert_allclose(cumulative_cv(np.array([1.0, 3.0, 2.0]), np.array([2, 3])),
+                               [np.std([1, 3], ddof=1) / 2, 1 / 2])
+    ns = sample_counts(100_000, 60)
+    assert ns[0] == 100 and ns[-1] == 100_000 and 50 <= len(ns) <= 60
+    assert list(sample_counts(50, 10)) == sorted(set(sample_counts(50, 10))) and sample_counts(50, 10)[0] == 50
+
+
+# ------------------------------------------------------------------------------------------------ curves
+def test_error_curves_relations(result):
+    ec = error_curves(result)
+    x = result.nominal["deflection_deg"]
+    np.testing.assert_array_equal(ec.nominal_deflection_deg, x)
+    for key, ch in (("deflection", "deflection_deg"), ("omega", "flap_omega"), ("alpha", "flap_alpha")):
+        np.testing.assert_array_equal(ec.mean_error[key], result.stats[ch]["mean"] - result.nominal[ch])
+        np.testing.assert_array_equal(ec.std[key], result.stats[ch]["std"])
+    # stats of the deflection error are those of delta shifted by the nominal curve
+    np.testing.assert_allclose(ec.mean_error["deflection"], result.stats["deflection_error_deg"]["mean"],
+                               atol=1e-9)
+    i = int(np.argmax(ec.std["deflection"]))
+    assert ec.peak_std_at_deg == x[i] and ec.peak_std == ec.std["deflection"][i]
+    assert ec.peak_mean_error_at_deg == x[int(np.argmax(np.abs(ec.mean_error["deflection"])))]
+    assert 5.0 < ec.peak_std_at_deg < 35.0  # inside the stroke (std is 0 at the retracted start)
+    assert ec.units == {"deflection": "deg", "omega": "deg/s", "alpha": "deg/s^2"}
+
+
+def test_force_families_relations(result):
+    ff = force_families(result)
+    for ch in ("hinge_B_force", "hinge_C_force", "hinge_D_force", "track_force", "drive_torque", "hinge_C_angle_deg"):
+        np.testing.assert_array_equal(ff.mean[ch], result.stats[ch]["mean"])
+        np.testing.assert_array_equal(ff.nominal[ch], result.nominal[ch])
+        np.testing.assert_array_equal(ff.family[ch], result.family[ch])
+        assert ff.family[ch].shape == (25, len(ff.nominal_deflection_deg))
+    for key, ch in (("B", "hinge_B_force"), ("C", "hinge_C_force"), ("D", "hinge_D_force"), ("track", "track_force")):
+        assert ff.peak_mean_force[key] == np.max(np.abs(result.stats[ch]["mean"]))
+    assert ff.ratio_C_to_B == ff.peak_mean_force["C"] / ff.peak_mean_force["B"]
+    assert ff.ratio_C_to_D == ff.peak_mean_force["C"] / ff.peak_mean_force["D"]
+    assert ff.peak_mean_force["C"] > ff.peak_mean_force["B"] > ff.peak_mean_force["D"] > 0
+    lo, hi = ff.hinge_C_angle_range_deg
+    assert -135.0 < lo <= hi < -80.0  # the flap pushes the carriage down
+    torque = result.stats["drive_torque"]["mean"]
+    assert ff.torque_range == (np.min(torque), np.max(torque))
+
+
+# ------------------------------------------------------------------------------------------------ CLI
+def test_cli_convergence_and_wear(small, tmp_path, result):
+    sweep_like = tmp_path / "sweep.h5"
+    store.write_sweep(sweep_like, {"parameter": "wear", "limit_state": "deflection_accuracy"},
+                      [("000", small, {"value": 0.012})])
+    calls = [("convergence", str(small), "--points", "12"),
+             ("wear", "--hinge", "0.01", "--track", "0.002", str(small)),
+             ("wear", "--hinge", "0.01", "--track", "0.002", "--steps", "40"),
+             ("convergence", str(tmp_path / "missing.h5")),
+             ("convergence", str(sweep_like)),
+             ("convergence", str(small), "--points", "1"),
+             ("wear", "--hinge", "x", "--track", "0.002", str(small)),
+             ("wear", "--hinge", "0.01", "--track", "-1", str(small)),
+             ("wear", "--hinge", "0.01", "--track", "0.002", str(tmp_path / "missing.h5")),
+             ("wear", "--hinge", "0.01", "--track", "0.002", str(sweep_like))]
+    conv, wear_file, wear_nominal, *errors = cli_many(calls)
+    assert conv.returncode == 0, conv.stderr
+    assert "peak_flap_omega" in conv.stdout and "stays within 1 % of its final value from n =" in conv.stdout
+    study = convergence_study(result, points=12)
+    assert f"from n = {study.stable_from['deflection']}" in conv.stdout
+    for r in (wear_file, wear_nominal):
+        assert r.returncode == 0, r.stderr
+        assert "gamma =" in r.stdout and "Delta1 = |e| cos(gamma - alpha)" in r.stdout
+        assert "w3 mean: 0.648000 ->" in r.stdout
+    gamma = float(wear_nominal.stdout.split("gamma = ")[1].split(" deg")[0])
+    assert 12.0 < gamma < 24.0  # direction -102..-114 deg (MODEL.md)
+    words = [("does not exist",), ("flaptaichi-sweep", "expected a 'flaptaichi-mc'"), ("--points",), ("--hinge",),
+             ("--track",), ("does not exist",), ("flaptaichi-sweep",)]
+    for r, w in zip(errors, words):
+        assert_user_error(r, *w)
