@@ -117,9 +117,9 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> dict[str, n
         **{name: out[:, O[name]] for name in OUTPUT_UNITS if name in O},
     }
     ok = result.status == STATUS["ok"]
-    error = result.channels[:, :, C["deflection_deg"]] - nominal.channels[None, :, C["deflection_deg"]]
-    curves = np.concatenate([result.channels, error[:, :, None]], axis=2)
-    stats = RunningStats.of(curves[ok])
+    valid = result.channels if ok.all() else result.channels[ok]
+    error = valid[:, :, C["deflection_deg"]] - nominal.channels[None, :, C["deflection_deg"]]
+    stats = RunningStats.of(valid).join(RunningStats.of(error[:, :, None]))
     n_family = max(0, min(spec.family - start, count))
     return {
         "index": np.array(index), "start": np.array(start),

@@ -30,7 +30,17 @@ class RunningStats:
         if len(values) == 0:
             return cls.empty(values.shape[1:])
         mean = values.mean(axis=0)
-        return cls(len(values), mean, ((values - mean) ** 2).sum(axis=0), values.min(axis=0), values.max(axis=0))
+        deviation = values - mean
+        np.square(deviation, out=deviation)
+        return cls(len(values), mean, deviation.sum(axis=0), values.min(axis=0), values.max(axis=0))
+
+    def join(self, other: "RunningStats") -> "RunningStats":
+        """Statistics of the same samples with other's quantities appended along the last axis."""
+        if self.count != other.count:
+            raise ValueError(f"join: counts differ ({self.count} vs {other.count})")
+        return RunningStats(self.count, *(np.concatenate([a, b], axis=-1) for a, b in
+                                          ((self.mean, other.mean), (self.m2, other.m2), (self.min, other.min),
+                                           (self.max, other.max))))
 
     def merge(self, other: "RunningStats") -> "RunningStats":
         """The statistics of both sample sets together."""

@@ -146,7 +146,10 @@ class ResultWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.file = h5py.File(self.tmp, "w")
         g = self.file.create_group("samples")
-        opts = {"chunks": (min(self.samples, 65536),), "compression": "gzip", "compression_opts": 4, "shuffle": True}
+        self._h5chunk = min(self.samples, 65536)
+        self._pending: dict[str, list[np.ndarray]] = {}
+        self._next = self._flushed = 0
+        opts = {"chunks": (self._h5chunk,), "compression": "gzip", "compression_opts": 4, "shuffle": True}
         for group_name, units in (("inputs", self.input_units), ("outputs", self.output_units)):
             sub = g.create_group(group_name)
             for name, unit in units.items():
@@ -160,12 +163,25 @@ class ResultWriter:
 
     def write_samples(self, start: int, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray],
                       status: np.ndarray) -> None:
-        stop = start + len(status)
-        for name, values in inputs.items():
-            self.file["samples/inputs"][name][start:stop] = values
-        for name, values in outputs.items():
-            self.file["samples/outputs"][name][start:stop] = values
-        self.file["samples/outputs/status"][start:stop] = status
+        """Queue one chunk's per-sample values (chunks arrive in sample order); whole HDF5 chunks are written
+        as they fill, so no compressed chunk is rewritten (memory: one HDF5 chunk of every dataset)."""
+        if start != self._next:
+            raise StoreError(f"samples {start}.. arrived before {self._next}..: chunks must come in order")
+        paths = {**{f"samples/inputs/{n}": v for n, v in inputs.items()},
+                 **{f"samples/outputs/{n}": v for n, v in outputs.items()}, "samples/outputs/status": status}
+        for key, values in paths.items():
+            self._pending.setdefault(key, []).append(np.asarray(values))
+        self._next += len(status)
+        ready = (self._next - self._flushed) // self._h5chunk * self._h5chunk
+        if ready:
+            self._flush(ready)
+
+    def _flush(self, count: int) -> None:
+        for key, parts in self._pending.items():
+            values = np.concatenate(parts)
+            self.file[key][self._flushed:self._flushed + count] = values[:count]
+            self._pending[key] = [values[count:]]
+        self._flushed += count
 
     def write_curves(self, time: np.ndarray, nominal: dict[str, np.ndarray], stats: RunningStats,
                      family: np.ndarray) -> None:
@@ -197,6 +213,8 @@ class ResultWriter:
             self.file.attrs[key] = value
 
     def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None and self._next > self._flushed:
+            self._flush(self._next - self._flushed)
         self.file.close()
         if exc_type is None:
             os.replace(self.tmp, self.path)
