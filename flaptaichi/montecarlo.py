@@ -21,7 +21,7 @@ import numpy as np
 from . import engine, store
 from .config import Config
 from .layout import C, CHANNELS, N_CHANNELS, O, STATUS
-from .limit_states import reliabilities
+from .limit_states import LIMIT_STATES, failed
 from .reduce import RunningStats
 from .reliability import ReliabilityEstimate
 from .sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
@@ -229,8 +229,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     stats = RunningStats.empty((steps + 1, N_CHANNELS + 1))
     family = np.full((min(spec.family, spec.samples), steps + 1, N_CHANNELS), np.nan)
     counts = {code: 0 for code in STATUS.values()}
-    all_outputs = {name: np.empty(spec.samples) for name in ("takeoff_deflection_error_deg", "seizure_torque")}
-    status_all = np.empty(spec.samples, dtype=np.int8)
+    failures = {name: 0 for name in LIMIT_STATES}
     with store.ResultWriter(out, spec.samples, INPUT_UNITS, OUTPUT_UNITS) as writer:
         for _, chunk in store.iter_chunks(out, spec.n_chunks):
             start = int(chunk["start"])
@@ -241,19 +240,22 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
                 {key: chunk[f"stats_{key}"] for key in ("count", "mean", "m2", "min", "max")}))
             fam = chunk["family"]
             family[start:start + len(fam)] = fam
-            stop = start + len(chunk["status"])
-            for name in all_outputs:
-                all_outputs[name][start:stop] = outputs[name]
-            status_all[start:stop] = chunk["status"]
+            valid = chunk["status"] == STATUS["ok"]
+            for name in LIMIT_STATES:
+                failures[name] += int(np.count_nonzero(failed(name, outputs, spec.config) & valid))
+            for code in counts:
+                counts[code] += int(np.count_nonzero(chunk["status"] == code))
         nominal_curves = {name: nominal.channels[:, j] for j, (name, _) in enumerate(CHANNELS)}
         writer.write_curves(engine.time_grid(spec.config), nominal_curves, stats, family)
-        rel = reliabilities(all_outputs, status_all, spec.config)
+        ok = counts[STATUS["ok"]]
+        if ok == 0:
+            raise RunError(f"no sample of {str(out)!r} simulated (status counts {counts}); check the config")
+        rel = {name: ReliabilityEstimate(failures[name], ok, confidence=spec.config.limits.confidence)
+               for name in LIMIT_STATES}
         for name, est in rel.items():
             writer.write_group(f"reliability/{name}", {})
             for key, value in est.to_dict().items():
                 writer.file[f"reliability/{name}"].attrs[key] = "" if value is None else value
-        for code in counts:
-            counts[code] = int(np.count_nonzero(status_all == code))
         writer.set_attrs({
             "format": store.FORMAT, "format_version": store.FORMAT_VERSION,
             "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config),
@@ -269,7 +271,6 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
             **_versions(),
         })
     store.discard_checkpoint(out)
-    ok = counts[STATUS["ok"]]
     return MCSummary(out, spec.samples, ok, spec.samples - ok, wall, 0, rel)
 
 

@@ -14,11 +14,11 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from . import plots, store
-from .config import tomllib
-from .reliability import ReliabilityEstimate, estimate
+from . import convergence, curves, limit_states, plots, store, sweeps, wear
+from .config import Limits
+from .reliability import ReliabilityEstimate
 
-LIMIT_STATES = ("deflection_accuracy", "seizure")
+
 
 # MODEL.md, "Reference figures (prototype, vectorised NumPy)": nominal extension, mu = 0.05.
 REFERENCE_PEAK_FORCE = {"B": 113.0, "C": 202.0, "D": 58.0, "track": 295.0}
@@ -45,29 +45,14 @@ class Figure:
     path: Path
 
 
-def _limits(attrs: dict[str, Any]) -> dict[str, float]:
-    """[dtheta], [T] and the interval level of the run, from the effective configuration it stores."""
-    try:
-        raw = tomllib.loads(str(attrs.get("config_toml", "")))["limits"]
-        return {"deflection_error_deg": float(raw["deflection_error_deg"]),
-                "seizure_torque": float(raw["seizure_torque"]), "confidence": float(raw.get("confidence", 0.95))}
-    except (KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
-        from .config import load_config
-
-        limits = load_config().limits
-        return {"deflection_error_deg": limits.deflection_error_deg, "seizure_torque": limits.seizure_torque,
-                "confidence": limits.confidence}
+def _limits(result: store.MCResult) -> Limits:
+    """[dtheta], [T] and the interval level the run was computed with."""
+    return convergence.result_config(result).limits
 
 
 def reliabilities(result: store.MCResult) -> dict[str, ReliabilityEstimate]:
     """Both limit states over the samples that simulated (status 0)."""
-    limits = _limits(result.attrs)
-    valid = result.status == 0
-    failed = {
-        "deflection_accuracy": np.abs(result.outputs["takeoff_deflection_error_deg"]) > limits["deflection_error_deg"],
-        "seizure": result.outputs["seizure_torque"] > limits["seizure_torque"],
-    }
-    return {name: estimate(failed[name] & valid, valid, limits["confidence"]) for name in LIMIT_STATES}
+    return limit_states.reliabilities(result.outputs, result.status, convergence.result_config(result))
 
 
 # ------------------------------------------------------------------------------------------------ formatting
@@ -131,9 +116,9 @@ def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]
         ("command", f"`{_attr(a, 'command')}`"),
     ]
     out = ["## Run summary", "", _table(("quantity", "value"), rows), ""]
-    limits = _limits(a)
-    what = {"deflection_accuracy": f"|take-off error| ≤ {limits['deflection_error_deg']:g}°",
-            "seizure": f"T ≤ {limits['seizure_torque']:g} N·m"}
+    limits = _limits(result)
+    what = {"deflection_accuracy": f"|take-off error| ≤ {limits.deflection_error_deg:g}°",
+            "seizure": f"T ≤ {limits.seizure_torque:g} N·m"}
     rows = []
     for name, est in rel.items():
         d = _digits(est.samples)
@@ -141,7 +126,7 @@ def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]
         cov = est.coefficient_of_variation
         rows.append((name, what[name], est.failures, f"{est.samples:,}", f"{est.reliability:.{d}f}",
                      f"[{lo:.{d}f}, {hi:.{d}f}]", f"{est.pf_upper_bound:.3g}", _f(cov, ".3g")))
-    out += [f"## Reliability ({100 * limits['confidence']:g} % Clopper–Pearson intervals)", "",
+    out += [f"## Reliability ({100 * limits.confidence:g} % Clopper–Pearson intervals)", "",
             _table(("limit state", "safe when", "failures", "samples", "R", "interval for R", "Pf upper bound",
                     "c.o.v. of Pf"), rows), ""]
     ok = result.status == 0
@@ -262,8 +247,6 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
     The paper gives no wear amounts. Unless given, |e| and Δ2 are chosen equal and such that Δ is the run's wear
     (or, for an unworn run, Table 3's Δ = 0.012 m): an illustration of the projection, not a wear model.
     """
-    from . import convergence, wear
-
     config = convergence.result_config(result)
     gamma = wear.contact_angle_gamma_deg({name: result.stats[name]["mean"]
                                           for name in ("hinge_C_force", "hinge_C_angle_deg")})
@@ -279,13 +262,9 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
 def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
                  hinge_wear: float | None = None, track_wear: float | None = None) -> Path:
     """Write the figures (PNG) and `report.md` for one Monte Carlo result and any sweep files; return report.md."""
-    from . import convergence, curves
-
     result = store.read_mc(mc_file)
     tables: list[Any] = []
     if sweep_files:
-        from . import sweeps
-
         tables = [sweeps.read_sweep(path) for path in sweep_files]  # every input is checked before writing
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -294,7 +273,7 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     errors = curves.error_curves(result)
     families = curves.force_families(result)
     projection = wear_projection(result, hinge_wear, track_wear)
-    limits = _limits(result.attrs)
+    limits = _limits(result)
 
     figures: list[Figure] = []
 
@@ -307,7 +286,7 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     emit("fig6_hinge_forces", "Fig. 6 — contact force and direction at hinges B, C, D",
          plots.fig6_hinge_forces(families))
     emit("fig7_track_force", "Fig. 7 — track support force", plots.fig7_track_force(families))
-    emit("fig8_drive_torque", "Fig. 8 — drive torque", plots.fig8_drive_torque(families, limits["seizure_torque"]))
+    emit("fig8_drive_torque", "Fig. 8 — drive torque", plots.fig8_drive_torque(families, limits.seizure_torque))
     emit("fig9_wear_projection", "Fig. 9 — wear projection", plots.fig9_wear_projection(
         projection, note=WEAR_NOTE if hinge_wear is None or track_wear is None else None))
     sections: list[str] = []
@@ -316,12 +295,12 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
         if table.parameter == "wear":
             ref = [REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in table.rows]
             emit(f"table2_wear_sweep{suffix}", "Table 2 — reliability of deflection accuracy versus wear",
-                 plots.fig_wear_sweep(table, limits["deflection_error_deg"],
+                 plots.fig_wear_sweep(table, limits.deflection_error_deg,
                                       ref if all(v is not None for v in ref) else None))
         else:
             ref = [REFERENCE_TABLE3.get(round(float(r["value"]), 6)) for r in table.rows]
             emit(f"fig10_friction_sweep{suffix}", "Fig. 10 — failure probability of seizure versus friction",
-                 plots.fig10_friction_sweep(table, limits["seizure_torque"],
+                 plots.fig10_friction_sweep(table, limits.seizure_torque,
                                             ref if all(v is not None for v in ref) else None))
         sections += _sweep_section(table)
 

@@ -5,7 +5,7 @@ All physics and run settings arrive as argument arrays (flaptaichi.layout), so n
 """
 import taichi as ti
 
-from flaptaichi.layout import C, N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, O, SET, STATUS, X
+from flaptaichi.layout import C, N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET, STATUS, X
 
 from .linalg import solve_block_lower, solve_dense
 from .mechanism import (BLOCKS, CP, acceleration_rhs, build_system, loop_jacobian, loop_residual, max_abs4, track_dir,
