@@ -7,7 +7,7 @@ import os
 import shlex
 import sys
 from pathlib import Path
-from typing import Callable, Iterator, Optional
+from typing import Annotated, Callable, Iterator, Optional
 
 import typer
 
@@ -22,6 +22,19 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="Monte Carlo reliability of an aircraft flap mechanism (Taichi kernel, HDF5 results).")
 
 USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError)
+
+# Options shared by mc and the sweeps.
+ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML file layered over the shipped config.")]
+SamplesOption = Annotated[str, typer.Option("--samples", help="Number of samples (per sweep point): 1e5, 100000 "
+                                            "or 100_000.")]
+SeedOption = Annotated[str, typer.Option("--seed", help="Seed; sample i depends on (seed, i) only, so every sweep "
+                                         "point sees the same samples (common random numbers).")]
+StepsOption = Annotated[Optional[str], typer.Option("--steps", help="Time steps over the stroke (default: config).")]
+ChunkOption = Annotated[str, typer.Option("--chunk", help="Samples per kernel launch and checkpoint.")]
+ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU threads (default: all cores).")]
+QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
+SchedulerOption = Annotated[Optional[str], typer.Option("--scheduler", help="Run the chunks on Dask: local:N or "
+                                                        "tcp://HOST:PORT (needs the cluster extra).")]
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -76,23 +89,22 @@ def _source(scheduler: Optional[str]) -> Iterator[dict]:
 @app.command()
 @user_errors
 def mc(
-    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config."),
-    samples: str = typer.Option("1e5", "--samples", help="Number of samples: 1e5, 100000 or 100_000."),
-    seed: str = typer.Option("0", "--seed", help="Seed; sample i depends on (seed, i) only."),
+    config: ConfigOption = None,
+    samples: SamplesOption = "1e5",
+    seed: SeedOption = "0",
     out: Path = typer.Option(Path("results/mc.h5"), "--out", help="Result file (HDF5)."),
     wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
-    steps: Optional[str] = typer.Option(None, "--steps", help="Time steps over the stroke (default: config)."),
-    chunk: str = typer.Option("4096", "--chunk", help="Samples per kernel launch and checkpoint."),
-    threads: Optional[str] = typer.Option(None, "--threads", help="CPU threads (default: all cores)."),
+    steps: StepsOption = None,
+    chunk: ChunkOption = "4096",
+    threads: ThreadsOption = None,
     arch: str = typer.Option("cpu", "--arch", help="cpu or cuda."),
     family: str = typer.Option("100", "--family", help="Full curves stored for the first K samples."),
     resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
     nominal: bool = typer.Option(False, "--nominal", help="Run the nominal mechanism only, with its trajectory."),
-    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Run the chunks on Dask: local:N or "
-                                            "tcp://HOST:PORT (needs the cluster extra)."),
+    quiet: QuietOption = False,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Run the Monte Carlo study and write one self-describing HDF5 file."""
     from . import montecarlo, progress
@@ -238,18 +250,17 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
 @user_errors
 def sweep_wear(
     values: str = typer.Option(..., "--values", help="Wear Delta (m): START:STOP:STEP or a,b,c."),
-    samples: str = typer.Option("1e5", "--samples", help="Samples per point."),
-    seed: str = typer.Option("0", "--seed", help="Seed, the same at every point (common random numbers)."),
+    samples: SamplesOption = "1e5",
+    seed: SeedOption = "0",
     mu: str = typer.Option("0.05", "--mu", help="Track friction coefficient (paper 4.1: 0.05)."),
-    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config."),
-    steps: Optional[str] = typer.Option(None, "--steps", help="Time steps over the stroke (default: config)."),
+    config: ConfigOption = None,
+    steps: StepsOption = None,
     out: Optional[Path] = typer.Option(None, "--out", help="Sweep file (default results/sweep-wear.h5)."),
-    chunk: str = typer.Option("4096", "--chunk", help="Samples per kernel launch and checkpoint."),
-    threads: Optional[str] = typer.Option(None, "--threads", help="CPU threads (default: all cores)."),
-    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    chunk: ChunkOption = "4096",
+    threads: ThreadsOption = None,
+    quiet: QuietOption = False,
     force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Run the chunks on Dask: local:N or "
-                                            "tcp://HOST:PORT (needs the cluster extra)."),
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Reliability of deflection accuracy vs. wear (paper Table 2); one full MC per value, same seed."""
     _run_sweep_command("wear", values, _config(config, mu, None, steps), samples, seed, out, chunk, threads,
@@ -261,17 +272,16 @@ def sweep_wear(
 def sweep_friction(
     values: str = typer.Option(..., "--values", help="Friction coefficient mu: START:STOP:STEP or a,b,c."),
     wear: str = typer.Option("0.012", "--wear", help="Total wear Delta (m) (paper 4.2: 0.012)."),
-    samples: str = typer.Option("1e5", "--samples", help="Samples per point."),
-    seed: str = typer.Option("0", "--seed", help="Seed, the same at every point (common random numbers)."),
-    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config."),
-    steps: Optional[str] = typer.Option(None, "--steps", help="Time steps over the stroke (default: config)."),
+    samples: SamplesOption = "1e5",
+    seed: SeedOption = "0",
+    config: ConfigOption = None,
+    steps: StepsOption = None,
     out: Optional[Path] = typer.Option(None, "--out", help="Sweep file (default results/sweep-friction.h5)."),
-    chunk: str = typer.Option("4096", "--chunk", help="Samples per kernel launch and checkpoint."),
-    threads: Optional[str] = typer.Option(None, "--threads", help="CPU threads (default: all cores)."),
-    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    chunk: ChunkOption = "4096",
+    threads: ThreadsOption = None,
+    quiet: QuietOption = False,
     force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Run the chunks on Dask: local:N or "
-                                            "tcp://HOST:PORT (needs the cluster extra)."),
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Reliability against seizure vs. the friction coefficient (paper Table 3); one full MC per value."""
     _run_sweep_command("friction", values, _config(config, None, wear, steps), samples, seed, out, chunk, threads,
