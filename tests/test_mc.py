@@ -1,10 +1,7 @@
 """`flaptaichi mc`: determinism, the HDF5 layout, resume after a kill, and the command line's bad-input errors."""
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -16,15 +13,9 @@ from flaptaichi import montecarlo, reference, store
 from flaptaichi.layout import CHANNELS, STATE_NAMES, UNKNOWNS
 from flaptaichi.montecarlo import RunSpec, run_mc
 from flaptaichi.options import OptionError, count
+from cli_helpers import cli, cli_background
 
 SMALL = 300
-
-
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """Run the installed command line (from a neutral directory, so the source tree is not imported)."""
-    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
-    return subprocess.run([sys.executable, "-m", "flaptaichi", *args], capture_output=True, text=True,
-                          timeout=timeout, env=env, cwd=Path(__file__).parent)
 
 
 def per_sample(path: Path) -> dict[str, np.ndarray]:
@@ -132,9 +123,7 @@ def test_killed_run_resumes_to_identical_file(tmp_path, reference_run):
     path = tmp_path / "killed.h5"
     args = ["mc", "--samples", str(SMALL), "--seed", "5", "--chunk", "20", "--family", str(SMALL),
             "--steps", "40", "--threads", "1", "--out", str(path), "--quiet"]
-    proc = subprocess.Popen([sys.executable, "-m", "flaptaichi", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env={**os.environ, "TI_SKIP_VERSION_CHECK": "ON"},
-                            cwd=Path(__file__).parent)
+    proc = cli_background(*args)
     partial = store.partial_dir(path)
     deadline = time.time() + 240
     n_chunks = SMALL // 20

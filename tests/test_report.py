@@ -1,27 +1,18 @@
 """`flaptaichi report`: every figure is written as a real PNG, report.md holds its tables, bad input exits 2."""
 from __future__ import annotations
 
-import os
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from flaptaichi import report, sweeps
 from flaptaichi.montecarlo import RunSpec, run_mc
+from cli_helpers import cli
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 FIGURES = ("fig4_convergence", "fig5_error_curves", "fig6_hinge_forces", "fig7_track_force", "fig8_drive_torque",
            "fig9_wear_projection")
-
-
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """Run the installed command line (from a neutral directory, so the source tree is not imported)."""
-    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
-    return subprocess.run([sys.executable, "-m", "flaptaichi", *args], capture_output=True, text=True,
-                          timeout=timeout, env=env, cwd=Path(__file__).parent)
 
 
 def png_size(path: Path) -> tuple[int, int]:

@@ -3,10 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,34 +14,9 @@ from flaptaichi.limit_states import failed
 from flaptaichi.montecarlo import RunSpec, run_mc
 from flaptaichi.reliability import estimate_curve
 from flaptaichi.wear import contact_angle_gamma_deg, contact_direction_deg, project_wear
+from cli_helpers import assert_user_error, cli_many
 
 N = 400
-
-
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
-    return subprocess.run([sys.executable, "-m", "flaptaichi", *args], capture_output=True, text=True,
-                          timeout=timeout, env=env, cwd=Path(__file__).parent)
-
-
-def cli_many(calls: list[tuple[str, ...]], timeout: float = 120) -> list[subprocess.CompletedProcess]:
-    """Run several command lines at once (they are independent; each only starts Python)."""
-    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
-    procs = [subprocess.Popen([sys.executable, "-m", "flaptaichi", *a], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True, env=env, cwd=Path(__file__).parent) for a in calls]
-    out = []
-    for args, p in zip(calls, procs):
-        stdout, stderr = p.communicate(timeout=timeout)
-        out.append(subprocess.CompletedProcess(args, p.returncode, stdout, stderr))
-    return out
-
-
-def assert_user_error(r: subprocess.CompletedProcess, *words: str) -> None:
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode == 2, (r.args, r.returncode, r.stderr)
-    assert len(lines) == 1 and lines[0].startswith("flaptaichi: error: "), (r.args, r.stderr)
-    for w in words:
-        assert w in lines[0], (w, lines[0])
 
 
 @pytest.fixture(scope="module")

@@ -3,10 +3,6 @@ sweep file and its tables, resuming point by point, and the command line with it
 from __future__ import annotations
 
 import csv
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,19 +10,9 @@ import pytest
 from flaptaichi import store, sweeps
 from flaptaichi.montecarlo import RunError
 from flaptaichi.reliability import clopper_pearson
+from cli_helpers import cli_many
 
 STEPS = 100
-
-
-def cli_many(calls: list[tuple[str, ...]], timeout: float = 120) -> list[subprocess.CompletedProcess]:
-    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
-    procs = [subprocess.Popen([sys.executable, "-m", "flaptaichi", *a], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True, env=env, cwd=Path(__file__).parent) for a in calls]
-    out = []
-    for args, p in zip(calls, procs):
-        stdout, stderr = p.communicate(timeout=timeout)
-        out.append(subprocess.CompletedProcess(args, p.returncode, stdout, stderr))
-    return out
 
 
 def r_interval(reliability: float, n: int) -> tuple[float, float]:
