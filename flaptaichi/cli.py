@@ -50,6 +50,9 @@ def user_errors(command: Callable) -> Callable:
             return command(*args, **kwargs)
         except USER_ERRORS as exc:
             fail(str(exc))
+        except OSError as exc:  # an output or input path the system refuses (permissions, no such directory)
+            where = f"{exc.filename!r}: " if exc.filename else ""
+            fail(f"{where}{exc.strerror or exc.__class__.__name__}")
     return wrapper
 
 

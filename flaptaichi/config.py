@@ -221,7 +221,7 @@ SCHEMA: dict[str, Any] = {
     "wear": {"delta": (float, _in_range(0.0, 0.1))},
     "limits": {
         "deflection_error_deg": (float, _positive),
-        "seizure_torque": (float, _any),
+        "seizure_torque": (float, _positive),
         "seizure_window_deg": (list, None),
         "confidence": (float, _in_range(0.0, 1.0, lo_open=True, hi_open=True)),
     },

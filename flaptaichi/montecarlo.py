@@ -20,26 +20,15 @@ import numpy as np
 
 from . import engine, store
 from .config import Config
-from .layout import C, CHANNELS, N_CHANNELS, O, STATUS
+from .layout import C, CHANNELS, N_CHANNELS, O, SAMPLE_OUTPUTS, STATUS
 from .limit_states import LIMIT_STATES, failed
 from .reduce import RunningStats
 from .reliability import ReliabilityEstimate
 from .sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
 
 OUTPUT_UNITS: dict[str, str] = {
-    "takeoff_deflection_error_deg": "deg",
-    "takeoff_deflection_deg": "deg",
-    "seizure_torque": "N m",
-    "peak_hinge_B_force": "N",
-    "peak_hinge_C_force": "N",
-    "peak_hinge_D_force": "N",
-    "peak_track_force": "N",
-    "peak_flap_omega": "deg/s",
-    "peak_flap_alpha": "deg/s^2",
-    "end_deflection_deg": "deg",
-    "end_flap_omega": "deg/s",
-    "end_flap_alpha": "deg/s^2",
-    "max_loop_residual": "m",
+    "takeoff_deflection_error_deg": "deg",  # against the nominal design at the same crank angle
+    **{name: unit for name, unit in SAMPLE_OUTPUTS if name != "retracted_th3"},
 }
 MAX_SAMPLES = 10**9
 
@@ -182,8 +171,10 @@ def _versions() -> dict[str, str]:
 def prepare_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> set[int]:
     """Check the output path; return the chunks already done (resume) or start a fresh checkpoint."""
     partial = store.partial_dir(out)
+    if out.is_dir():
+        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'mc.h5')!r})")
     if force:
-        store.discard(out)
+        store.discard_checkpoint(out)  # the old result itself is replaced only when the new one is complete
     elif out.exists():
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if partial.exists() and not force:
@@ -280,6 +271,8 @@ def run_nominal(config: Config, out: str | Path, *, arch: str = "cpu", threads: 
     from .layout import STATE_NAMES, UNKNOWNS
 
     out = Path(out)
+    if out.is_dir():
+        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'nominal.h5')!r})")
     if out.exists() and not force:
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     engine.init_taichi(arch, threads)

@@ -16,7 +16,8 @@ def count(option: str, text: str, low: int = 1, high: int = 10**9) -> int:
     """A whole number written as 100000, 100_000 or 1e5, with low <= n <= high."""
     match = _COUNT.match(text)
     allowed = f"must be a whole number in [{low}, {high:.0e}] (e.g. 1e5, 100000, 100_000)"
-    if not match or "__" in match.group(1) or match.group(1).endswith("_"):
+    if (not match or "__" in match.group(1) or match.group(1).endswith("_")
+            or len(match.group(1)) > 24 or len(match.group(2) or "") > 2):
         raise OptionError(f"{option} = {text!r}: {allowed}")
     value = int(match.group(1).replace("_", "")) * 10 ** int(match.group(2) or 0)
     if not low <= value <= high:
@@ -65,4 +66,6 @@ def value_range(option: str, text: str, low: float, high: float) -> list[float]:
     for v in values:
         if not low <= v <= high:
             raise OptionError(f"{option} = {text!r}: every value must be in [{low}, {high}]")
+    if len(set(values)) != len(values):
+        raise OptionError(f"{option} = {text!r}: every value must appear once")
     return values

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import h5py
+
 from . import store
 from .limit_states import LIMIT_STATES
 from .reliability import ReliabilityEstimate
@@ -11,16 +13,23 @@ from .reliability import ReliabilityEstimate
 def info_lines(path: Path) -> list[str]:
     """What a result holds: samples, seed, config digest, status counts, run time, reliabilities."""
     with store.open_h5(path) as f:
-        a = f.attrs
-        lines = [
-            f"file: {path}",
-            f"samples: {a['samples']}  seed: {a['seed']}  chunk: {a['chunk']}  steps: {a['steps']}",
-            f"mu: {a['mu']}  wear: {a['wear']} m  config sha256: {a['config_sha256'][:16]}",
-            f"status: {a['status_counts']}",
-            f"run: {a['wall_time_s']:.1f} s on {a['arch']} ({a['threads'] or 'all'} threads), created {a['created']}",
-        ]
-        for name in LIMIT_STATES:
-            r = f["reliability"][name].attrs
-            est = ReliabilityEstimate(int(r["failures"]), int(r["samples"]), confidence=float(r["confidence"]))
-            lines.append(f"{name}: {est.summary()}")
+        try:
+            return _info(path, f)
+        except KeyError as exc:
+            raise store.StoreError(f"file {str(path)!r}: incomplete flaptaichi result (no {exc})") from None
+
+
+def _info(path: Path, f: h5py.File) -> list[str]:
+    a = f.attrs
+    lines = [
+        f"file: {path}",
+        f"samples: {a['samples']}  seed: {a['seed']}  chunk: {a['chunk']}  steps: {a['steps']}",
+        f"mu: {a['mu']}  wear: {a['wear']} m  config sha256: {a['config_sha256'][:16]}",
+        f"status: {a['status_counts']}",
+        f"run: {a['wall_time_s']:.1f} s on {a['arch']} ({a['threads'] or 'all'} threads), created {a['created']}",
+    ]
+    for name in LIMIT_STATES:
+        r = f["reliability"][name].attrs
+        est = ReliabilityEstimate(int(r["failures"]), int(r["samples"]), confidence=float(r["confidence"]))
+        lines.append(f"{name}: {est.summary()}")
     return lines

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
@@ -85,21 +86,33 @@ def save_chunk(path: Path, index: int, arrays: dict[str, np.ndarray]) -> None:
 
 
 def load_chunk(path: Path, index: int) -> dict[str, np.ndarray] | None:
-    """A saved chunk, or None if it is missing or unreadable (it is then recomputed)."""
+    """A saved chunk, or None if it is missing or unreadable."""
     file = _chunk_file(partial_dir(path), index)
     try:
         with np.load(file) as data:
             return {key: data[key] for key in data.files}
-    except (OSError, ValueError, EOFError):
-        return None
-    except Exception:  # zipfile.BadZipFile and friends from a damaged file
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
         return None
 
 
 def done_chunks(path: Path, n_chunks: int) -> set[int]:
-    """Indices of the chunks already saved."""
+    """Indices of the chunks already saved. A chunk file that does not open (damaged on disk) is removed, so the
+    resumed run computes that chunk again."""
     directory = partial_dir(path)
-    return {i for i in range(n_chunks) if _chunk_file(directory, i).exists()}
+    done = set()
+    for i in range(n_chunks):
+        file = _chunk_file(directory, i)
+        if not file.exists():
+            continue
+        try:
+            with zipfile.ZipFile(file) as archive:
+                if archive.testzip() is None:
+                    done.add(i)
+                    continue
+        except (OSError, zipfile.BadZipFile):
+            pass
+        file.unlink()
+    return done
 
 
 def discard_checkpoint(path: Path) -> None:

@@ -1,8 +1,10 @@
-"""The per-sample time loop: assembly, RK4 on the kinematic state with projection, the 28x28 solve per step.
+"""The per-sample time loop: assembly, the 28x28 solve per step, integration (Taylor or RK4) with projection.
 
 One kernel thread runs one sample from assembly to its last step; only the loop over samples is parallel.
 All physics and run settings arrive as argument arrays (flaptaichi.layout), so nothing recompiles between runs.
 """
+import math
+
 import taichi as ti
 
 from flaptaichi.layout import C, N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET, STATUS, X
@@ -11,8 +13,10 @@ from .linalg import solve_block_lower, solve_dense
 from .mechanism import (BLOCKS, CP, acceleration_rhs, build_system, loop_jacobian, loop_residual, max_abs4, track_dir,
                         velocity_rhs)
 
-DEG = 57.29577951308232  # degrees per radian
-TWO_PI = 6.283185307179586
+DEG = 180.0 / math.pi  # degrees per radian
+TWO_PI = 2.0 * math.pi
+FINITE_MAX = 1e300     # |x| above this (or NaN, for which the comparison is false) counts as non-finite
+NO_VALUE = -1e308      # start of a running maximum
 OK = STATUS["ok"]
 
 
@@ -148,7 +152,7 @@ def channel_values(th1: ti.f64, q, qd, x, th3_ret: ti.f64, residual: ti.f64):
 def all_finite(v):
     good = 1
     for j in ti.static(range(v.n)):
-        if not (ti.abs(v[j]) <= 1e300):  # false for NaN and inf
+        if not (ti.abs(v[j]) <= FINITE_MAX):
             good = 0
     return good
 
@@ -181,7 +185,7 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
         qd = solve_velocities(p, st[SET["th1_retracted"]], 0.0, q)
         u = track_dir(p)
         h = st[SET["stroke_time"]] / n_steps
-        seizure = -1e308
+        seizure = NO_VALUE
         in_window = 0
         takeoff = ti.math.nan
         peak = ti.Vector.zero(ti.f64, 6)  # |F| at B, C, D, |FN|, |flap omega|, |flap alpha|
@@ -218,7 +222,7 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                         te, qe, qde, found = locate(p, st, 1 if point == 3 else 0, target, th3_ret, q_prev,
                                                     t - h + frac * h)
                         if found == 0:
-                            code = STATUS["failed_to_assemble"]
+                            code = STATUS["failed_to_locate"]
                     if point == 3:
                         takeoff = -(qe[1] - th3_ret) * DEG
                     else:
@@ -289,8 +293,8 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                         qd = solve_velocities(p, th1n, w1n, q)
                         if projected == 0:
                             code = STATUS["failed_to_assemble"]
-        if code == OK and (in_window == 0 or not (ti.abs(takeoff) <= 1e300)):
-            code = STATUS["non_finite"]  # the window or the take-off position was never reached
+        if code == OK and (in_window == 0 or not (ti.abs(takeoff) <= FINITE_MAX)):
+            code = STATUS["failed_to_locate"]  # the window or the take-off position was never reached
         out = ti.Vector([takeoff, seizure, peak[0], peak[1], peak[2], peak[3], peak[4], peak[5],
                          last[C["deflection_deg"]],
                          last[C["flap_omega"]], last[C["flap_alpha"]], max_res, th3_ret])

@@ -319,6 +319,8 @@ def test_zero_tolerance_is_fixed(tmp_path):
     [
         ("[limits]\ndeflection_error_deg = 0.0\n", "limits.deflection_error_deg", "0.0", "> 0"),
         ("[limits]\ndeflection_error_deg = -1.5\n", "limits.deflection_error_deg", "-1.5", "> 0"),
+        ("[limits]\nseizure_torque = 0.0\n", "limits.seizure_torque", "0.0", "> 0"),
+        ("[limits]\nseizure_torque = -9.0\n", "limits.seizure_torque", "-9.0", "> 0"),
         ("[limits]\nconfidence = 0.0\n", "limits.confidence", "0.0", "(0.0, 1.0)"),
         ("[limits]\nconfidence = 1.0\n", "limits.confidence", "1.0", "(0.0, 1.0)"),
         ("[limits]\nconfidence = 1.5\n", "limits.confidence", "1.5", "(0.0, 1.0)"),

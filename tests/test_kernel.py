@@ -108,6 +108,36 @@ def test_solved_accelerations_are_derivatives_of_velocities(random_run):
     assert np.max(np.abs(normal)) <= 1e-9 * np.max(np.abs(s_dd))
 
 
+def centroids(params: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
+    """Centroid positions (N, steps, 2) of the crank, link 2, flap (K) and link 5, from the traced angles."""
+    def col(name):
+        return params[:, P[name]][:, None, None]
+
+    def e(angle):
+        return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+    def eps(h):
+        return np.stack([params[:, P[f"ex_{h}"]], params[:, P[f"ey_{h}"]]], axis=-1)[:, None, :]
+
+    th1, th2, th3, th5 = (state[:, :, S[n]] for n in ("th1", "th2", "th3", "th5"))
+    a_prime = eps("O") + col("l1") * e(th1) + eps("A")
+    c = a_prime + col("l2") * e(th2) + eps("B") + col("l3") * e(th3)
+    phi = col("theta_k")[..., 0] + th3 + col("theta_c")[..., 0] - np.pi
+    e_prime = np.stack([params[:, P["w1"]], -params[:, P["w2"]]], axis=-1)[:, None, :] + eps("E")
+    return {"a1": eps("O") + col("rc1") * e(th1), "a2": a_prime + col("rc2") * e(th2),
+            "a3": c + col("rc3") * e(phi), "a5": e_prime + col("rc5") * e(th5)}
+
+
+def test_centroid_accelerations_are_second_derivatives_of_positions(random_run):
+    """The centroid rows of the 28x28 solve against second differences of the centroid positions."""
+    params, settings, kernel, _ = random_run
+    h = settings.array[SET["stroke_time"]] / STEPS
+    for body, position in centroids(params, kernel.trace_state).items():
+        fd = (position[:, 2:] - 2 * position[:, 1:-1] + position[:, :-2]) / h**2
+        solved = np.stack([kernel.trace_x[:, 1:-1, X[f"{body}x"]], kernel.trace_x[:, 1:-1, X[f"{body}y"]]], axis=-1)
+        assert np.max(np.abs(fd - solved)) <= 5e-3 * np.max(np.abs(solved)), body
+
+
 @pytest.mark.parametrize("integrator, order", [("rk4", 4.0), ("taylor", 1.0)])
 def test_free_integration_error_falls_at_the_scheme_order(taichi_cpu, config, integrator, order):
     """Without projection, the position error against the exact assembly falls 2^order per halved step."""

@@ -150,7 +150,8 @@ def test_sample_counts_accepted(text, value):
     assert count("--samples", text) == value
 
 
-@pytest.mark.parametrize("text", ["0", "-5", "1.5", "abc", "1e12", "1__0", "", "1e-3"])
+@pytest.mark.parametrize("text", ["0", "-5", "1.5", "abc", "1e12", "1__0", "", "1e-3", "1e99999999",
+                                  "9" * 400])
 def test_sample_counts_rejected(text):
     with pytest.raises(OptionError, match="--samples"):
         count("--samples", text)
@@ -173,6 +174,62 @@ def test_bad_cli_options_give_one_line_and_exit_2(tmp_path, args, needle):
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in result.stderr
+
+
+def test_unusable_out_paths_give_one_line(tmp_path):
+    for out, needle in ((tmp_path, "is a directory"), (Path("/proc/flaptaichi/r.h5"), "/proc/flaptaichi")):
+        result = cli("mc", "--samples", "10", "--steps", "8", "--out", str(out), "--quiet", "--force")
+        assert result.returncode == 2, result.stderr
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0] and "Traceback" not in result.stderr
+
+
+class Interrupt(Exception):
+    """Stands for Ctrl-C in the middle of a run."""
+
+
+def stop_after(n: int):
+    """A chunk source that computes n chunks, then fails like an interrupted run."""
+    def source(spec, nominal, indices):
+        for done, index in enumerate(indices):
+            if done == n:
+                raise Interrupt
+            yield montecarlo.compute_chunk(spec, nominal, index)
+    return source
+
+
+def test_a_damaged_chunk_is_recomputed_on_resume(tmp_path, reference_run, small_config):
+    spec = RunSpec(small_config, samples=SMALL, seed=5, chunk=128, family=SMALL, threads=2)
+    path = tmp_path / "damaged.h5"
+    with pytest.raises(Interrupt):
+        run_mc(spec, path, source=stop_after(2))
+    chunk0 = store.partial_dir(path) / "chunk-0000000.npz"
+    chunk0.write_bytes(chunk0.read_bytes()[:500])  # truncated on disk
+    summary = run_mc(spec, path, resume=True)
+    assert summary.computed_samples == SMALL - 128  # chunk 0 again, and chunk 2
+    a, b = per_sample(path), per_sample(reference_run)
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+
+
+def test_force_keeps_the_old_result_until_the_new_one_is_complete(tmp_path, small_config):
+    spec = RunSpec(small_config, samples=SMALL, seed=5, chunk=128, family=0, threads=2)
+    path = tmp_path / "kept.h5"
+    run_mc(spec, path)
+    before = path.read_bytes()
+    with pytest.raises(Interrupt):
+        run_mc(RunSpec(small_config, samples=SMALL, seed=6, chunk=128, family=0), path, force=True,
+               source=stop_after(1))
+    assert path.read_bytes() == before
+
+
+def test_info_on_an_incomplete_file_gives_one_line(tmp_path):
+    path = tmp_path / "incomplete.h5"
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = store.FORMAT
+    result = cli("info", str(path))
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert "incomplete" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_bad_config_file_gives_one_line(tmp_path):
