@@ -185,30 +185,27 @@ def wear_projection(
 
     from . import store
     from .convergence import result_config
-    from .layout import CHANNELS
-    from .wear import contact_direction_deg, gamma_from_direction, project_wear
+    from .wear import contact_direction_deg, projection_for
 
     e = number("--hinge", hinge, 0.0, 0.1)
     d2 = number("--track", track, 0.0, 0.1)
+    names = ("hinge_C_force", "hinge_C_angle_deg")
     if file is not None:
         result = store.read_mc(file)
         cfg = result_config(result)
-        channels = {name: result.stats[name]["mean"] for name in ("hinge_C_force", "hinge_C_angle_deg")}
+        channels = {name: result.stats[name]["mean"] for name in names}
         source = f"the mean curves of {file} (mu = {cfg.friction.mu:g}, wear = {cfg.wear.delta:g} m)"
     else:
-        from . import engine, montecarlo
+        from . import engine
+        from .layout import C
 
         cfg = _config(config, None, None, steps)
-        engine.init_taichi("cpu", None)
-        run = montecarlo.nominal_run(cfg)
-        names = [name for name, _ in CHANNELS]
-        channels = {name: run.channels[:, names.index(name)] for name in ("hinge_C_force", "hinge_C_angle_deg")}
+        run = engine.nominal(cfg)
+        channels = {name: run.channels[0, :, C[name]] for name in names}
         source = f"a nominal simulation (mu = {cfg.friction.mu:g})"
-    direction = contact_direction_deg(channels)
-    w = project_wear(e, d2, gamma_from_direction(direction), cfg.mechanism.alpha_deg.nominal,
-                     cfg.mechanism.w3.nominal)
-    typer.echo(f"contact force direction at C: {direction:.2f} deg from +X (force-weighted mean over the stroke, "
-               f"from {source})")
+    w = projection_for(channels, cfg, e, d2)
+    typer.echo(f"contact force direction at C: {contact_direction_deg(channels):.2f} deg from +X (force-weighted "
+               f"mean over the stroke, from {source})")
     typer.echo(f"gamma = {w.gamma_deg:.2f} deg (from the downward chord normal, on the side of the track's "
                f"inward normal, which is at alpha = {w.alpha_deg:g} deg)")
     typer.echo(f"Delta1 = |e| cos(gamma - alpha) = {w.hinge_wear:g} * {math.cos(math.radians(w.gamma_deg - w.alpha_deg)):.5f}"

@@ -373,6 +373,17 @@ def _read_toml(path: Path) -> tuple[dict[str, Any], str]:
         raise ConfigError(f"config: file {str(path)!r}: not valid TOML ({exc})") from None
 
 
+def config_from_toml(text: str) -> Config:
+    """The configuration recorded as TOML text (a result file's config_toml). Keys that a newer version added
+    take their shipped values, so files written before the addition still open."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config: recorded TOML: not valid ({exc})") from None
+    base, _ = _read_toml(default_config_path())
+    return dataclasses.replace(parse_config(_merge(base, raw)), toml_text=text)
+
+
 def load_config(path: str | Path | None = None) -> Config:
     """The shipped configuration, with the user's TOML file at `path` (if any) layered over it."""
     base, base_text = _read_toml(default_config_path())

@@ -16,8 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import config as config_module
-from .config import Config, ConfigError, parse_config, tomllib
+from .config import Config, ConfigError, config_from_toml
 from .limit_states import LIMIT_STATES, failed
 from .reliability import ReliabilityCurve, estimate_curve
 from .store import MCResult, StoreError
@@ -36,17 +35,10 @@ class StudyError(StoreError):
 
 def result_config(result: MCResult) -> Config:
     """The configuration a result was computed with (its attrs['config_toml'])."""
+    if "config_toml" not in result.attrs:
+        raise StudyError(f"file {str(result.path)!r}: holds no configuration (config_toml)")
     try:
-        raw = tomllib.loads(str(result.attrs["config_toml"]))
-    except (KeyError, tomllib.TOMLDecodeError) as exc:
-        raise StudyError(f"file {str(result.path)!r}: no readable configuration ({exc.__class__.__name__})") from None
-    try:
-        return parse_config(raw)
-    except ConfigError:
-        pass
-    try:  # a file from an older version: keys added since then take the shipped values
-        base, _ = config_module._read_toml(config_module.default_config_path())
-        return parse_config(config_module._merge(base, raw))
+        return config_from_toml(str(result.attrs["config_toml"]))
     except ConfigError as exc:
         raise StudyError(f"file {str(result.path)!r}: its configuration is not valid now ({exc})") from None
 

@@ -25,8 +25,16 @@ KIN = ("deflection", "omega", "alpha")
 KIN_LABEL = {"deflection": "deflection δ", "omega": "angular velocity ω", "alpha": "angular acceleration α"}
 KIN_SYMBOL = {"deflection": "δ", "omega": "ω", "alpha": "α"}
 KIN_UNIT = {"deflection": "deg", "omega": "deg/s", "alpha": "deg/s²"}
-LIMIT_LABEL = {"deflection_accuracy": "deflection accuracy (|err| ≤ 1.5°)",
-               "seizure": "seizure (T ≤ 9 N·m)"}
+
+
+def limit_label(name: str, limits: Any) -> str:
+    """Title of a limit state with its threshold (config.Limits)."""
+    if name == "deflection_accuracy":
+        return f"deflection accuracy (|err| ≤ {limits.deflection_error_deg:g}°)"
+    if name == "seizure":
+        return f"seizure (T ≤ {limits.seizure_torque:g} N·m)"
+    return name
+
 HINGE_COLOURS = {"B": "tab:blue", "C": "tab:red", "D": "tab:green", "track": "tab:purple", "torque": "tab:brown"}
 FAMILY_GREY = "0.55"
 
@@ -63,7 +71,7 @@ def _band(ax, lo: float, hi: float, label: str, colour: str = "gold", alpha: flo
 
 
 # ------------------------------------------------------------------------------------------------ Fig. 4
-def fig4_convergence(study: Any) -> Figure:
+def fig4_convergence(study: Any, limits: Any) -> Figure:
     """CV of delta, omega, alpha versus n (log x) and R versus n with its Clopper-Pearson band."""
     n = np.asarray(study.samples)
     curves = dict(getattr(study, "reliability", {}) or {})
@@ -102,7 +110,7 @@ def fig4_convergence(study: Any) -> Figure:
         ax.set_xlabel("number of simulations n")
         ax.set_ylabel("reliability R (–)")
         last = f"R = {curve.reliability[-1]:.5f}, k = {int(curve.failures[-1])} of n = {int(ns[-1]):,}"
-        ax.set_title(f"{LIMIT_LABEL.get(name, name)}\n{last}", fontsize=10)
+        ax.set_title(f"{limit_label(name, limits)}\n{last}", fontsize=10)
         ax.set_ylim(max(0.0, float(np.min(curve.lower)) - 0.02), 1.002)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")

@@ -87,13 +87,6 @@ def _digits(n: int) -> int:
     return max(3, math.ceil(math.log10(max(n, 10))))
 
 
-def _lookup(table: dict[float, float], value: float) -> float | None:
-    for key, ref in table.items():
-        if abs(key - value) < 1e-9:
-            return ref
-    return None
-
-
 # ------------------------------------------------------------------------------------------------ sections
 def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]) -> list[str]:
     a = result.attrs
@@ -225,7 +218,7 @@ def _sweep_section(table: Any) -> list[str]:
         rows.append((f"{value:g}", f"{float(r['reliability']):.{d}f}",
                      f"[{float(r['ci_low']):.{d}f}, {float(r['ci_high']):.{d}f}]", f"{int(r['failures'])} / {n:,}",
                      _f(r.get("mean"), ".3f"), _f(r.get("std"), ".3f"), _f(r.get("paper"), ".5f"),
-                     _f(_lookup(reference, value), ".5f")))
+                     _f(sweeps.lookup(reference, value), ".5f")))
     if wear:
         title, param, stat = "Table 2: reliability of deflection accuracy versus wear (μ = 0.05)", "Δ (m)", "err (deg)"
     else:
@@ -242,21 +235,20 @@ WEAR_NOTE = ("The paper gives no wear amounts: |e| and Δ2 are illustrative,\nch
 
 
 def wear_projection(result: store.MCResult, hinge_wear: float | None = None, track_wear: float | None = None):
-    """Fig. 9 for this result: γ from the nominal contact-force direction at C, α and w3 from its configuration.
+    """Fig. 9 for this result: γ from the mean contact-force direction at C, α and w3 from its configuration.
 
     The paper gives no wear amounts. Unless given, |e| and Δ2 are chosen equal and such that Δ is the run's wear
     (or, for an unworn run, Table 3's Δ = 0.012 m): an illustration of the projection, not a wear model.
     """
     config = convergence.result_config(result)
-    gamma = wear.contact_angle_gamma_deg({name: result.stats[name]["mean"]
-                                          for name in ("hinge_C_force", "hinge_C_angle_deg")})
-    alpha = config.mechanism.alpha_deg.nominal
+    channels = {name: result.stats[name]["mean"] for name in ("hinge_C_force", "hinge_C_angle_deg")}
     if hinge_wear is None or track_wear is None:
+        gamma = wear.contact_angle_gamma_deg(channels)
         target = config.wear.delta if config.wear.delta > 0 else ILLUSTRATIVE_WEAR
-        share = target / (1.0 + math.cos(math.radians(gamma - alpha)))
+        share = target / (1.0 + math.cos(math.radians(gamma - config.mechanism.alpha_deg.nominal)))
         hinge_wear = share if hinge_wear is None else hinge_wear
         track_wear = share if track_wear is None else track_wear
-    return wear.project_wear(hinge_wear, track_wear, gamma, alpha, config.mechanism.w3.nominal)
+    return wear.projection_for(channels, config, hinge_wear, track_wear)
 
 
 def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
@@ -281,7 +273,7 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
         figures.append(Figure(name, title, plots.save(fig, out / f"{name}.png")))
 
     emit("fig4_convergence", "Fig. 4 — convergence of the coefficients of variation and of R",
-         plots.fig4_convergence(study))
+         plots.fig4_convergence(study, limits))
     emit("fig5_error_curves", "Fig. 5 — mean error and standard deviation", plots.fig5_error_curves(errors))
     emit("fig6_hinge_forces", "Fig. 6 — contact force and direction at hinges B, C, D",
          plots.fig6_hinge_forces(families))

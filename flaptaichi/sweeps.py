@@ -30,9 +30,9 @@ import numpy as np
 from . import store
 from .config import Config
 from .convergence import result_config
-from .limit_states import failed
+from .limit_states import reliabilities
 from .montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
-from .reliability import ReliabilityEstimate, estimate
+from .reliability import ReliabilityEstimate
 
 #: The paper's Table 2: reliability of flap deflection accuracy (μ = 0.05, [Δθ] = 1.5°, m = 1e5) by wear Δ (m).
 PAPER_TABLE2: dict[float, float] = {0.000: 0.99995, 0.004: 0.99915, 0.008: 0.98090, 0.012: 0.84414,
@@ -49,7 +49,8 @@ PARAMETERS: dict[str, dict[str, str]] = {
 CSV_COLUMNS = ("value", "reliability", "ci_low", "ci_high", "failures", "samples", "paper")
 
 
-def _lookup(table: dict[float, float], value: float) -> float | None:
+def lookup(table: dict[float, float], value: float) -> float | None:
+    """table[value] for a float key within 1e-9 of value, else None."""
     for key, r in table.items():
         if abs(key - value) < 1e-9:
             return r
@@ -60,9 +61,9 @@ def paper_value(parameter: str, value: float, config: Config) -> float | None:
     """The paper's reliability for this point, or None where the paper gives none for this setting."""
     if parameter == "wear":
         same = abs(config.friction.mu - 0.05) < 1e-12 and abs(config.limits.deflection_error_deg - 1.5) < 1e-12
-        return _lookup(PAPER_TABLE2, value) if same else None
+        return lookup(PAPER_TABLE2, value) if same else None
     same = abs(config.wear.delta - 0.012) < 1e-12 and abs(config.limits.seizure_torque - 9.0) < 1e-12
-    return _lookup(PAPER_TABLE3, value) if same else None
+    return lookup(PAPER_TABLE3, value) if same else None
 
 
 def point_config(parameter: str, value: float, config: Config) -> Config:
@@ -249,9 +250,7 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
 
 def point_estimate(result: store.MCResult, limit_state: str) -> ReliabilityEstimate:
     """The limit state's reliability estimate over the valid samples of one point's MC result."""
-    ok = result.status == 0
-    cfg = result_config(result)
-    return estimate(failed(limit_state, result.outputs, cfg) & ok, ok, cfg.limits.confidence)
+    return reliabilities(result.outputs, result.status, result_config(result))[limit_state]
 
 
 def read_sweep(path: str | Path) -> SweepTable:
@@ -263,7 +262,8 @@ def read_sweep(path: str | Path) -> SweepTable:
         points = []
         for d in data:
             a = d.attrs
-            est = ReliabilityEstimate(int(a["failures"]), int(a["valid_samples"]))
+            est = ReliabilityEstimate(int(a["failures"]), int(a["valid_samples"]),
+                                      confidence=float(d.reliability[limit_state]["confidence"]))
             paper = float(a["paper"])
             points.append(_point_from_result(parameter, float(a["value"]), est, d.outputs, d.status,
                                              None if math.isnan(paper) else paper, Path(str(a["point_file"]))))

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .config import Config
+
 
 @dataclass(frozen=True)
 class WearProjection:
@@ -72,3 +74,10 @@ def project_wear(hinge_wear: float, track_wear: float, gamma_deg: float, alpha_d
     delta = delta1 + track_wear
     return WearProjection(float(hinge_wear), float(track_wear), float(gamma_deg), float(alpha_deg), delta1, delta,
                           w3_nominal - delta, float(w3_nominal))
+
+
+def projection_for(channels: dict[str, np.ndarray], config: Config, hinge_wear: float,
+                   track_wear: float) -> WearProjection:
+    """The projection with γ from hinge-C curves (a result's mean curves or a nominal run) and α, w3 of config."""
+    return project_wear(hinge_wear, track_wear, contact_angle_gamma_deg(channels),
+                        config.mechanism.alpha_deg.nominal, config.mechanism.w3.nominal)
