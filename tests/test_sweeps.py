@@ -91,8 +91,8 @@ def test_tables_agree_with_the_reference(tmp_path, taichi_cpu, config, parameter
     """Table 2 (Δ = 0.012, 0.016, 0.020) and Table 3 (μ = 0.20) at N = 4000, 100 steps, seed 0.
 
     μ = 0.18 is left out: there MODEL.md's reference (0.944) took T as the maximum over its 0.25 ms grid, which
-    misses the window edge and puts T ~0.03 N m low; our T evaluates M at the exact edge (step-independent), and
-    with dR/dT ≈ -0.3 per N m at that point the two differ by ~0.015 (we measure 0.926-0.929 at N = 2e4).
+    we measure 0.023 N m below the exact-edge T used here, and its T scatter is 3-4 % below ours (README,
+    "What differs"); we measure 0.9285 at N = 1e5.
 
     Tolerance: the reference R of MODEL.md is itself a Monte Carlo estimate (N = 1e5 for Table 2, 2e4 for
     Table 3). Two estimates of the same R agree when their 95 % Clopper-Pearson intervals overlap. The points
