@@ -32,7 +32,7 @@ def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
     os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
     import taichi as ti
 
-    kwargs = dict(arch=getattr(ti, arch), default_fp=ti.f64, offline_cache=True, log_level=ti.WARN,
+    kwargs = dict(arch=getattr(ti, arch), default_fp=ti.f64, offline_cache=True, log_level=ti.ERROR,
                   cache_loop_invariant_global_vars=False, fast_math=False,
                   advanced_optimization=os.environ.get("FLAPTAICHI_ADVANCED_OPT", "0") == "1")
     if arch == "cpu":

@@ -168,25 +168,32 @@ def _versions() -> dict[str, str]:
             "numpy_version": np.__version__, "h5py_version": h5py.__version__, "python_version": platform.python_version()}
 
 
-def prepare_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> set[int]:
-    """Check the output path; return the chunks already done (resume) or start a fresh checkpoint."""
+def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
+    """Check the output path before any work; True if an interrupted run is to be resumed."""
     partial = store.partial_dir(out)
     if out.is_dir():
         raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'mc.h5')!r})")
-    if force:
-        store.discard_checkpoint(out)  # the old result itself is replaced only when the new one is complete
-    elif out.exists():
+    if out.exists() and not force:
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
-    if partial.exists() and not force:
-        if not resume:
-            raise RunError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; "
-                           "use --resume to finish it or --force to start again")
-        meta = store.read_checkpoint_meta(out)
-        for key, value in spec.identity().items():
-            if meta.get(key) != value:
-                raise RunError(f"--resume: {key} = {value!r} differs from the interrupted run's "
-                               f"{meta.get(key)!r}; repeat its command line or use --force")
+    if not partial.exists() or force:
+        return False
+    if not resume:
+        raise RunError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; "
+                       "use --resume to finish it or --force to start again")
+    meta = store.read_checkpoint_meta(out)
+    for key, value in spec.identity().items():
+        if meta.get(key) != value:
+            raise RunError(f"--resume: {key} = {value!r} differs from the interrupted run's "
+                           f"{meta.get(key)!r}; repeat its command line or use --force")
+    return True
+
+
+def open_checkpoint(spec: RunSpec, out: Path, resuming: bool, force: bool) -> set[int]:
+    """The chunks already done (resuming), or a fresh checkpoint; the old result stays until replaced."""
+    if resuming:
         return store.done_chunks(out, spec.n_chunks)
+    if force:
+        store.discard_checkpoint(out)
     store.start_checkpoint(out, spec.identity())
     return set()
 
@@ -197,9 +204,10 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
     """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
     out = Path(out)
     t0 = time.perf_counter()
-    done = prepare_output(spec, out, resume, force)
+    resuming = check_output(spec, out, resume, force)
     engine.init_taichi(spec.arch, spec.threads)
     nominal = nominal_run(spec.config)
+    done = open_checkpoint(spec, out, resuming, force)
     if progress:
         progress(sum(spec.chunk_range(i)[1] for i in done))
     todo = [i for i in range(spec.n_chunks) if i not in done]

@@ -184,6 +184,17 @@ def test_unusable_out_paths_give_one_line(tmp_path):
         assert len(lines) == 1 and needle in lines[0] and "Traceback" not in result.stderr
 
 
+def test_arch_cuda_without_a_gpu_is_one_line_and_leaves_nothing(tmp_path):
+    out = tmp_path / "cuda.h5"
+    result = cli("mc", "--arch", "cuda", "--samples", "10", "--steps", "8", "--out", str(out), "--quiet")
+    if result.returncode == 0:  # a machine with CUDA: the same kernel ran there
+        assert out.exists()
+        return
+    assert result.returncode == 2 and result.stderr.strip().splitlines() == [
+        "flaptaichi: error: --arch cuda: no cuda device is available to Taichi on this machine"]
+    assert not out.exists() and not store.partial_dir(out).exists()
+
+
 class Interrupt(Exception):
     """Stands for Ctrl-C in the middle of a run."""
 
