@@ -7,18 +7,15 @@ from __future__ import annotations
 
 import hashlib
 import math
-import platform
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from . import engine, store
+from . import engine, provenance, store
 from .config import Config
 from .layout import C, CHANNELS, N_CHANNELS, O, SAMPLE_OUTPUTS, STATUS
 from .limit_states import LIMIT_STATES, failed
@@ -150,24 +147,6 @@ class MCSummary:
         return self.computed_samples / self.wall_time_s if self.wall_time_s > 0 else math.nan
 
 
-def _git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                              cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return ""
-
-
-def _versions() -> dict[str, str]:
-    import h5py
-    import taichi
-
-    from . import __version__
-
-    return {"flaptaichi_version": __version__, "taichi_version": taichi.__version__,
-            "numpy_version": np.__version__, "h5py_version": h5py.__version__, "python_version": platform.python_version()}
-
-
 def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
     """Check the output path before any work; True if an interrupted run is to be resumed."""
     partial = store.partial_dir(out)
@@ -264,10 +243,10 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
             "th1_full_deg": math.degrees(nominal.settings.th1_full),
             "nominal_takeoff_deflection_deg": nominal.takeoff_deflection_deg,
             "command": command or " ".join(sys.argv), "arch": spec.arch, "threads": spec.threads or 0,
-            "git_commit": _git_commit(), "wall_time_s": wall,
-            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "git_commit": provenance.git_commit(), "wall_time_s": wall,
+            "created": provenance.created(),
             "status_counts": str({name: counts[code] for name, code in STATUS.items()}),
-            **_versions(),
+            **provenance.versions(),
         })
     store.discard_checkpoint(out)
     return MCSummary(out, spec.samples, ok, spec.samples - ok, wall, 0, rel)
@@ -292,5 +271,5 @@ def run_nominal(config: Config, out: str | Path, *, arch: str = "cpu", threads: 
         {name: run.trace_x[:, j] for j, name in enumerate(UNKNOWNS)},
         {"config_toml": config.toml_text, "config_sha256": config_digest(config), "steps": config.time.steps,
          "takeoff_deflection_deg": run.takeoff_deflection_deg, "arch": arch,
-         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **_versions()})
+         "created": provenance.created(), **provenance.versions()})
     return out

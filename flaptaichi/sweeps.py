@@ -21,13 +21,12 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from . import store
+from . import provenance, store
 from .config import Config
 from .convergence import result_config
 from .limit_states import reliabilities
@@ -239,7 +238,7 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
              "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta,
              "base_config_toml": config.toml_text, "base_config_sha256": config_digest(config),
              "command": command or " ".join(sys.argv),
-             "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+             "created": provenance.created()}
     store.write_sweep(out, attrs, groups)
     table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                        PARAMETERS[parameter]["unit"], attrs, out)
