@@ -21,3 +21,9 @@ def config():
     from flaptaichi.config import load_config
 
     return load_config()
+
+
+@pytest.fixture(scope="session")
+def small_config(config):
+    """The shipped configuration on a 40-step grid: small runs for file, CLI and cluster tests."""
+    return config.with_values(steps=40)

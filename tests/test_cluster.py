@@ -42,11 +42,6 @@ def assert_same_result(a_path: Path, b_path: Path) -> None:
         assert np.array_equal(ra.family[name], rb.family[name], equal_nan=True), name
 
 
-@pytest.fixture(scope="module")
-def small_config(config):
-    return config.with_values(steps=40)
-
-
 def spec_of(config, samples=SAMPLES, chunk=CHUNK, seed=SEED) -> RunSpec:
     return RunSpec(config, samples=samples, seed=seed, chunk=chunk, family=150, threads=2)
 

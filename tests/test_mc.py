@@ -25,11 +25,6 @@ def per_sample(path: Path) -> dict[str, np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def small_config(config):
-    return config.with_values(steps=40)
-
-
-@pytest.fixture(scope="module")
 def reference_run(tmp_path_factory, taichi_cpu, small_config):
     path = tmp_path_factory.mktemp("mc") / "ref.h5"
     run_mc(RunSpec(small_config, samples=SMALL, seed=5, chunk=128, family=SMALL, threads=2), path)

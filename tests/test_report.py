@@ -25,11 +25,6 @@ def png_size(path: Path) -> tuple[int, int]:
 
 
 @pytest.fixture(scope="module")
-def small_config(config):
-    return config.with_values(steps=40)
-
-
-@pytest.fixture(scope="module")
 def mc_file(tmp_path_factory, taichi_cpu, small_config):
     path = tmp_path_factory.mktemp("report") / "mc.h5"
     run_mc(RunSpec(small_config, samples=300, seed=1, chunk=150, family=30, threads=2), path)
