@@ -20,9 +20,9 @@ import time
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
-from flaptaichi import cluster, engine, montecarlo  # noqa: E402
-from flaptaichi.config import load_config  # noqa: E402
-from flaptaichi.montecarlo import RunSpec  # noqa: E402
+from flaptaichi.model.config import load_config  # noqa: E402
+from flaptaichi.run import cluster, engine, montecarlo  # noqa: E402
+from flaptaichi.run.montecarlo import RunSpec  # noqa: E402
 
 
 def timed(source, spec, nominal, indices) -> float:

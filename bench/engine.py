@@ -20,11 +20,13 @@ import numpy as np
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
 
-from flaptaichi import engine, reference, sampling  # noqa: E402
-from flaptaichi.config import load_config  # noqa: E402
-from flaptaichi.layout import C, O  # noqa: E402
-from flaptaichi.montecarlo import RunSpec, compute_chunk, nominal_run, run_mc  # noqa: E402
-from flaptaichi.reduce import RunningStats  # noqa: E402
+from flaptaichi.model import sampling  # noqa: E402
+from flaptaichi.model.config import load_config  # noqa: E402
+from flaptaichi.model.layout import C, O  # noqa: E402
+from flaptaichi.reference import numpy_model as reference
+from flaptaichi.run import engine
+from flaptaichi.run.montecarlo import RunSpec, compute_chunk, nominal_run, run_mc  # noqa: E402
+from flaptaichi.run.reduce import RunningStats  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 

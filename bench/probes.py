@@ -6,9 +6,16 @@ code that runs; the parts are timed per sample-step with the state held fixed.
 import taichi as ti
 
 from flaptaichi.kernels.mechanism import build_system
-from flaptaichi.kernels.simulate import (assemble, channel_values, kinematic_acceleration, motion, solve_dynamics,
-                                         solve_positions, solve_velocities)
-from flaptaichi.layout import N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET
+from flaptaichi.kernels.simulate import (
+    assemble,
+    channel_values,
+    kinematic_acceleration,
+    motion,
+    solve_dynamics,
+    solve_positions,
+    solve_velocities,
+)
+from flaptaichi.model.layout import N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET
 
 ND2 = ti.types.ndarray(dtype=ti.f64, ndim=2)
 ND1 = ti.types.ndarray(dtype=ti.f64, ndim=1)
@@ -57,7 +64,7 @@ def probe_kinematics(params: ND2, settings: ND1, n: ti.i32, out: ND1):
     for i in range(params.shape[0]):
         p, st, q, qd, th1, w1, a1 = _setup(params, settings, i)
         acc = 0.0
-        for k in range(n):
+        for _k in range(n):
             qq, _ok = solve_positions(p, st, th1, q + 1e-6 * qd)
             vv = solve_velocities(p, th1, w1, qq)
             acc += qq[1] + vv[0]

@@ -11,9 +11,10 @@ import argparse
 
 import numpy as np
 
-from flaptaichi import engine, sampling
-from flaptaichi.config import load_config
-from flaptaichi.layout import C, O
+from flaptaichi.model import sampling
+from flaptaichi.model.config import load_config
+from flaptaichi.model.layout import C, O
+from flaptaichi.run import engine
 
 
 def main() -> None:

@@ -1,2 +1,4 @@
 """flaptaichi: Monte Carlo reliability of an aircraft flap mechanism (dynamic model in Taichi, results in HDF5)."""
-__version__ = "0.1.0"
+from importlib.metadata import version
+
+__version__ = version("flaptaichi")

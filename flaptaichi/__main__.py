@@ -1,4 +1,4 @@
 """`python -m flaptaichi` is the `flaptaichi` command."""
-from .cli import main
+from flaptaichi.cli.app import main
 
 main()

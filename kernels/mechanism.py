@@ -5,7 +5,7 @@ Position unknowns q = (th2, th3, th5, s); their rates qd; the crank (th1, w1, a1
 """
 import taichi as ti
 
-from flaptaichi.layout import N_UNKNOWNS, P, UNKNOWNS, X
+from flaptaichi.model.layout import N_UNKNOWNS, UNKNOWNS, P, X
 
 NU = N_UNKNOWNS
 

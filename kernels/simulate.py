@@ -7,11 +7,20 @@ import math
 
 import taichi as ti
 
-from flaptaichi.layout import C, N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET, STATUS, X
+from flaptaichi.model.layout import N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET, STATUS, C, X
 
 from .linalg import solve_block_lower, solve_dense
-from .mechanism import (BLOCKS, CP, acceleration_rhs, build_system, loop_jacobian, loop_residual, max_abs4, track_dir,
-                        velocity_rhs)
+from .mechanism import (
+    BLOCKS,
+    CP,
+    acceleration_rhs,
+    build_system,
+    loop_jacobian,
+    loop_residual,
+    max_abs4,
+    track_dir,
+    velocity_rhs,
+)
 
 DEG = 180.0 / math.pi  # degrees per radian
 TWO_PI = 2.0 * math.pi

@@ -27,7 +27,7 @@ def cli_many(calls: list[tuple[str, ...]], timeout: float = 120) -> list[subproc
     """Several independent command lines at once."""
     procs = [cli_background(*args) for args in calls]
     out = []
-    for args, proc in zip(calls, procs):
+    for args, proc in zip(calls, procs, strict=False):
         stdout, stderr = proc.communicate(timeout=timeout)
         out.append(subprocess.CompletedProcess(args, proc.returncode, stdout, stderr))
     return out

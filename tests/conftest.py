@@ -11,14 +11,14 @@ os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 @pytest.fixture(scope="session")
 def taichi_cpu():
     """Taichi on the CPU, 2 threads, f64 (initialised once)."""
-    from flaptaichi import engine
+    from flaptaichi.run import engine
 
     engine.init_taichi("cpu", threads=2)
 
 
 @pytest.fixture(scope="session")
 def config():
-    from flaptaichi.config import load_config
+    from flaptaichi.model.config import load_config
 
     return load_config()
 

@@ -14,9 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flaptaichi import cluster, store
-from flaptaichi.montecarlo import RunSpec, run_mc
-from flaptaichi.options import OptionError
+from flaptaichi.cli.options import OptionError
+from flaptaichi.run import cluster
+from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.storage import store
 
 SAMPLES, CHUNK, SEED = 1200, 100, 11
 ENV = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
@@ -114,7 +115,7 @@ def test_a_task_that_fails_for_good_ends_the_run_and_keeps_finished_chunks(tmp_p
 
 
 def test_a_sweep_on_the_cluster_equals_the_sweep_in_one_process(tmp_path, taichi_cpu, small_config, client):
-    from flaptaichi import sweeps
+    from flaptaichi.studies import sweeps
 
     kwargs = dict(chunk=100, threads=2)
     one = sweeps.run_sweep("wear", [0.0, 0.01], small_config, 300, SEED, tmp_path / "one" / "s.h5", **kwargs)
@@ -161,7 +162,7 @@ BLOCK_DASK = "import sys; sys.modules['dask'] = sys.modules['distributed'] = Non
 
 
 def test_without_dask_the_cluster_option_says_what_to_install_and_one_machine_still_works(tmp_path):
-    run = f"{BLOCK_DASK}sys.argv = ['flaptaichi'] + sys.argv[1:]; from flaptaichi.cli import main; main()"
+    run = f"{BLOCK_DASK}sys.argv = ['flaptaichi'] + sys.argv[1:]; from flaptaichi.cli.app import main; main()"
     common = ["mc", "--samples", "20", "--chunk", "10", "--steps", "40", "--quiet", "--threads", "1"]
     bad = subprocess.run([sys.executable, "-c", run, *common, "--out", str(tmp_path / "a.h5"),
                           "--scheduler", "local:2"], capture_output=True, text=True, env=ENV, cwd=HERE, timeout=120)
@@ -176,8 +177,8 @@ def test_without_dask_the_cluster_option_says_what_to_install_and_one_machine_st
 
 def test_no_module_imports_dask_at_import_time():
     code = ("import importlib, pkgutil, sys, flaptaichi\n"
-            "for m in pkgutil.iter_modules(flaptaichi.__path__):\n"
-            "    if m.name != '__main__': importlib.import_module('flaptaichi.' + m.name)\n"
+            "for m in pkgutil.walk_packages(flaptaichi.__path__, 'flaptaichi.'):\n"
+            "    if not m.name.endswith('__main__'): importlib.import_module(m.name)\n"
             "print(sorted(n for n in sys.modules if n.split('.')[0] in ('dask', 'distributed')))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, cwd=HERE,
                             timeout=120)

@@ -17,14 +17,14 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from flaptaichi.config import (
+from flaptaichi.model.config import (
     Config,
     ConfigError,
     default_config_path,
     load_config,
     parse_config,
 )
-from flaptaichi.layout import HINGES
+from flaptaichi.model.layout import HINGES
 
 
 # --------------------------------------------------------------------------------------------- helpers

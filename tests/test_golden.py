@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flaptaichi import store
-from flaptaichi.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.storage import store
 
 GOLDEN = Path(__file__).parent / "data" / "golden_mc.npz"
 

@@ -7,8 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from flaptaichi import engine, reference, sampling
-from flaptaichi.layout import C, CHANNELS, O, P, S, SAMPLE_OUTPUTS, SET, STATUS, X
+from flaptaichi.model import sampling
+from flaptaichi.model.layout import CHANNELS, SAMPLE_OUTPUTS, SET, STATUS, C, O, P, S, X
+from flaptaichi.reference import numpy_model as reference
+from flaptaichi.run import engine
 
 STEPS = 200
 N_RANDOM = 100

@@ -9,11 +9,13 @@ import h5py
 import numpy as np
 import pytest
 
-from flaptaichi import montecarlo, reference, store
-from flaptaichi.layout import CHANNELS, STATE_NAMES, UNKNOWNS
-from flaptaichi.montecarlo import RunSpec, run_mc
-from flaptaichi.options import OptionError, count
 from cli_helpers import cli, cli_background
+from flaptaichi.cli.options import OptionError, count
+from flaptaichi.model.layout import CHANNELS, STATE_NAMES, UNKNOWNS
+from flaptaichi.reference import numpy_model as reference
+from flaptaichi.run import montecarlo
+from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.storage import store
 
 SMALL = 300
 
@@ -94,7 +96,7 @@ def test_nominal_run_stores_a_trajectory_that_balances_power(tmp_path, taichi_cp
         assert f.attrs["format"] == store.NOMINAL_FORMAT
         state = np.stack([f["nominal/state"][n][()] for n in STATE_NAMES], axis=1)
         x = np.stack([f["nominal/unknowns"][n][()] for n in UNKNOWNS], axis=1)
-    from flaptaichi.sampling import nominal_inputs, parameter_table
+    from flaptaichi.model.sampling import nominal_inputs, parameter_table
 
     params = parameter_table(small_config, nominal_inputs(small_config))
     residual, scale = reference.power_residual(params, state[None], x[None])

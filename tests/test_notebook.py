@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from flaptaichi.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec, run_mc
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "explore_results.ipynb"
 
@@ -26,7 +26,8 @@ def test_notebook_runs_on_a_small_result(tmp_path, monkeypatch, taichi_cpu, conf
     monkeypatch.setenv("FLAPTAICHI_RESULT", str(result))
     monkeypatch.delenv("MPLBACKEND", raising=False)
     nb = nbformat.read(NOTEBOOK, as_version=4)
-    client = nbclient.NotebookClient(nb, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(nb, timeout=120, kernel_name="python3",
+                                     resources={"metadata": {"path": str(tmp_path)}})
     client.execute()   # raises CellExecutionError on the first failing cell
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
     assert not errors

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from flaptaichi.options import OptionError, value_range
+from flaptaichi.cli.options import OptionError, value_range
 
 
 @pytest.mark.parametrize("text, values", [

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flaptaichi import reference as ref
-from flaptaichi.layout import C, HINGES, N_PARAMS, N_SETTINGS, O, P, S, SET, STATUS, X
+from flaptaichi.model.layout import HINGES, N_PARAMS, N_SETTINGS, SET, STATUS, C, O, P, S, X
+from flaptaichi.reference import numpy_model as ref
 
 N_STEPS = 400
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from flaptaichi.reliability import (
+from flaptaichi.reliability.intervals import (
     ReliabilityEstimate,
     clopper_pearson,
     estimate,

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from flaptaichi import report, sweeps
-from flaptaichi.montecarlo import RunSpec, run_mc
 from cli_helpers import cli
+from flaptaichi.report import markdown as report
+from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.studies import sweeps
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 FIGURES = ("fig4_convergence", "fig5_error_curves", "fig6_hinge_forces", "fig7_track_force", "fig8_drive_torque",

@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from flaptaichi import store
-from flaptaichi.convergence import convergence_study, cumulative_cv, sample_counts, stable_from
-from flaptaichi.curves import error_curves, force_families
-from flaptaichi.limit_states import failed
-from flaptaichi.montecarlo import RunSpec, run_mc
-from flaptaichi.reliability import estimate_curve
-from flaptaichi.wear import contact_angle_gamma_deg, contact_direction_deg, project_wear
 from cli_helpers import assert_user_error, cli_many
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.intervals import estimate_curve
+from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.storage import store
+from flaptaichi.studies.convergence import convergence_study, cumulative_cv, sample_counts, stable_from
+from flaptaichi.studies.curves import error_curves, force_families
+from flaptaichi.studies.wear import contact_angle_gamma_deg, contact_direction_deg, project_wear
 
 N = 400
 
@@ -76,15 +76,15 @@ def test_convergence_cv_equals_numpy(result):
     # at the end position of the rest-to-rest motion omega and alpha vanish: the study uses their peaks
     assert np.all(result.outputs["end_flap_omega"][ok] == 0.0)
     for name, curve in study.reliability.items():
-        ref = estimate_curve(failed(name, result.outputs, _config(result))[ok], study.samples)
-        for a, b in zip(curve, ref):
+        ref = estimate_curve(LIMIT_STATES[name].failed(result.outputs, _config(result))[ok], study.samples)
+        for a, b in zip(curve, ref, strict=False):
             np.testing.assert_array_equal(a, b)
         assert np.all(curve.lower <= curve.reliability) and np.all(curve.reliability <= curve.upper)
         assert 0 < curve.reliability[-1] < 1  # both limit states fail sometimes in this run
 
 
 def _config(result):
-    from flaptaichi.convergence import result_config
+    from flaptaichi.studies.convergence import result_config
 
     return result_config(result)
 
@@ -170,5 +170,5 @@ def test_cli_convergence_and_wear(small, tmp_path, result):
     assert 12.0 < gamma < 24.0  # direction -102..-114 deg (MODEL.md)
     words = [("does not exist",), ("flaptaichi-sweep", "expected a 'flaptaichi-mc'"), ("--points",), ("--hinge",),
              ("--track",), ("does not exist",), ("flaptaichi-sweep",)]
-    for r, w in zip(errors, words):
+    for r, w in zip(errors, words, strict=False):
         assert_user_error(r, *w)

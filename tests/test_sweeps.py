@@ -7,10 +7,11 @@ import csv
 import numpy as np
 import pytest
 
-from flaptaichi import store, sweeps
-from flaptaichi.montecarlo import RunError
-from flaptaichi.reliability import clopper_pearson
 from cli_helpers import cli_many
+from flaptaichi.reliability.intervals import clopper_pearson
+from flaptaichi.run.montecarlo import RunError
+from flaptaichi.storage import store
+from flaptaichi.studies import sweeps
 
 STEPS = 100
 
@@ -55,7 +56,7 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
     out = wear_sweep.path
     back = sweeps.read_sweep(out)
     assert back.parameter == "wear" and back.limit_state == "deflection_accuracy"
-    for a, b in zip(back.rows, wear_sweep.rows):
+    for a, b in zip(back.rows, wear_sweep.rows, strict=False):
         assert a.keys() == b.keys() and a == pytest.approx(b)
     with store.open_h5(out, store.SWEEP_FORMAT) as f:
         assert f.attrs["parameter"] == "wear" and f.attrs["limit_state"] == "deflection_accuracy"
@@ -101,7 +102,7 @@ def test_tables_agree_with_the_reference(tmp_path, taichi_cpu, config, parameter
     """
     cfg = config.with_values(steps=STEPS, **fixed)
     table = sweeps.run_sweep(parameter, values, cfg, 4000, 0, tmp_path / "t.h5", chunk=2000, threads=2)
-    for point, ref in zip(table.points, reference):
+    for point, ref in zip(table.points, reference, strict=False):
         lo_ref, hi_ref = r_interval(ref, n_ref)
         assert point.ci_low <= hi_ref and lo_ref <= point.ci_high, (point.value, point.row(), (lo_ref, hi_ref))
 
@@ -128,13 +129,13 @@ def test_cli_sweep_and_bad_input(tmp_path):
     assert out.with_suffix(".md").exists()
     words = ["--values"] * 8 + ["--samples", "--mu"]
     words[7] = "--wear"
-    for r, w in zip(errors, words):
+    for r, w in zip(errors, words, strict=False):
         lines = r.stderr.strip().splitlines()
         assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("flaptaichi: error: "), (r.args, r.stderr)
         assert w in lines[0], (w, lines[0])
     again = cli_many([("sweep", "wear", "--values", "0.008,0.016", "--samples", "200", "--steps", "40",
                        "--out", str(out), "--quiet"),
                       ("convergence", str(out))])
-    for r, w in zip(again, ("already exists", "flaptaichi-sweep")):
+    for r, w in zip(again, ("already exists", "flaptaichi-sweep"), strict=False):
         assert r.returncode == 2 and w in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert np.isfinite(sweeps.read_sweep(out).points[0].std)

@@ -9,19 +9,21 @@ import hashlib
 import math
 import sys
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import numpy as np
 
-from . import engine, provenance, store
-from .config import Config
-from .layout import C, CHANNELS, N_CHANNELS, O, SAMPLE_OUTPUTS, STATUS
-from .limit_states import LIMIT_STATES, failed
-from .reduce import RunningStats
-from .reliability import ReliabilityEstimate
-from .sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.model.config import Config
+from flaptaichi.model.layout import CHANNELS, N_CHANNELS, SAMPLE_OUTPUTS, STATUS, C, O
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.run import engine
+from flaptaichi.run.reduce import RunningStats
+from flaptaichi.storage import provenance, store
 
 OUTPUT_UNITS: dict[str, str] = {
     "takeoff_deflection_error_deg": "deg",  # against the nominal design at the same crank angle
@@ -219,8 +221,8 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
             fam = chunk["family"]
             family[start:start + len(fam)] = fam
             valid = chunk["status"] == STATUS["ok"]
-            for name in LIMIT_STATES:
-                failures[name] += int(np.count_nonzero(failed(name, outputs, spec.config) & valid))
+            for name, ls in LIMIT_STATES.items():
+                failures[name] += int(np.count_nonzero(ls.failed(outputs, spec.config) & valid))
             for code in counts:
                 counts[code] += int(np.count_nonzero(chunk["status"] == code))
         nominal_curves = {name: nominal.channels[:, j] for j, (name, _) in enumerate(CHANNELS)}
@@ -255,7 +257,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
 def run_nominal(config: Config, out: str | Path, *, arch: str = "cpu", threads: int | None = None,
                 force: bool = False) -> Path:
     """Simulate the nominal mechanism of `config` (wear applied) and store its full trajectory."""
-    from .layout import STATE_NAMES, UNKNOWNS
+    from flaptaichi.model.layout import STATE_NAMES, UNKNOWNS
 
     out = Path(out)
     if out.is_dir():

@@ -379,6 +379,6 @@ def estimate_curve(failed: np.ndarray, ns: np.ndarray, confidence: float = 0.95)
                          f"got min {ns_array.min()} and max {ns_array.max()}")
     ns_array = ns_array.astype(np.int64)
     ks = np.cumsum(failed, dtype=np.int64)[ns_array - 1]
-    pf_lower = np.array([_cp_lower(int(k), int(n), tail) for k, n in zip(ks, ns_array)])
-    pf_upper = np.array([_cp_upper(int(k), int(n), tail) for k, n in zip(ks, ns_array)])
+    pf_lower = np.array([_cp_lower(int(k), int(n), tail) for k, n in zip(ks, ns_array, strict=False)])
+    pf_upper = np.array([_cp_upper(int(k), int(n), tail) for k, n in zip(ks, ns_array, strict=False)])
     return ReliabilityCurve(ns_array, ks, (ns_array - ks) / ns_array, 1.0 - pf_upper, 1.0 - pf_lower)

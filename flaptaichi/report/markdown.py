@@ -8,17 +8,19 @@ quoted from the paper or from MODEL.md's prototype ("reference") for the reader;
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
-from . import convergence, curves, limit_states, plots, store, sweeps, wear
-from .config import Limits
-from .reliability import ReliabilityEstimate
-
-
+from flaptaichi.model.config import Limits
+from flaptaichi.reliability import crude
+from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.report import figures as plots
+from flaptaichi.storage import store
+from flaptaichi.studies import convergence, curves, sweeps, wear
 
 # MODEL.md, "Reference figures (prototype, vectorised NumPy)": nominal extension, mu = 0.05.
 REFERENCE_PEAK_FORCE = {"B": 113.0, "C": 202.0, "D": 58.0, "track": 295.0}
@@ -52,7 +54,7 @@ def _limits(result: store.MCResult) -> Limits:
 
 def reliabilities(result: store.MCResult) -> dict[str, ReliabilityEstimate]:
     """Both limit states over the samples that simulated (status 0)."""
-    return limit_states.reliabilities(result.outputs, result.status, convergence.result_config(result))
+    return crude.reliabilities(result.outputs, result.status, convergence.result_config(result))
 
 
 # ------------------------------------------------------------------------------------------------ formatting
@@ -69,7 +71,8 @@ def _f(value: Any, fmt: str = ".4g") -> str:
 
 
 def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    lines = ["| " + " | ".join(h.replace("|", "\\|") for h in header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines = ["| " + " | ".join(h.replace("|", "\\|") for h in header) + " |",
+             "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
     return "\n".join(lines)
 
@@ -201,7 +204,8 @@ def _wear_section(wear: Any) -> list[str]:
             ("mean of w3 after wear (m)", _f(wear.w3_mean_after, ".4f"))]
     return ["## Wear projection (Fig. 9)", "",
             "γ is the angle of hinge C's wear vector e (along the force-weighted mean direction of the mean "
-            "curve of the contact force at C) from the downward chord normal, in the sense of α. The paper gives no wear "
+            "curve of the contact force at C) from the downward chord normal, in the sense of α. "
+            "The paper gives no wear "
             "amounts: unless chosen, |e| and Δ2 are equal and add up (after projection) to the run's Δ, or to "
             f"Table 3's Δ = {ILLUSTRATIVE_WEAR:g} m for an unworn run.", "",
             _table(("quantity", "value"), rows), ""]
@@ -231,7 +235,8 @@ def _sweep_section(table: Any) -> list[str]:
 # ------------------------------------------------------------------------------------------------ the report
 ILLUSTRATIVE_WEAR = 0.012   # m: Table 3's total wear, used for Fig. 9 when the run itself has none
 WEAR_NOTE = ("The paper gives no wear amounts: |e| and Δ2 are illustrative,\nchosen equal so that Δ is the run's wear "
-             f"(or {ILLUSTRATIVE_WEAR * 1e3:g} mm, Table 3's,\nfor an unworn run). γ comes from the simulated force at C.")
+             f"(or {ILLUSTRATIVE_WEAR * 1e3:g} mm, Table 3's,\nfor an unworn run). "
+             "γ comes from the simulated force at C.")
 
 
 def wear_projection(result: store.MCResult, hinge_wear: float | None = None, track_wear: float | None = None):

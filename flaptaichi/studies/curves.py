@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .convergence import StudyError
-from .store import STAT_UNITS, MCResult
+from flaptaichi.storage.store import STAT_UNITS, MCResult
+from flaptaichi.studies.convergence import StudyError
 
 #: Study variable -> channel.
 ERROR_CHANNELS = {"deflection": "deflection_deg", "omega": "flap_omega", "alpha": "flap_alpha"}

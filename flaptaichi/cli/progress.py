@@ -2,12 +2,20 @@
 from __future__ import annotations
 
 import contextlib
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
-from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskProgressColumn, TextColumn,
-                           TimeElapsedColumn, TimeRemainingColumn)
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskProgressColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
-from .montecarlo import MCSummary
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.run.montecarlo import MCSummary
 
 
 @contextlib.contextmanager
@@ -35,7 +43,6 @@ def summary_lines(summary: MCSummary) -> list[str]:
              f"samples: {summary.samples} ({summary.ok} ok, {summary.failed} failed)",
              f"wall time: {summary.wall_time_s:.1f} s, {summary.samples_per_second:,.0f} samples/s"
              f" ({summary.computed_samples} computed in this run)"]
-    labels = {"deflection_accuracy": "deflection accuracy", "seizure": "seizure"}
     for name, est in summary.reliability.items():
-        lines.append(f"{labels[name]}: {est.summary()}")
+        lines.append(f"{LIMIT_STATES[name].label}: {est.summary()}")
     return lines

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Config
+from flaptaichi.model.config import Config
 
 
 @dataclass(frozen=True)

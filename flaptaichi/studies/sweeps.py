@@ -20,18 +20,19 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-from . import provenance, store
-from .config import Config
-from .convergence import result_config
-from .limit_states import reliabilities
-from .montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
-from .reliability import ReliabilityEstimate
+from flaptaichi.model.config import Config
+from flaptaichi.reliability.crude import reliabilities
+from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
+from flaptaichi.storage import provenance, store
+from flaptaichi.studies.convergence import result_config
 
 #: The paper's Table 2: reliability of flap deflection accuracy (μ = 0.05, [Δθ] = 1.5°, m = 1e5) by wear Δ (m).
 PAPER_TABLE2: dict[float, float] = {0.000: 0.99995, 0.004: 0.99915, 0.008: 0.98090, 0.012: 0.84414,

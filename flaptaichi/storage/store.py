@@ -14,15 +14,16 @@ import json
 import os
 import shutil
 import zipfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import h5py
 import numpy as np
 
-from .layout import CHANNELS, STATUS
-from .reduce import RunningStats
+from flaptaichi.model.layout import CHANNELS, STATUS
+from flaptaichi.run.reduce import RunningStats
 
 FORMAT = "flaptaichi-mc"
 SWEEP_FORMAT = "flaptaichi-sweep"
@@ -154,7 +155,7 @@ class ResultWriter:
     input_units: dict[str, str]
     output_units: dict[str, str]
 
-    def __enter__(self) -> "ResultWriter":
+    def __enter__(self) -> ResultWriter:
         self.tmp = self.path.with_name(self.path.name + ".tmp")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.file = h5py.File(self.tmp, "w")
@@ -261,7 +262,8 @@ def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
     try:
         handle = h5py.File(path, "r")
     except OSError:
-        raise StoreError(f"file {str(path)!r}: not a readable HDF5 file (corrupt, truncated or another format)") from None
+        raise StoreError(f"file {str(path)!r}: not a readable HDF5 file "
+                         "(corrupt, truncated or another format)") from None
     found = handle.attrs.get("format")
     if found != kind:
         handle.close()

@@ -9,17 +9,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from .layout import HINGES, INTEGRATORS
+from flaptaichi.model.layout import HINGES, INTEGRATORS
 
 
 class ConfigError(ValueError):
@@ -138,7 +139,7 @@ class Config:
     toml_text: str = dataclasses.field(default="", compare=False, repr=False)
 
     def with_values(self, *, mu: float | None = None, wear: float | None = None,
-                    steps: int | None = None) -> "Config":
+                    steps: int | None = None) -> Config:
         """A copy with friction mu, wear delta (m) or time steps replaced, validated like the file."""
         raw = _to_raw(self)
         if mu is not None:

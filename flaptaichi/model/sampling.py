@@ -7,11 +7,12 @@ blocks it overlaps, so chunking, threads, resume and a cluster never change a nu
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Config
-from .layout import HINGES, N_PARAMS, P
+from flaptaichi.model.config import Config
+from flaptaichi.model.layout import HINGES, N_PARAMS, P
 
 BLOCK = 1024
 
@@ -34,6 +35,54 @@ def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
         means.append(0.0)
         sigmas.append(config.clearance.sigma if name[3:] in config.clearance.hinges else 0.0)
     return np.array(means), np.array(sigmas)
+
+
+@dataclass(frozen=True)
+class InputSpace:
+    """The map between standard-normal space u and the physical inputs x = mean + sigma u (all inputs independent
+    normals). Only inputs with sigma > 0 are random; the others are constants at their mean.
+
+    `names` are the random inputs (the dimensions of u), in `INPUT_NAMES` order; `means`/`sigmas` are theirs (m,
+    deg, N). Used by the rare-event estimators and the sensitivity analysis.
+    """
+
+    config: Config
+    names: tuple[str, ...]
+    means: np.ndarray
+    sigmas: np.ndarray
+    all_means: np.ndarray
+
+    @property
+    def dimension(self) -> int:
+        return len(self.names)
+
+    def to_inputs(self, u: np.ndarray) -> dict[str, np.ndarray]:
+        """Physical inputs (name -> (n,) array, INPUT_NAMES) of the points u (n, dimension)."""
+        u = np.atleast_2d(np.asarray(u, dtype=float))
+        if u.shape[1] != self.dimension:
+            raise ValueError(f"u: {u.shape[1]} columns, expected {self.dimension} (the random inputs)")
+        values = np.repeat(self.all_means[None, :], u.shape[0], axis=0)
+        index = [INPUT_NAMES.index(name) for name in self.names]
+        values[:, index] = self.means + self.sigmas * u
+        return {name: values[:, j].copy() for j, name in enumerate(INPUT_NAMES)}
+
+    def to_u(self, inputs: dict[str, np.ndarray]) -> np.ndarray:
+        """Standard-normal coordinates (n, dimension) of physical inputs."""
+        return np.stack([(np.asarray(inputs[name], dtype=float) - m) / s
+                         for name, m, s in zip(self.names, self.means, self.sigmas, strict=True)], axis=1)
+
+    def standard_normals(self, seed: int, start: int, count: int) -> np.ndarray:
+        """u of Monte Carlo samples start .. start + count - 1 (the same draws as `sample_inputs`)."""
+        index = [INPUT_NAMES.index(name) for name in self.names]
+        return _standard_normals(seed, start, count)[:, index]
+
+
+def input_space(config: Config) -> InputSpace:
+    """The u <-> x map of this configuration (wear shifts the mean of w3)."""
+    means, sigmas = _means_sigmas(config)
+    random = sigmas > 0.0
+    names = tuple(name for name, r in zip(INPUT_NAMES, random, strict=True) if r)
+    return InputSpace(config, names, means[random], sigmas[random], means)
 
 
 def _standard_normals(seed: int, start: int, count: int) -> np.ndarray:

@@ -16,12 +16,13 @@ import logging
 import re
 import threading
 import uuid
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 
-from .montecarlo import NominalRun, RunError, RunSpec
-from .options import OptionError
+from flaptaichi.cli.options import OptionError
+from flaptaichi.run.montecarlo import NominalRun, RunError, RunSpec
 
 INSTALL_HINT = "pip install 'flaptaichi[cluster]'"
 MAX_LOCAL_WORKERS = 256
@@ -71,7 +72,7 @@ def worker_threads(spec: RunSpec) -> RunSpec:
 
 def run_chunk_task(spec: RunSpec, nominal: NominalRun, index: int) -> dict[str, np.ndarray]:
     """The task: compute chunk `index` on this worker (Taichi initialised once per process)."""
-    from . import engine, montecarlo
+    from flaptaichi.run import engine, montecarlo
 
     with _WORKER_LOCK:
         engine.init_taichi(spec.arch, spec.threads)
@@ -144,7 +145,7 @@ class DaskSource:
         self._client = None
         self._stack.close()
 
-    def __enter__(self) -> "DaskSource":
+    def __enter__(self) -> DaskSource:
         return self
 
     def __exit__(self, *exc: Any) -> None:

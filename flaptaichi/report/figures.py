@@ -7,12 +7,15 @@ Every function takes a study result (flaptaichi.convergence, .curves, .wear, .sw
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from flaptaichi.model.limit_states import LIMIT_STATES
 
 # ------------------------------------------------------------------------------------ the paper's statements
 PAPER_CV_STABLE_FROM = 8e4              # Fig. 4: CV "stable nearly constant" beyond 8e4 simulations
@@ -27,13 +30,6 @@ KIN_SYMBOL = {"deflection": "δ", "omega": "ω", "alpha": "α"}
 KIN_UNIT = {"deflection": "deg", "omega": "deg/s", "alpha": "deg/s²"}
 
 
-def limit_label(name: str, limits: Any) -> str:
-    """Title of a limit state with its threshold (config.Limits)."""
-    if name == "deflection_accuracy":
-        return f"deflection accuracy (|err| ≤ {limits.deflection_error_deg:g}°)"
-    if name == "seizure":
-        return f"seizure (T ≤ {limits.seizure_torque:g} N·m)"
-    return name
 
 HINGE_COLOURS = {"B": "tab:blue", "C": "tab:red", "D": "tab:green", "track": "tab:purple", "torque": "tab:brown"}
 FAMILY_GREY = "0.55"
@@ -110,7 +106,7 @@ def fig4_convergence(study: Any, limits: Any) -> Figure:
         ax.set_xlabel("number of simulations n")
         ax.set_ylabel("reliability R (–)")
         last = f"R = {curve.reliability[-1]:.5f}, k = {int(curve.failures[-1])} of n = {int(ns[-1]):,}"
-        ax.set_title(f"{limit_label(name, limits)}\n{last}", fontsize=10)
+        ax.set_title(f"{LIMIT_STATES[name].title(limits)}\n{last}", fontsize=10)
         ax.set_ylim(max(0.0, float(np.min(curve.lower)) - 0.02), 1.002)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
@@ -128,7 +124,7 @@ def fig5_error_curves(curves: Any) -> Figure:
     axes = fig.subplots(1, 3)
     peak_std = getattr(curves, "peak_std_at_deg", None)
     peak_mean = getattr(curves, "peak_mean_error_at_deg", None)
-    for ax, key in zip(axes, KIN):
+    for ax, key in zip(axes, KIN, strict=False):
         unit = _unit(units, key, KIN_UNIT[key])
         mean, std = _finite(curves.mean_error[key]), _finite(curves.std[key])
         _band(ax, *PAPER_PEAK_ERROR_BAND_DEG, "paper: δ error peaks at 14–20°")
@@ -265,7 +261,8 @@ def fig7_track_force(families: Any) -> Figure:
         ax.set_title("peaks of the mean: " + ", ".join(parts) + "\n(paper: track peak only slightly above B and D)",
                      fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
-    fig.suptitle("Fig. 7 — flap track support force during extension (lower strip: each curve minus the nominal)", fontsize=11)
+    fig.suptitle("Fig. 7 — flap track support force during extension (lower strip: each curve minus the nominal)",
+                 fontsize=11)
     return fig
 
 
@@ -329,9 +326,11 @@ def fig9_wear_projection(wear: Any, note: str | None = None) -> Figure:
     ax.text(0.02 * size, 0.12 * size, "chord normal", ha="left", fontsize=9, color="0.3")
     xs = np.array([-0.75, 0.55]) * size
     ax.plot(xs, -math.tan(alpha) * xs, color="tab:purple", lw=1, alpha=0.6)
-    ax.text(-0.72 * size, math.tan(alpha) * 0.72 * size + 0.02 * size, f"track surface (α = {math.degrees(alpha):.1f}°)",
+    ax.text(-0.72 * size, math.tan(alpha) * 0.72 * size + 0.02 * size,
+            f"track surface (α = {math.degrees(alpha):.1f}°)",
             fontsize=9, color="tab:purple")
-    _arrow(ax, (0, 0), tuple(e_end), "tab:red", label=f"e (hinge C wear) = {e * 1e3:.3f} mm at γ = {wear.gamma_deg:.1f}°")
+    _arrow(ax, (0, 0), tuple(e_end), "tab:red",
+           label=f"e (hinge C wear) = {e * 1e3:.3f} mm at γ = {wear.gamma_deg:.1f}°")
     ray = u_t * 1.12 * size
     ax.plot([0, ray[0]], [0, ray[1]], color="tab:purple", lw=1.2, ls="--",
             label="track wear direction (normal to the track, α from the chord normal)")
@@ -464,7 +463,8 @@ def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[fl
     ax, lx, bx = fig.subplots(1, 3)
     ax.fill_between(delta_mm, lo, hi, color="tab:blue", alpha=0.25, label="95 % Clopper–Pearson band")
     n = int(rows[0]["samples"]) if rows and rows[0].get("samples") is not None else None
-    ax.plot(delta_mm, r, "o-", color="tab:blue", lw=1.8, label=f"this model (n = {n:,} per point)" if n else "this model")
+    label = f"this model (n = {n:,} per point)" if n else "this model"
+    ax.plot(delta_mm, r, "o-", color="tab:blue", lw=1.8, label=label)
     if np.isfinite(paper).any():
         ax.plot(delta_mm, paper, "s--", color="tab:red", lw=1.4, label="paper, Table 2")
     if reference is not None and len(reference) == len(delta_mm):

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import h5py
 
-from . import store
-from .limit_states import LIMIT_STATES
-from .reliability import ReliabilityEstimate
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.storage import store
 
 
 def info_lines(path: Path) -> list[str]:

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Config, ConfigError, config_from_toml
-from .limit_states import LIMIT_STATES, failed
-from .reliability import ReliabilityCurve, estimate_curve
-from .store import MCResult, StoreError
+from flaptaichi.model.config import Config, ConfigError, config_from_toml
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.intervals import ReliabilityCurve, estimate_curve
+from flaptaichi.storage.store import MCResult, StoreError
 
 #: Study variable -> (per-sample output, what it is).
 CV_OUTPUTS: dict[str, tuple[str, str]] = {
@@ -102,8 +102,8 @@ def convergence_study(result: MCResult, points: int = 60, tolerance: float = 0.0
         raise StudyError(f"file {str(result.path)!r}: no per-sample output {exc}") from None
     cv = {key: cumulative_cv(values, ns) for key, values in series.items()}
     config = result_config(result)
-    reliability = {name: estimate_curve(failed(name, result.outputs, config)[valid], ns, config.limits.confidence)
-                   for name in LIMIT_STATES}
+    reliability = {name: estimate_curve(ls.failed(result.outputs, config)[valid], ns, config.limits.confidence)
+                   for name, ls in LIMIT_STATES.items()}
     return ConvergenceStudy(
         samples=ns, cv=cv, final_cv={key: float(values[-1]) for key, values in cv.items()},
         stable_from={key: stable_from(ns, values, tolerance) for key, values in cv.items()},

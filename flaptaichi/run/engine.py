@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Config
-from .layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET
-from .sampling import nominal_inputs, parameter_table
+from flaptaichi.model.config import Config
+from flaptaichi.model.layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET, O
+from flaptaichi.model.sampling import nominal_inputs, parameter_table
 
 _TAICHI: dict[str, object] = {}
 
@@ -47,7 +47,7 @@ def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
 def _kernels():
     if "key" not in _TAICHI:
         init_taichi()
-    from .kernels import simulate
+    from flaptaichi.kernels import simulate
 
     return simulate
 
@@ -121,6 +121,36 @@ def run_chunk(params: np.ndarray, settings: RunSettings, steps: int, n_trace: in
     _kernels().simulate_samples(np.ascontiguousarray(params, dtype=np.float64), settings.array, steps, channels,
                                 outputs, status, trace_state, trace_x, n_trace)
     return ChunkResult(channels, outputs, status.astype(np.int8), trace_state[:n_trace], trace_x[:n_trace])
+
+
+@dataclass
+class LimitStateChunk:
+    """Limit-state outputs of one chunk: take-off deflection (deg; the error is this minus the nominal's),
+    seizure torque T (N m), status (n,) int8. A limit state not asked for holds NaN."""
+
+    takeoff_deflection_deg: np.ndarray
+    seizure_torque: np.ndarray
+    status: np.ndarray
+
+
+LIMIT_SELECTIONS = ("both", "deflection_accuracy", "seizure")
+
+
+def limit_state_chunk(params: np.ndarray, settings: RunSettings, steps: int, limit: str = "both") -> LimitStateChunk:
+    """The two limit-state outputs of the rows of params (layout.PARAM_NAMES), the same numbers as `run_chunk`.
+
+    limit: "both", "deflection_accuracy" or "seizure" (the other output is NaN).
+    """
+    if limit not in LIMIT_SELECTIONS:
+        raise ValueError(f"limit {limit!r}: allowed {', '.join(LIMIT_SELECTIONS)}")
+    result = run_chunk(params, settings, steps)
+    takeoff = result.outputs[:, O["takeoff_deflection_deg"]].copy()
+    torque = result.outputs[:, O["seizure_torque"]].copy()
+    if limit == "seizure":
+        takeoff[:] = np.nan
+    elif limit == "deflection_accuracy":
+        torque[:] = np.nan
+    return LimitStateChunk(takeoff, torque, result.status)
 
 
 def time_grid(config: Config, steps: int | None = None) -> np.ndarray:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .layout import C, N_CHANNELS, N_OUTPUTS, N_STATE, N_UNKNOWNS, O, P, S, SET, STATUS, X
+from flaptaichi.model.layout import N_CHANNELS, N_OUTPUTS, N_STATE, N_UNKNOWNS, SET, STATUS, C, O, P, S, X
 
 Array = np.ndarray
 

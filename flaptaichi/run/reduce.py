@@ -21,11 +21,11 @@ class RunningStats:
     max: np.ndarray
 
     @classmethod
-    def empty(cls, shape: tuple[int, ...]) -> "RunningStats":
+    def empty(cls, shape: tuple[int, ...]) -> RunningStats:
         return cls(0, np.zeros(shape), np.zeros(shape), np.full(shape, np.inf), np.full(shape, -np.inf))
 
     @classmethod
-    def of(cls, values: np.ndarray) -> "RunningStats":
+    def of(cls, values: np.ndarray) -> RunningStats:
         """Statistics of values (samples along axis 0)."""
         if len(values) == 0:
             return cls.empty(values.shape[1:])
@@ -34,7 +34,7 @@ class RunningStats:
         np.square(deviation, out=deviation)
         return cls(len(values), mean, deviation.sum(axis=0), values.min(axis=0), values.max(axis=0))
 
-    def join(self, other: "RunningStats") -> "RunningStats":
+    def join(self, other: RunningStats) -> RunningStats:
         """Statistics of the same samples with other's quantities appended along the last axis."""
         if self.count != other.count:
             raise ValueError(f"join: counts differ ({self.count} vs {other.count})")
@@ -42,7 +42,7 @@ class RunningStats:
                                           ((self.mean, other.mean), (self.m2, other.m2), (self.min, other.min),
                                            (self.max, other.max))))
 
-    def merge(self, other: "RunningStats") -> "RunningStats":
+    def merge(self, other: RunningStats) -> RunningStats:
         """The statistics of both sample sets together."""
         if other.count == 0:
             return self
@@ -65,5 +65,5 @@ class RunningStats:
         return {"count": np.array(self.count), "mean": self.mean, "m2": self.m2, "min": self.min, "max": self.max}
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "RunningStats":
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> RunningStats:
         return cls(int(arrays["count"]), arrays["mean"], arrays["m2"], arrays["min"], arrays["max"])

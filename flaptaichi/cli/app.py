@@ -6,17 +6,18 @@ import functools
 import os
 import shlex
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated, Callable, Iterator, Optional
+from typing import Annotated, Optional
 
 import typer
 
-from .cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
-from .config import ConfigError, load_config
-from .engine import EngineError
-from .montecarlo import MAX_SAMPLES, RunError, RunSpec
-from .options import OptionError, choice, count, number
-from .store import StoreError, partial_dir
+from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.model.config import ConfigError, load_config
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
+from flaptaichi.run.engine import EngineError
+from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
+from flaptaichi.storage.store import StoreError, partial_dir
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Monte Carlo reliability of an aircraft flap mechanism (Taichi kernel, HDF5 results).")
@@ -71,7 +72,7 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
 def _check_scheduler(scheduler: Optional[str]) -> None:
     """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
     if scheduler is not None:
-        from . import cluster
+        from flaptaichi.run import cluster
 
         cluster.parse_scheduler(scheduler)
         cluster.require_dask()
@@ -83,7 +84,7 @@ def _source(scheduler: Optional[str]) -> Iterator[dict]:
     if scheduler is None:
         yield {}
         return
-    from . import cluster
+    from flaptaichi.run import cluster
 
     with cluster.dask_source(scheduler) as source:
         yield {"source": source}
@@ -110,7 +111,8 @@ def mc(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Run the Monte Carlo study and write one self-describing HDF5 file."""
-    from . import montecarlo, progress
+    from flaptaichi.cli import progress
+    from flaptaichi.run import montecarlo
 
     cfg = _config(config, mu, wear, steps)
     arch = choice("--arch", arch, ("cpu", "cuda"))
@@ -142,7 +144,7 @@ def mc(
 @user_errors
 def info(file: Path = typer.Argument(..., help="A result file written by flaptaichi mc.")) -> None:
     """Samples, seed, config digest, status counts, run time and the two reliabilities of a result."""
-    from .report_text import info_lines
+    from flaptaichi.report.text import info_lines
 
     for line in info_lines(file):
         typer.echo(line)
@@ -161,8 +163,8 @@ def convergence(
     points: str = typer.Option("60", "--points", help="Sample counts n, log-spaced from 1e2 to N."),
 ) -> None:
     """CV (std/mean) of delta_end, peak |omega|, peak |alpha| and the reliabilities vs. the first n samples."""
-    from . import store
-    from .convergence import convergence_lines, convergence_study
+    from flaptaichi.storage import store
+    from flaptaichi.studies.convergence import convergence_lines, convergence_study
 
     study = convergence_study(store.read_mc(file), count("--points", points, 2, 10_000))
     for line in convergence_lines(study):
@@ -183,9 +185,9 @@ def wear_projection(
     """Project hinge C wear on the track wear direction (paper Fig. 9): gamma, Delta1, Delta and the w3 shift."""
     import math
 
-    from . import store
-    from .convergence import result_config
-    from .wear import contact_direction_deg, projection_for
+    from flaptaichi.storage import store
+    from flaptaichi.studies.convergence import result_config
+    from flaptaichi.studies.wear import contact_direction_deg, projection_for
 
     e = number("--hinge", hinge, 0.0, 0.1)
     d2 = number("--track", track, 0.0, 0.1)
@@ -196,8 +198,8 @@ def wear_projection(
         channels = {name: result.stats[name]["mean"] for name in names}
         source = f"the mean curves of {file} (mu = {cfg.friction.mu:g}, wear = {cfg.wear.delta:g} m)"
     else:
-        from . import engine
-        from .layout import C
+        from flaptaichi.model.layout import C
+        from flaptaichi.run import engine
 
         cfg = _config(config, None, None, steps)
         run = engine.nominal(cfg)
@@ -208,7 +210,8 @@ def wear_projection(
                f"mean over the stroke, from {source})")
     typer.echo(f"gamma = {w.gamma_deg:.2f} deg (from the downward chord normal, on the side of the track's "
                f"inward normal, which is at alpha = {w.alpha_deg:g} deg)")
-    typer.echo(f"Delta1 = |e| cos(gamma - alpha) = {w.hinge_wear:g} * {math.cos(math.radians(w.gamma_deg - w.alpha_deg)):.5f}"
+    cosine = math.cos(math.radians(w.gamma_deg - w.alpha_deg))
+    typer.echo(f"Delta1 = |e| cos(gamma - alpha) = {w.hinge_wear:g} * {cosine:.5f}"
                f" = {w.delta1:.6f} m")
     typer.echo(f"Delta = Delta1 + Delta2 = {w.delta1:.6f} + {w.track_wear:g} = {w.delta:.6f} m")
     typer.echo(f"w3 mean: {w.w3_nominal:.6f} -> {w.w3_mean_after:.6f} m (lowered by Delta; "
@@ -221,8 +224,9 @@ app.add_typer(sweep_app, name="sweep")
 
 def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
                        threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str] = None) -> None:
-    from . import progress, sweeps
-    from .options import value_range
+    from flaptaichi.cli import progress
+    from flaptaichi.cli.options import value_range
+    from flaptaichi.studies import sweeps
 
     low, high = (0.0, 0.1) if parameter == "wear" else (0.0, 0.999)
     vals = value_range("--values", values, low, high)
@@ -297,7 +301,7 @@ def report(
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
     """The paper's figures 4-10 (PNG) and report.md (tables vs. the paper and MODEL.md) from a result and sweeps."""
-    from .report import write_report
+    from flaptaichi.report.markdown import write_report
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")

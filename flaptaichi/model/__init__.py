@@ -1,0 +1,1 @@
+"""The model's definition: configuration schema, column layouts, input distributions and limit states."""

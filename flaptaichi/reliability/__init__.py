@@ -1,0 +1,1 @@
+"""Probability estimates: intervals, estimate objects and the estimators behind one seam."""

@@ -1,0 +1,1 @@
+"""Running the model: the Taichi engine, the chunked Monte Carlo job, running reductions, executors."""

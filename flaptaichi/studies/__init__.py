@@ -1,0 +1,1 @@
+"""Studies built on Monte Carlo results: convergence, curves, wear projection, sweeps."""
