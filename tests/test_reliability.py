@@ -15,7 +15,6 @@ from flaptaichi.reliability.intervals import (
     clopper_pearson,
     estimate,
     estimate_curve,
-    normal_quantile,
     wilson,
 )
 
@@ -81,18 +80,6 @@ def test_wilson_all_failures_has_upper_one():
     lower, upper = wilson(100, 100)
     assert upper == 1.0
     assert lower == pytest.approx(1.0 - 0.0369934982069856847, rel=1e-12)
-
-
-@pytest.mark.parametrize(("p", "expected"), [
-    (0.975, 1.95996398454005424),
-    (0.9, 1.28155156554460047),
-    (0.5, 0.0),
-    (1e-10, -6.36134090240405620),
-    (0.02, -2.05374891063182208),
-    (1e-300, -37.0470962993611992),
-])
-def test_normal_quantile(p, expected):
-    assert normal_quantile(p) == pytest.approx(expected, rel=2e-15, abs=1e-300)
 
 
 def test_coverage_on_simulated_binomial():
@@ -200,7 +187,6 @@ def test_estimate_curve_matches_pointwise_estimates():
     (lambda: clopper_pearson(1, 10, float("nan")), r"^confidence .*got nan$"),
     (lambda: ReliabilityEstimate(1, 0), r"^samples must be an integer with samples >= 1, got 0$"),
     (lambda: ReliabilityEstimate(5, 4), r"^failures must be .*<= samples \(= 4\), got 5$"),
-    (lambda: normal_quantile(1.0), r"^p must be a number with 0 < p < 1, got 1\.0$"),
     (lambda: estimate(np.array([1, 0])), r"^failed must be a 1-D boolean array, got dtype int"),
     (lambda: estimate(np.ones(3, bool), np.ones(2, bool)), r"^valid must have the shape of failed"),
     (lambda: estimate(np.ones(3, bool), np.zeros(3, bool)), r"^failed must hold at least 1 valid sample"),

@@ -1,9 +1,14 @@
 """Reliability statistics of a crude Monte Carlo study: failure counts, confidence intervals, curves.
 
 Failure probability Pf = k/n from k failures among n valid samples; reliability R = 1 - Pf. Intervals:
-exact Clopper-Pearson (through the inverse regularized incomplete beta function, implemented here with a
-Lentz continued fraction, or an exact binomial sum where the fraction would lose precision, and a
-bracketed Newton inverse) and Wilson score. NumPy and the standard library only.
+exact Clopper-Pearson through the inverse regularized incomplete beta function, implemented here (a Lentz
+continued fraction, or an exact binomial sum where the fraction would lose precision, and a bracketed Newton
+inverse), and Wilson score (SciPy's normal quantile).
+
+Why not SciPy for the beta inverse: `scipy.stats.beta.ppf`/`isf` and `scipy.special.betaincc` (SciPy 1.17,
+Boost) are off by up to 3.5e-12 relative at n = 1e9 (upper bound, k = 1 or 3), and `binomtest(...).proportion_ci`
+root-finds with a loose tolerance (1e-4 relative); the code here stays within 1e-15 of a 40-digit mpmath oracle
+(tests/test_intervals_mpmath.py).
 """
 from __future__ import annotations
 
@@ -13,6 +18,7 @@ from numbers import Integral, Real
 from typing import NamedTuple
 
 import numpy as np
+from scipy.stats import norm
 
 __all__ = [
     "ReliabilityCurve",
@@ -20,22 +26,12 @@ __all__ = [
     "clopper_pearson",
     "estimate",
     "estimate_curve",
-    "normal_quantile",
     "wilson",
 ]
 
 _EPS = np.finfo(float).eps
 _TINY = 1e-300
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
-
-# Acklam's rational approximation of the normal quantile (relative error < 1.15e-9 before refinement).
-_A = (-3.969683028665376e01, 2.209460984245205e02, -2.759285104469687e02,
-      1.383577518672690e02, -3.066479806614716e01, 2.506628277459239e00)
-_B = (-5.447609879822406e01, 1.615858368580409e02, -1.556989798598866e02,
-      6.680131188771972e01, -1.328068155288572e01)
-_C = (-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e00,
-      -2.549732539343734e00, 4.374664141464968e00, 2.938163982698783e00)
-_D = (7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e00, 3.754408661907416e00)
 
 
 # --------------------------------------------------------------------------------------- validation
@@ -61,31 +57,7 @@ def _check_counts(failures: object, n: object, n_name: str = "n") -> tuple[int, 
     return _check_int("failures", failures, 0, n, f"{n_name} (= {n})"), n
 
 
-# ------------------------------------------------------------------------------------ normal quantile
-
-def normal_quantile(p: float) -> float:
-    """Standard normal quantile Phi^-1(p) for 0 < p < 1: Acklam's approximation + one Halley step."""
-    if not 0.0 < p < 1.0:
-        raise ValueError(f"p must be a number with 0 < p < 1, got {p!r}")
-    if p > 0.5:
-        return -normal_quantile(1.0 - p)  # 1 - p is exact here
-    if p < 0.02425:
-        q = math.sqrt(-2.0 * math.log(p))
-        x = (((((_C[0] * q + _C[1]) * q + _C[2]) * q + _C[3]) * q + _C[4]) * q + _C[5]) / \
-            ((((_D[0] * q + _D[1]) * q + _D[2]) * q + _D[3]) * q + 1.0)
-    else:
-        q = p - 0.5
-        r = q * q
-        x = (((((_A[0] * r + _A[1]) * r + _A[2]) * r + _A[3]) * r + _A[4]) * r + _A[5]) * q / \
-            (((((_B[0] * r + _B[1]) * r + _B[2]) * r + _B[3]) * r + _B[4]) * r + 1.0)
-    e = 0.5 * math.erfc(-x / math.sqrt(2.0)) - p
-    if e == 0.0:
-        return x
-    u = math.copysign(math.exp(math.log(abs(e)) + 0.5 * x * x + _HALF_LOG_2PI), e)  # e / pdf(x)
-    return x - u / (1.0 + 0.5 * x * u)
-
-
-# ------------------------------------------------------------------------ regularized incomplete beta
+# ------------------------------------------------------------------------- regularized incomplete beta
 
 def _stirling_corr(z: float) -> float:
     """lgamma(z) - [(z - 1/2) log z - z + log(2 pi)/2]."""
@@ -170,7 +142,7 @@ def _beta_quantile(a: float, b: float, q: float, upper: bool) -> float:
     step below 4 eps.
     """
     p = 1.0 - q if upper else q
-    w = -normal_quantile(p)  # Cornish-Fisher-type start (Numerical Recipes, invbetai)
+    w = -float(norm.ppf(p))  # Cornish-Fisher-type start (Numerical Recipes, invbetai)
     al = (w * w - 3.0) / 6.0
     h = 2.0 / (1.0 / (2.0 * a - 1.0) + 1.0 / (2.0 * b - 1.0))
     w = (w * math.sqrt(al + h) / h
@@ -231,7 +203,7 @@ def clopper_pearson(failures: int, n: int, confidence: float = 0.95) -> tuple[fl
 def wilson(failures: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval for the failure probability of `failures` out of `n` (two-sided)."""
     failures, n = _check_counts(failures, n)
-    z = normal_quantile(0.5 + 0.5 * _check_confidence(confidence))
+    z = float(norm.isf(0.5 * (1.0 - _check_confidence(confidence))))
     z2 = z * z
     s = math.sqrt(z2 + 4.0 * failures * (n - failures) / n)
     lower = 2.0 * failures * failures / (n * (2.0 * failures + z2 + z * s))  # cancellation-free form
