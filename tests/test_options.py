@@ -4,6 +4,7 @@ from __future__ import annotations
 import pytest
 
 from flaptaichi.cli.options import OptionError, value_range
+from flaptaichi.model.constraints import Range
 
 
 @pytest.mark.parametrize("text, values", [
@@ -13,7 +14,7 @@ from flaptaichi.cli.options import OptionError, value_range
     ("0.3", [0.3]),
 ])
 def test_value_ranges_accepted(text, values):
-    assert value_range("--values", text, 0.0, 1.0) == pytest.approx(values)
+    assert value_range("--values", text, Range(0.0, 1.0)) == pytest.approx(values)
 
 
 @pytest.mark.parametrize("text, needle", [
@@ -23,5 +24,5 @@ def test_value_ranges_accepted(text, values):
 ])
 def test_value_ranges_rejected(text, needle):
     with pytest.raises(OptionError, match="--values") as error:
-        value_range("--values", text, 0.0, 1.0)
+        value_range("--values", text, Range(0.0, 1.0))
     assert needle in str(error.value) and "\n" not in str(error.value)

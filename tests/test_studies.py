@@ -146,7 +146,7 @@ def test_force_families_relations(result):
 def test_cli_convergence_and_wear(small, tmp_path, result):
     sweep_like = tmp_path / "sweep.h5"
     store.write_sweep(sweep_like, {"parameter": "wear", "limit_state": "deflection_accuracy"},
-                      [("000", small, {"value": 0.012})])
+                      [("000", small, {"value": 0.012})], {"value": np.array([0.012])})
     calls = [("convergence", str(small), "--points", "12"),
              ("wear", "--hinge", "0.01", "--track", "0.002", str(small)),
              ("wear", "--hinge", "0.01", "--track", "0.002", "--steps", "40"),

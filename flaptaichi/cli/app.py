@@ -13,9 +13,10 @@ from typing import Annotated, Optional
 import typer
 
 from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.model import constraints
 from flaptaichi.model.config import ConfigError, load_config
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
-from flaptaichi.run.engine import EngineError
+from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
 from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
 from flaptaichi.storage.store import StoreError, partial_dir
 
@@ -36,6 +37,8 @@ ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU thr
 QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
 SchedulerOption = Annotated[Optional[str], typer.Option("--scheduler", help="Run the chunks on Dask: local:N or "
                                                         "tcp://HOST:PORT (needs the cluster extra).")]
+OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: curves, statistics, family) or "
+                                         "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -64,9 +67,10 @@ def _threads(text: Optional[str]) -> Optional[int]:
 def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None):
     config = load_config(path)
     return config.with_values(
-        mu=None if mu is None else number("--mu", mu, 0.0, 1.0, high_open=True),
-        wear=None if wear is None else number("--wear", wear, 0.0, 0.1),
-        steps=None if steps is None else count("--steps", steps, 4, 1_000_000))
+        mu=None if mu is None else number("--mu", mu, constraints.MU),
+        wear=None if wear is None else number("--wear", wear, constraints.WEAR),
+        steps=None if steps is None else count("--steps", steps, int(constraints.STEPS.low),
+                                                int(constraints.STEPS.high)))
 
 
 def _check_scheduler(scheduler: Optional[str]) -> None:
@@ -109,6 +113,11 @@ def mc(
     nominal: bool = typer.Option(False, "--nominal", help="Run the nominal mechanism only, with its trajectory."),
     quiet: QuietOption = False,
     scheduler: SchedulerOption = None,
+    only: OnlyOption = "all",
+    limit: str = typer.Option("both", "--limit", help="With --only limit-states: both, deflection_accuracy "
+                              "(no dynamics at all) or seizure."),
+    store: str = typer.Option("all", "--store", help="Per-sample arrays kept in the file: all (inputs and outputs), "
+                              "outputs, or none (reliability counts only; the inputs follow from the seed)."),
 ) -> None:
     """Run the Monte Carlo study and write one self-describing HDF5 file."""
     from flaptaichi.cli import progress
@@ -122,9 +131,15 @@ def mc(
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
         typer.echo(f"nominal trajectory written to {path}")
         return
+    only = choice("--only", only, montecarlo.ONLY)
+    limit = choice("--limit", limit, LIMIT_SELECTIONS)
+    if only == "all" and limit != "both":
+        fail(f"--limit {limit}: only with --only limit-states (a full run evaluates both limit states)")
     spec = RunSpec(cfg, samples=count("--samples", samples, 1, MAX_SAMPLES), seed=count("--seed", seed, 0, 2**63 - 1),
-                   chunk=count("--chunk", chunk, 1, 10**7), family=count("--family", family, 0, 10**5),
-                   arch=arch, threads=n_threads)
+                   chunk=count("--chunk", chunk, 1, 10**7),
+                   family=count("--family", family, 0, 10**5) if only == "all" else 0,
+                   arch=arch, threads=n_threads, only=only, limit=limit,
+                   store=choice("--store", store, montecarlo.STORE))
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
         with _source(scheduler) as source, progress.bar(spec.samples, quiet) as advance:
@@ -223,13 +238,12 @@ app.add_typer(sweep_app, name="sweep")
 
 
 def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
-                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str] = None) -> None:
+                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.cli.options import value_range
     from flaptaichi.studies import sweeps
 
-    low, high = (0.0, 0.1) if parameter == "wear" else (0.0, 0.999)
-    vals = value_range("--values", values, low, high)
+    vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
     n = count("--samples", samples, 1, MAX_SAMPLES)
     path = out if out is not None else sweeps.default_out(parameter)
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
@@ -238,7 +252,8 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
         with _source(scheduler) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
                                      chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
-                                     force=force, progress=advance, command=command, **source)
+                                     force=force, progress=advance, command=command,
+                                     only=choice("--only", only, ("all", "limit-states")), **source)
     except KeyboardInterrupt:
         fail(f"interrupted: finished points are kept in {sweeps.points_dir(path)}; "
              "run the same command again to finish", code=130)
@@ -250,46 +265,39 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
 
 
-@sweep_app.command("wear")
-@user_errors
-def sweep_wear(
-    values: str = typer.Option(..., "--values", help="Wear Delta (m): START:STOP:STEP or a,b,c."),
-    samples: SamplesOption = "1e5",
-    seed: SeedOption = "0",
-    mu: str = typer.Option("0.05", "--mu", help="Track friction coefficient (paper 4.1: 0.05)."),
-    config: ConfigOption = None,
-    steps: StepsOption = None,
-    out: Optional[Path] = typer.Option(None, "--out", help="Sweep file (default results/sweep-wear.h5)."),
-    chunk: ChunkOption = "4096",
-    threads: ThreadsOption = None,
-    quiet: QuietOption = False,
-    force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
-    scheduler: SchedulerOption = None,
-) -> None:
-    """Reliability of deflection accuracy vs. wear (paper Table 2); one full MC per value, same seed."""
-    _run_sweep_command("wear", values, _config(config, mu, None, steps), samples, seed, out, chunk, threads,
-                       quiet, force, scheduler)
+def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_help: str, values_help: str,
+                    doc: str) -> None:
+    """`flaptaichi sweep PARAMETER`: the options of both sweeps, the held value (`--mu` or `--wear`) named by
+    `fixed_flag`."""
+
+    @sweep_app.command(parameter, help=doc)
+    @user_errors
+    def command(
+        values: str = typer.Option(..., "--values", help=values_help),
+        fixed: str = typer.Option(fixed_default, fixed_flag, help=fixed_help),
+        samples: SamplesOption = "1e5",
+        seed: SeedOption = "0",
+        config: ConfigOption = None,
+        steps: StepsOption = None,
+        out: Optional[Path] = typer.Option(None, "--out", help=f"Sweep file (default results/sweep-{parameter}.h5)."),
+        chunk: ChunkOption = "4096",
+        threads: ThreadsOption = None,
+        quiet: QuietOption = False,
+        force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
+        scheduler: SchedulerOption = None,
+        only: OnlyOption = "all",
+    ) -> None:
+        held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
+        _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
+                           threads, quiet, force, scheduler, only)
 
 
-@sweep_app.command("friction")
-@user_errors
-def sweep_friction(
-    values: str = typer.Option(..., "--values", help="Friction coefficient mu: START:STOP:STEP or a,b,c."),
-    wear: str = typer.Option("0.012", "--wear", help="Total wear Delta (m) (paper 4.2: 0.012)."),
-    samples: SamplesOption = "1e5",
-    seed: SeedOption = "0",
-    config: ConfigOption = None,
-    steps: StepsOption = None,
-    out: Optional[Path] = typer.Option(None, "--out", help="Sweep file (default results/sweep-friction.h5)."),
-    chunk: ChunkOption = "4096",
-    threads: ThreadsOption = None,
-    quiet: QuietOption = False,
-    force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
-    scheduler: SchedulerOption = None,
-) -> None:
-    """Reliability against seizure vs. the friction coefficient (paper Table 3); one full MC per value."""
-    _run_sweep_command("friction", values, _config(config, None, wear, steps), samples, seed, out, chunk, threads,
-                       quiet, force, scheduler)
+_register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",
+                "Wear Delta (m): START:STOP:STEP or a,b,c.",
+                "Reliability of deflection accuracy vs. wear (paper Table 2); one MC per value, same seed.")
+_register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2: 0.012).",
+                "Friction coefficient mu: START:STOP:STEP or a,b,c.",
+                "Reliability against seizure vs. the friction coefficient (paper Table 3); one MC per value.")
 
 
 # ------------------------------------------------------------------------------------------------ report

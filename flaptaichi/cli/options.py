@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 import re
 
+from flaptaichi.model.constraints import Range
+
 
 class OptionError(ValueError):
     """A command-line option has a value outside what it allows."""
@@ -25,16 +27,15 @@ def count(option: str, text: str, low: int = 1, high: int = 10**9) -> int:
     return value
 
 
-def number(option: str, text: str, low: float, high: float, high_open: bool = False) -> float:
-    """A finite float in [low, high] (or [low, high) with high_open)."""
-    bracket = ")" if high_open else "]"
-    allowed = f"must be a number in [{low}, {high}{bracket}"
+def number(option: str, text: str, allowed: Range) -> float:
+    """A finite float within `allowed`."""
+    message = f"must be a number in {allowed.text()}"
     try:
         value = float(text)
     except ValueError:
-        raise OptionError(f"{option} = {text!r}: {allowed}") from None
-    if not math.isfinite(value) or value < low or value > high or (high_open and value == high):
-        raise OptionError(f"{option} = {text!r}: {allowed}")
+        raise OptionError(f"{option} = {text!r}: {message}") from None
+    if not math.isfinite(value) or not allowed.contains(value):
+        raise OptionError(f"{option} = {text!r}: {message}")
     return value
 
 
@@ -44,9 +45,9 @@ def choice(option: str, text: str, allowed: tuple[str, ...]) -> str:
     return text
 
 
-def value_range(option: str, text: str, low: float, high: float) -> list[float]:
-    """'start:stop:step' (inclusive stop) or 'a,b,c' -> values, each in [low, high]."""
-    allowed = "must be START:STOP:STEP (STEP > 0, STOP >= START) or a comma-separated list of numbers"
+def value_range(option: str, text: str, allowed: Range) -> list[float]:
+    """'start:stop:step' (inclusive stop) or 'a,b,c' -> values, each within `allowed`."""
+    form = "must be START:STOP:STEP (STEP > 0, STOP >= START) or a comma-separated list of numbers"
     try:
         if ":" in text:
             parts = [float(p) for p in text.split(":")]
@@ -62,10 +63,10 @@ def value_range(option: str, text: str, low: float, high: float) -> list[float]:
             if not values or not all(map(math.isfinite, values)):
                 raise ValueError
     except ValueError:
-        raise OptionError(f"{option} = {text!r}: {allowed}") from None
+        raise OptionError(f"{option} = {text!r}: {form}") from None
     for v in values:
-        if not low <= v <= high:
-            raise OptionError(f"{option} = {text!r}: every value must be in [{low}, {high}]")
+        if not allowed.contains(v):
+            raise OptionError(f"{option} = {text!r}: every value must be in {allowed.text()}")
     if len(set(values)) != len(values):
         raise OptionError(f"{option} = {text!r}: every value must appear once")
     return values

@@ -20,6 +20,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
+from flaptaichi.model import constraints
 from flaptaichi.model.layout import HINGES, INTEGRATORS
 
 
@@ -171,6 +172,10 @@ def _in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False
     return check
 
 
+def _within(allowed: constraints.Range) -> Check:
+    return lambda v: None if allowed.contains(v) else f"must be in {allowed.text()}"
+
+
 def _any(v: Any) -> str | None:
     return None
 
@@ -208,7 +213,7 @@ SCHEMA: dict[str, Any] = {
         },
         "assembly_increment_deg": (float, _in_range(0.0, 10.0, lo_open=True)),
     },
-    "time": {"steps": (int, _in_range(4, 1_000_000))},
+    "time": {"steps": (int, _within(constraints.STEPS))},
     "numerics": {
         "newton_tol": (float, _in_range(0.0, 1e-6, lo_open=True)),
         "newton_max_iter": (int, _in_range(1, 1000)),
@@ -218,8 +223,8 @@ SCHEMA: dict[str, Any] = {
         "project": (bool, _any),
         "integrator": (str, lambda v: None if v in INTEGRATORS else f"must be one of {', '.join(INTEGRATORS)}"),
     },
-    "friction": {"mu": (float, _in_range(0.0, 1.0, hi_open=True))},
-    "wear": {"delta": (float, _in_range(0.0, 0.1))},
+    "friction": {"mu": (float, _within(constraints.MU))},
+    "wear": {"delta": (float, _within(constraints.WEAR))},
     "limits": {
         "deflection_error_deg": (float, _positive),
         "seizure_torque": (float, _positive),

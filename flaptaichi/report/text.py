@@ -28,7 +28,7 @@ def _info(path: Path, f: h5py.File) -> list[str]:
         f"status: {a['status_counts']}",
         f"run: {a['wall_time_s']:.1f} s on {a['arch']} ({a['threads'] or 'all'} threads), created {a['created']}",
     ]
-    for name in LIMIT_STATES:
+    for name in (n for n in LIMIT_STATES if n in f["reliability"]):
         r = f["reliability"][name].attrs
         est = ReliabilityEstimate(int(r["failures"]), int(r["samples"]), confidence=float(r["confidence"]))
         lines.append(f"{name}: {est.summary()}")

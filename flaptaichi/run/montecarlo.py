@@ -18,10 +18,11 @@ import numpy as np
 
 from flaptaichi.model.config import Config
 from flaptaichi.model.layout import CHANNELS, N_CHANNELS, SAMPLE_OUTPUTS, STATUS, C, O
-from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
 from flaptaichi.model.sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
+from flaptaichi.run.chunk import Chunk
 from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage import provenance, store
 
@@ -30,6 +31,10 @@ OUTPUT_UNITS: dict[str, str] = {
     **{name: unit for name, unit in SAMPLE_OUTPUTS if name != "retracted_th3"},
 }
 MAX_SAMPLES = 10**9
+ONLY = ("all", "limit-states")       # --only: the full stroke, or the limit-state outputs alone
+STORE = ("all", "outputs", "none")   # --store: which per-sample arrays the file keeps
+INPUTS_NOTE = ("sample i's inputs are flaptaichi.model.sampling.sample_inputs(config, seed, i, 1) for the stored "
+               "config_toml and seed (Philox keyed by seed, blocks of 1024 samples)")
 
 
 class RunError(RuntimeError):
@@ -47,10 +52,33 @@ class RunSpec:
     family: int = 100
     arch: str = "cpu"
     threads: int | None = None
+    only: str = "all"
+    limit: str = "both"
+    store: str = "all"
+
+    def __post_init__(self) -> None:
+        for name, value, allowed in (("only", self.only, ONLY), ("limit", self.limit, engine.LIMIT_SELECTIONS),
+                                     ("store", self.store, STORE)):
+            if value not in allowed:
+                raise RunError(f"--{name} {value!r}: allowed {', '.join(allowed)}")
+        if self.only == "all" and self.limit != "both":
+            raise RunError(f"--limit {self.limit}: only with --only limit-states (a full run evaluates both)")
 
     @property
     def steps(self) -> int:
         return self.config.time.steps
+
+    @property
+    def limit_states(self) -> dict[str, LimitState]:
+        """The limit states this run evaluates, in report order."""
+        return {name: ls for name, ls in LIMIT_STATES.items() if self.limit in ("both", name)}
+
+    @property
+    def output_units(self) -> dict[str, str]:
+        """The per-sample outputs a chunk holds (name -> unit): all of them, or the limit states' own."""
+        if self.only == "all":
+            return OUTPUT_UNITS
+        return {ls.output: OUTPUT_UNITS[ls.output] for ls in self.limit_states.values()}
 
     @property
     def n_chunks(self) -> int:
@@ -63,7 +91,8 @@ class RunSpec:
     def identity(self) -> dict[str, Any]:
         """What a resumed run must share with the interrupted one."""
         return {"format": store.FORMAT, "config_sha256": config_digest(self.config), "samples": self.samples,
-                "seed": self.seed, "chunk": self.chunk, "family": self.family, "steps": self.steps}
+                "seed": self.seed, "chunk": self.chunk, "family": self.family, "steps": self.steps,
+                "only": self.only, "limit": self.limit, "store": self.store}
 
 
 def config_digest(config: Config) -> str:
@@ -93,41 +122,53 @@ def nominal_run(config: Config, wear: bool = False) -> NominalRun:
                       result.trace_state[0], result.trace_x[0])
 
 
-def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> dict[str, np.ndarray]:
-    """Simulate chunk `index` and reduce it: per-sample inputs/outputs, per-step statistics, family rows."""
+def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
+    """Simulate chunk `index` and reduce it: per-sample values (as --store keeps them), status and failure counts,
+    and for full runs the per-step statistics and family rows."""
     engine.init_taichi(spec.arch, spec.threads)
     start, count = spec.chunk_range(index)
     inputs = sample_inputs(spec.config, spec.seed, start, count)
-    result = engine.run_chunk(parameter_table(spec.config, inputs), nominal.settings, spec.steps)
-    out = result.outputs
-    outputs = {
-        "takeoff_deflection_error_deg": out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg,
-        **{name: out[:, O[name]] for name in OUTPUT_UNITS if name in O},
-    }
-    ok = result.status == STATUS["ok"]
-    valid = result.channels if ok.all() else result.channels[ok]
-    error = valid[:, :, C["deflection_deg"]] - nominal.channels[None, :, C["deflection_deg"]]
-    stats = RunningStats.of(valid).join(RunningStats.of(error[:, :, None]))
-    n_family = max(0, min(spec.family - start, count))
-    return {
-        "index": np.array(index), "start": np.array(start),
-        "inputs": np.stack([inputs[name] for name in INPUT_NAMES], axis=1),
-        "outputs": np.stack([outputs[name] for name in OUTPUT_UNITS], axis=1),
-        "status": result.status,
-        "family": result.channels[:n_family],
-        **{f"stats_{key}": value for key, value in stats.to_arrays().items()},
-    }
+    params = parameter_table(spec.config, inputs)
+    stats, family = None, np.zeros((0, spec.steps + 1, N_CHANNELS))
+    if spec.only == "all":
+        result = engine.run_chunk(params, nominal.settings, spec.steps)
+        out, status = result.outputs, result.status
+        outputs = {"takeoff_deflection_error_deg": out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg,
+                   **{name: out[:, O[name]] for name in OUTPUT_UNITS if name in O}}
+        ok = status == STATUS["ok"]
+        valid = result.channels if ok.all() else result.channels[ok]
+        error = valid[:, :, C["deflection_deg"]] - nominal.channels[None, :, C["deflection_deg"]]
+        stats = RunningStats.of(valid).join(RunningStats.of(error[:, :, None]))
+        family = result.channels[:max(0, min(spec.family - start, count))]
+    else:
+        fast = engine.limit_state_chunk(params, nominal.settings, spec.steps, spec.limit)
+        status = fast.status
+        outputs = {"takeoff_deflection_error_deg": fast.takeoff_deflection_deg - nominal.takeoff_deflection_deg,
+                   "seizure_torque": fast.seizure_torque}
+    valid = status == STATUS["ok"]
+    failures = [np.count_nonzero(ls.failed(outputs, spec.config) & valid) for ls in spec.limit_states.values()]
+    n_inputs = len(INPUT_NAMES) if spec.store == "all" else 0
+    kept = count if spec.store != "none" else 0
+    return Chunk(
+        index=index, start=start, samples=count,
+        inputs=np.stack([inputs[name] for name in INPUT_NAMES], axis=1)[:, :n_inputs] if n_inputs else
+        np.zeros((0, len(INPUT_NAMES))),
+        outputs=np.stack([outputs[name] for name in spec.output_units], axis=1)[:kept],
+        status=status[:kept],
+        status_counts=np.bincount(status.astype(np.int64), minlength=len(STATUS)).astype(np.int64),
+        failures=np.array(failures, dtype=np.int64), family=family, stats=stats)
 
 
-def outputs_of(chunk: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    return {name: chunk["outputs"][:, j] for j, name in enumerate(OUTPUT_UNITS)}
+def outputs_of(spec: RunSpec, chunk: Chunk) -> dict[str, np.ndarray]:
+    """The per-sample outputs a chunk kept, by name."""
+    return {name: chunk.outputs[:, j] for j, name in enumerate(spec.output_units)}
 
 
 # ------------------------------------------------------------------------------------------------ executors
-ChunkSource = Callable[[RunSpec, NominalRun, list[int]], Iterator[dict[str, np.ndarray]]]
+ChunkSource = Callable[[RunSpec, NominalRun, list[int]], Iterator[Chunk]]
 
 
-def in_process(spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[dict[str, np.ndarray]]:
+def in_process(spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[Chunk]:
     """Compute the chunks one after another in this process."""
     for index in indices:
         yield compute_chunk(spec, nominal, index)
@@ -194,10 +235,10 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
     todo = [i for i in range(spec.n_chunks) if i not in done]
     computed = 0
     for chunk in source(spec, nominal, todo):
-        store.save_chunk(out, int(chunk["index"]), chunk)
-        computed += len(chunk["status"])
+        store.save_chunk(out, chunk.index, chunk.to_arrays())
+        computed += chunk.samples
         if progress:
-            progress(len(chunk["status"]))
+            progress(chunk.samples)
     summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
     summary.computed_samples = computed
     return summary
@@ -208,46 +249,45 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     steps = spec.steps
     stats = RunningStats.empty((steps + 1, N_CHANNELS + 1))
     family = np.full((min(spec.family, spec.samples), steps + 1, N_CHANNELS), np.nan)
-    counts = {code: 0 for code in STATUS.values()}
-    failures = {name: 0 for name in LIMIT_STATES}
-    with store.ResultWriter(out, spec.samples, INPUT_UNITS, OUTPUT_UNITS) as writer:
-        for _, chunk in store.iter_chunks(out, spec.n_chunks):
-            start = int(chunk["start"])
-            outputs = outputs_of(chunk)
-            writer.write_samples(start, {n: chunk["inputs"][:, j] for j, n in enumerate(INPUT_NAMES)}, outputs,
-                                 chunk["status"])
-            stats = stats.merge(RunningStats.from_arrays(
-                {key: chunk[f"stats_{key}"] for key in ("count", "mean", "m2", "min", "max")}))
-            fam = chunk["family"]
-            family[start:start + len(fam)] = fam
-            valid = chunk["status"] == STATUS["ok"]
-            for name, ls in LIMIT_STATES.items():
-                failures[name] += int(np.count_nonzero(ls.failed(outputs, spec.config) & valid))
-            for code in counts:
-                counts[code] += int(np.count_nonzero(chunk["status"] == code))
-        nominal_curves = {name: nominal.channels[:, j] for j, (name, _) in enumerate(CHANNELS)}
-        writer.write_curves(engine.time_grid(spec.config), nominal_curves, stats, family)
-        ok = counts[STATUS["ok"]]
+    counts = np.zeros(len(STATUS), dtype=np.int64)
+    failures = np.zeros(len(spec.limit_states), dtype=np.int64)
+    kept = store.KeptSamples(inputs=INPUT_UNITS if spec.store == "all" else {},
+                             outputs=spec.output_units if spec.store != "none" else {})
+    with store.ResultWriter(out, spec.samples, kept) as writer:
+        for _, arrays in store.iter_chunks(out, spec.n_chunks):
+            chunk = Chunk.from_arrays(arrays)
+            if spec.store != "none":
+                inputs = {n: chunk.inputs[:, j] for j, n in enumerate(INPUT_NAMES)} if spec.store == "all" else {}
+                writer.write_samples(chunk.start, inputs, outputs_of(spec, chunk), chunk.status)
+            if chunk.stats is not None:
+                stats = stats.merge(chunk.stats)
+            family[chunk.start:chunk.start + len(chunk.family)] = chunk.family
+            failures += chunk.failures
+            counts += chunk.status_counts
+        if spec.only == "all":
+            nominal_curves = {name: nominal.channels[:, j] for j, (name, _) in enumerate(CHANNELS)}
+            writer.write_curves(engine.time_grid(spec.config), nominal_curves, stats, family)
+        ok = int(counts[STATUS["ok"]])
+        status_counts = {name: int(counts[code]) for name, code in STATUS.items()}
         if ok == 0:
-            raise RunError(f"no sample of {str(out)!r} simulated (status counts {counts}); check the config")
-        rel = {name: ReliabilityEstimate(failures[name], ok, confidence=spec.config.limits.confidence)
-               for name in LIMIT_STATES}
+            raise RunError(f"no sample of {str(out)!r} simulated (status counts {status_counts}); check the config")
+        rel = {name: ReliabilityEstimate(int(k), ok, confidence=spec.config.limits.confidence)
+               for name, k in zip(spec.limit_states, failures, strict=True)}
         for name, est in rel.items():
-            writer.write_group(f"reliability/{name}", {})
-            for key, value in est.to_dict().items():
-                writer.file[f"reliability/{name}"].attrs[key] = "" if value is None else value
+            writer.write_reliability(name, est.to_dict())
         writer.set_attrs({
             "format": store.FORMAT, "format_version": store.FORMAT_VERSION,
             "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config),
             "seed": spec.seed, "samples": spec.samples, "chunk": spec.chunk, "family": spec.family,
             "steps": steps, "mu": spec.config.friction.mu, "wear": spec.config.wear.delta,
+            "only": spec.only, "limit": spec.limit, "store": spec.store, "inputs_reproducible": INPUTS_NOTE,
             "th1_takeoff_deg": math.degrees(nominal.settings.th1_takeoff),
             "th1_full_deg": math.degrees(nominal.settings.th1_full),
             "nominal_takeoff_deflection_deg": nominal.takeoff_deflection_deg,
             "command": command or " ".join(sys.argv), "arch": spec.arch, "threads": spec.threads or 0,
             "git_commit": provenance.git_commit(), "wall_time_s": wall,
             "created": provenance.created(),
-            "status_counts": str({name: counts[code] for name, code in STATUS.items()}),
+            "status_counts": str(status_counts),
             **provenance.versions(),
         })
     store.discard_checkpoint(out)

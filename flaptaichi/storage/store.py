@@ -31,6 +31,7 @@ FORMAT_VERSION = 1
 CHANNEL_UNITS = dict(CHANNELS)
 STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
 STAT_UNITS = {**CHANNEL_UNITS, "deflection_error_deg": "deg"}
+NETCDF_DIMENSION_ONLY = "This is a netCDF dimension but not a netCDF variable. {size:10d}"
 
 
 class StoreError(ValueError):
@@ -142,8 +143,58 @@ def _dataset(group: h5py.Group, name: str, data: np.ndarray, unit: str | None = 
     return ds
 
 
-def _attach_time(ds: h5py.Dataset, time: h5py.Dataset, axis: int) -> None:
-    ds.dims[axis].attach_scale(time)
+def _dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
+    """A dimension without coordinate values, as netCDF-4 writes one (no storage is allocated for it)."""
+    ds = group.create_dataset(name, shape=(size,), dtype="f4", chunks=(min(size, 65536),) if size else None)
+    ds.make_scale(NETCDF_DIMENSION_ONLY.format(size=size))
+    return ds
+
+
+def _datasets(group: h5py.Group) -> Iterator[h5py.Dataset]:
+    for item in group.values():
+        if isinstance(item, h5py.Group):
+            yield from _datasets(item)
+        else:
+            yield item
+
+
+def _attach(ds: h5py.Dataset, *scales: h5py.Dataset) -> None:
+    """Attach one scale per axis (a copy from another file carries a stale DIMENSION_LIST: dropped first)."""
+    ds.attrs.pop("DIMENSION_LIST", None)
+    for axis, scale in enumerate(scales):
+        ds.dims[axis].attach_scale(scale)
+
+
+def attach_dimensions(root: h5py.Group) -> None:
+    """Give every axis of every dataset under `root` a named dimension scale, so that xarray (h5netcdf engine)
+    opens each group: `time` (its values, s) for the curves, `member` for the family's rows and `sample` for
+    the per-sample datasets. Idempotent in effect on groups copied from another result file."""
+    if "time" in root:
+        time = root["time"]
+        time.attrs.pop("REFERENCE_LIST", None)
+        time.make_scale("time")
+        for group_name in ("nominal", "stats"):
+            for ds in _datasets(root[group_name]) if group_name in root else ():
+                _attach(ds, time)
+        if "family" in root:
+            family = [ds for ds in root["family"].values() if ds.ndim == 2]
+            member = _dimension(root["family"], "member", family[0].shape[0] if family else 0)
+            for ds in family:
+                _attach(ds, member, time)
+    if "samples" in root:
+        per_sample = [ds for ds in _datasets(root["samples"]) if ds.name.rsplit("/", 1)[-1] != "sample"]
+        if per_sample:
+            sample = root["samples"].get("sample") or _dimension(root["samples"], "sample", per_sample[0].shape[0])
+            for ds in per_sample:
+                _attach(ds, sample)
+
+
+@dataclass(frozen=True)
+class KeptSamples:
+    """Which per-sample datasets a result file keeps (name -> unit); status is kept with the outputs."""
+
+    inputs: dict[str, str]
+    outputs: dict[str, str]
 
 
 @dataclass
@@ -152,19 +203,22 @@ class ResultWriter:
 
     path: Path
     samples: int
-    input_units: dict[str, str]
-    output_units: dict[str, str]
+    kept: KeptSamples
 
     def __enter__(self) -> ResultWriter:
         self.tmp = self.path.with_name(self.path.name + ".tmp")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.file = h5py.File(self.tmp, "w")
-        g = self.file.create_group("samples")
         self._h5chunk = min(self.samples, 65536)
         self._pending: dict[str, list[np.ndarray]] = {}
         self._next = self._flushed = 0
+        if not self.kept.outputs:
+            return self
+        g = self.file.create_group("samples")
         opts = {"chunks": (self._h5chunk,), "compression": "gzip", "compression_opts": 4, "shuffle": True}
-        for group_name, units in (("inputs", self.input_units), ("outputs", self.output_units)):
+        for group_name, units in (("inputs", self.kept.inputs), ("outputs", self.kept.outputs)):
+            if not units:
+                continue
             sub = g.create_group(group_name)
             for name, unit in units.items():
                 ds = sub.create_dataset(name, shape=(self.samples,), dtype="f8", **opts)
@@ -200,27 +254,26 @@ class ResultWriter:
     def write_curves(self, time: np.ndarray, nominal: dict[str, np.ndarray], stats: RunningStats,
                      family: np.ndarray) -> None:
         """/time, /nominal/<channel>, /stats/<channel>/{mean,std,min,max}, /family/<channel>."""
-        t = _dataset(self.file, "time", time, "s")
-        t.make_scale("time")
+        _dataset(self.file, "time", time, "s")
         g_nom = self.file.create_group("nominal")
         for name, values in nominal.items():
-            _attach_time(_dataset(g_nom, name, values, STAT_UNITS.get(name)), t, 0)
+            _dataset(g_nom, name, values, STAT_UNITS.get(name))
         g_stats = self.file.create_group("stats")
         g_stats.attrs["count"] = stats.count
         for j, name in enumerate(STAT_CHANNELS):
             g = g_stats.create_group(name)
             for key, values in (("mean", stats.mean[:, j]), ("std", stats.std[:, j]), ("min", stats.min[:, j]),
                                 ("max", stats.max[:, j])):
-                _attach_time(_dataset(g, key, values, STAT_UNITS[name]), t, 0)
+                _dataset(g, key, values, STAT_UNITS[name])
         g_fam = self.file.create_group("family")
         for j, (name, unit) in enumerate(CHANNELS):
-            ds = _dataset(g_fam, name, family[:, :, j], unit)
-            _attach_time(ds, t, 1)
+            _dataset(g_fam, name, family[:, :, j], unit)
 
-    def write_group(self, name: str, arrays: dict[str, np.ndarray]) -> None:
-        g = self.file.create_group(name)
-        for key, values in arrays.items():
-            _dataset(g, key, values)
+    def write_reliability(self, name: str, attrs: dict[str, Any]) -> None:
+        """/reliability/<limit state> with the estimate's attributes (None written as '')."""
+        g = self.file.require_group("reliability").create_group(name)
+        for key, value in attrs.items():
+            g.attrs[key] = "" if value is None else value
 
     def set_attrs(self, attrs: dict[str, Any]) -> None:
         for key, value in attrs.items():
@@ -229,6 +282,8 @@ class ResultWriter:
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is None and self._next > self._flushed:
             self._flush(self._next - self._flushed)
+        if exc_type is None:
+            attach_dimensions(self.file)
         self.file.close()
         if exc_type is None:
             os.replace(self.tmp, self.path)
@@ -237,6 +292,15 @@ class ResultWriter:
 
 
 # ------------------------------------------------------------------------------------------------ reading
+def open_datatree(path: str | Path) -> Any:
+    """The whole file as an `xarray.DataTree` (h5netcdf engine; needs xarray and h5netcdf installed)."""
+    try:
+        import xarray
+    except ImportError:
+        raise StoreError("to_xarray needs xarray and h5netcdf: pip install xarray h5netcdf") from None
+    return xarray.open_datatree(path, engine="h5netcdf")
+
+
 @dataclass
 class MCResult:
     """A Monte Carlo result file read into NumPy arrays."""
@@ -250,6 +314,10 @@ class MCResult:
     inputs: dict[str, np.ndarray]
     outputs: dict[str, np.ndarray]
     status: np.ndarray
+
+    def to_xarray(self) -> Any:
+        """The file as an xarray DataTree (every axis named: sample, member, time)."""
+        return open_datatree(self.path)
 
 
 def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
@@ -286,16 +354,22 @@ def read_mc(path: str | Path) -> MCResult:
 
 
 def _read_mc_group(path: Path, f: h5py.Group) -> MCResult:
-    outputs = _read_group(f["samples/outputs"])
+    """A full run has every group; a limit-state run (`--only limit-states`) has no /time, /nominal, /stats or
+    /family, and `--store outputs|none` leaves out /samples/inputs or all of /samples."""
+    full = f.attrs.get("only", "all") == "all"
+    store_kind = f.attrs.get("store", "all")
+    outputs = _read_group(f["samples/outputs"]) if store_kind != "none" else {}
     status = outputs.pop("status", None)
+    family = _read_group(f["family"]) if full else {}
+    family.pop("member", None)
     return MCResult(
         path=path,
         attrs=dict(f.attrs),
-        time=f["time"][()] if "time" in f else np.array([]),
-        nominal=_read_group(f["nominal"]),
-        stats={name: _read_group(f["stats"][name]) for name in f["stats"]} if "stats" in f else {},
-        family=_read_group(f["family"]) if "family" in f else {},
-        inputs=_read_group(f["samples/inputs"]),
+        time=f["time"][()] if full else np.array([]),
+        nominal=_read_group(f["nominal"]) if full else {},
+        stats={name: _read_group(f["stats"][name]) for name in f["stats"]} if full else {},
+        family=family,
+        inputs=_read_group(f["samples/inputs"]) if store_kind == "all" else {},
         outputs=outputs,
         status=status if status is not None else np.zeros(0, np.int8),
     )
@@ -319,15 +393,15 @@ def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray],
     tmp = path.with_name(path.name + ".tmp")
     path.parent.mkdir(parents=True, exist_ok=True)
     with h5py.File(tmp, "w") as f:
-        t = _dataset(f, "time", time, "s")
-        t.make_scale("time")
+        _dataset(f, "time", time, "s")
         g = f.create_group("nominal")
         for name, values in channels.items():
-            _attach_time(_dataset(g, name, values, STAT_UNITS.get(name)), t, 0)
+            _dataset(g, name, values, STAT_UNITS.get(name))
         for group_name, arrays in (("state", state), ("unknowns", unknowns)):
             sub = g.create_group(group_name)
             for name, values in arrays.items():
-                _attach_time(_dataset(sub, name, values), t, 0)
+                _dataset(sub, name, values)
+        attach_dimensions(f)
         for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
             f.attrs[key] = value
     os.replace(tmp, path)
@@ -351,8 +425,10 @@ def write_text(path: str | Path, text: str) -> Path:
     return path
 
 
-def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str, Path, dict[str, Any]]]) -> Path:
-    """A sweep file: root attrs (format = SWEEP_FORMAT, parameter, limit state, ...), one group per point.
+def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str, Path, dict[str, Any]]],
+                table: dict[str, np.ndarray]) -> Path:
+    """A sweep file: root attrs (format = SWEEP_FORMAT, parameter, limit state, ...), the table over the swept
+    values (`/value`, a dimension scale, and one dataset per column of `table`), one group per point.
 
     Each point is (group name, its complete `mc` result file, extra attrs). The group `points/<name>` holds a
     copy of that file's /time, /nominal, /stats, /samples/outputs (per-sample outputs and status) and
@@ -364,6 +440,11 @@ def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str,
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
         with h5py.File(tmp, "w") as f:
+            value = f.create_dataset("value", data=np.asarray(table["value"], dtype=float))
+            value.make_scale("value")
+            for column, values in table.items():
+                if column != "value":
+                    f.create_dataset(column, data=np.asarray(values)).dims[0].attach_scale(value)
             group = f.create_group("points")
             for name, point_file, extra in points:
                 g = group.create_group(name)
@@ -376,6 +457,7 @@ def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str,
                         g.attrs[key] = value
                 for key, value in extra.items():
                     g.attrs[key] = value
+                attach_dimensions(g)
             for key, value in {"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
                 f.attrs[key] = value
         os.replace(tmp, path)

@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.model.config import Config
-from flaptaichi.reliability.crude import reliabilities
-from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.intervals import ReliabilityEstimate, estimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
 from flaptaichi.storage import provenance, store
 from flaptaichi.studies.convergence import result_config
@@ -128,6 +128,10 @@ class SweepTable:
     attrs: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
 
+    def to_xarray(self) -> Any:
+        """The sweep file as an xarray DataTree (the table over `value`, each point's groups below `points/`)."""
+        return store.open_datatree(self.path)
+
     @property
     def rows(self) -> list[dict[str, Any]]:
         return [p.row() for p in self.points]
@@ -177,7 +181,7 @@ def _complete(path: Path, spec: RunSpec) -> bool:
     except store.StoreError:
         return False  # unreadable: recomputed (it is overwritten below)
     want = {"config_sha256": config_digest(spec.config), "samples": spec.samples, "seed": spec.seed,
-            "steps": spec.steps}
+            "steps": spec.steps, "only": spec.only}
     for key, value in want.items():
         if attrs.get(key) != value:
             raise RunError(f"sweep point {str(path)!r}: {key} = {attrs.get(key)!r} differs from this sweep's "
@@ -188,11 +192,12 @@ def _complete(path: Path, spec: RunSpec) -> bool:
 def run_sweep(parameter: str, values: list[float], config: Config, samples: int, seed: int = 0,
               out: str | Path | None = None, *, chunk: int = 4096, threads: int | None = None, arch: str = "cpu",
               family: int = 0, force: bool = False, progress: Callable[[int], None] | None = None,
-              source: ChunkSource = in_process, command: str = "") -> SweepTable:
+              source: ChunkSource = in_process, command: str = "", only: str = "all") -> SweepTable:
     """Run one MC per value (same seed) and write the sweep file `out` with its .csv and .md tables.
 
     `config` holds the fixed settings (μ for a wear sweep, Δ for a friction sweep, steps); `source` is passed
     to every run_mc (a scheduler's ChunkSource). Resumable point by point unless `force` (which recomputes all).
+    only = "limit-states" evaluates the sweep's limit state alone (no stroke curves; per-sample outputs kept).
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter {parameter!r}: allowed {', '.join(PARAMETERS)}")
@@ -212,7 +217,9 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
     groups: list[tuple[str, Path, dict[str, Any]]] = []
     for i, value in enumerate(values):
         cfg = point_config(parameter, value, config)
-        spec = RunSpec(cfg, samples=samples, seed=seed, chunk=chunk, family=family, arch=arch, threads=threads)
+        spec = RunSpec(cfg, samples=samples, seed=seed, chunk=chunk, family=family if only == "all" else 0,
+                       arch=arch, threads=threads, only=only, limit="both" if only == "all" else limit_state,
+                       store="all" if only == "all" else "outputs")
         path = point_file(out, parameter, value)
         if _complete(path, spec):
             if progress:
@@ -236,11 +243,15 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
             "variable_mean": point.mean, "variable_std": point.std, "point_file": str(path)}))
     attrs = {"parameter": parameter, "limit_state": limit_state, "variable": PARAMETERS[parameter]["variable"],
              "values": np.asarray(values, dtype=float), "samples": samples, "seed": seed, "chunk": chunk,
-             "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta,
+             "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta, "only": only,
              "base_config_toml": config.toml_text, "base_config_sha256": config_digest(config),
              "command": command or " ".join(sys.argv),
              "created": provenance.created()}
-    store.write_sweep(out, attrs, groups)
+    columns = {"value": np.asarray(values, dtype=float),
+               **{key: np.array([getattr(p, key) for p in points]) for key in ("reliability", "ci_low", "ci_high")},
+               "failures": np.array([p.estimate.failures for p in points]),
+               "samples": np.array([p.estimate.samples for p in points])}
+    store.write_sweep(out, attrs, groups, columns)
     table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                        PARAMETERS[parameter]["unit"], attrs, out)
     store.write_text(out.with_suffix(".csv"), table.csv_text())
@@ -250,7 +261,10 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
 
 def point_estimate(result: store.MCResult, limit_state: str) -> ReliabilityEstimate:
     """The limit state's reliability estimate over the valid samples of one point's MC result."""
-    return reliabilities(result.outputs, result.status, result_config(result))[limit_state]
+    config = result_config(result)
+    valid = result.status == 0
+    return estimate(LIMIT_STATES[limit_state].failed(result.outputs, config) & valid, valid,
+                    config.limits.confidence)
 
 
 def read_sweep(path: str | Path) -> SweepTable:
