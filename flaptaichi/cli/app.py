@@ -204,8 +204,8 @@ def wear_projection(
     from flaptaichi.studies.convergence import result_config
     from flaptaichi.studies.wear import contact_direction_deg, projection_for
 
-    e = number("--hinge", hinge, 0.0, 0.1)
-    d2 = number("--track", track, 0.0, 0.1)
+    e = number("--hinge", hinge, constraints.WEAR)
+    d2 = number("--track", track, constraints.WEAR)
     names = ("hinge_C_force", "hinge_C_angle_deg")
     if file is not None:
         result = store.read_mc(file)
