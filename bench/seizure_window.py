@@ -1,6 +1,6 @@
 """How much the seizure torque T loses when the window maximum is taken over the time grid only.
 
-flaptaichi evaluates M at the exact window edges; a grid-only maximum (as MODEL.md's prototype did) lands inside
+flaptaichi evaluates M at the exact window edges; a grid-only maximum (docs/model.md's prototype) lands inside
 the window, where M is lower. Prints both means for a few step sizes on the same samples.
 
     python bench/seizure_window.py [--samples 300] [--mu 0.18] [--wear 0.012]

@@ -296,7 +296,7 @@ def report(
     sweeps: Optional[list[Path]] = typer.Argument(None, help="Sweep files written by flaptaichi sweep (any number)."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
-    """The paper's figures 4-10 (PNG) and report.md (tables vs. the paper and MODEL.md) from a result and sweeps."""
+    """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result and sweeps."""
     from .report import write_report
 
     path = write_report(file, list(sweeps or []), out)

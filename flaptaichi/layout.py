@@ -25,7 +25,7 @@ PARAM_NAMES: tuple[str, ...] = (
 P = {name: i for i, name in enumerate(PARAM_NAMES)}
 N_PARAMS = len(PARAM_NAMES)
 
-#: The 28 unknowns of the dynamic system, in MODEL.md's order.
+#: The 28 unknowns of the dynamic system, in the order of docs/model.md, "Unknowns".
 UNKNOWNS: tuple[str, ...] = (
     "F01x", "F01y", "F12x", "F12y", "F23x", "F23y", "F34x", "F34y", "F35x", "F35y", "F05x", "F05y",
     "FN", "M", "alpha2", "alpha3", "alpha4", "alpha5", "xc_dd", "yc_dd",

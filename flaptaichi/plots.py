@@ -310,7 +310,7 @@ def fig9_wear_projection(wear: Any, note: str | None = None) -> Figure:
     d1 = float(wear.delta1)
     total = float(wear.delta)
     scale = 1e3  # m -> mm in the drawing
-    # Angles from the chord normal (-Y, pointing into the track), positive towards -X (as MODEL.md: the force at
+    # Angles from the chord normal (-Y, into the track), positive to -X (docs/model.md, "Wear projection": the force at
     # C points at about -110 deg, i.e. 20 deg from -Y towards -X).
     def direction(angle_from_normal: float) -> np.ndarray:
         return np.array([-math.sin(angle_from_normal), -math.cos(angle_from_normal)])
@@ -402,7 +402,7 @@ def _log_pf_panel(ax, x: np.ndarray, pf: np.ndarray, lo: np.ndarray, hi: np.ndar
         ax.plot(x[ok], paper_pf[ok], "s--", color="tab:red", lw=1.2, label="paper")
     if ref_pf is not None:
         ref_ok = np.isfinite(ref_pf) & (ref_pf > 0)
-        ax.plot(x[ref_ok], ref_pf[ref_ok], "^:", color="0.3", lw=1.2, label="MODEL.md reference")
+        ax.plot(x[ref_ok], ref_pf[ref_ok], "^:", color="0.3", lw=1.2, label="reference (docs/model.md)")
     ax.set_yscale("log")
     top = np.nanmax(np.concatenate([hi, paper_pf[np.isfinite(paper_pf)], [1.0]]))
     ax.set_ylim(floor, max(1.5, 1.5 * top))
@@ -429,7 +429,7 @@ def fig10_friction_sweep(table: Any, limit: float | None = 9.0,
     if np.isfinite(paper).any():
         ax.plot(mu, 1.0 - paper, "s--", color="tab:red", lw=1.4, label="paper, Table 3")
     if reference is not None and len(reference) == len(mu):
-        ax.plot(mu, 1.0 - np.asarray(reference, float), "^:", color="0.3", lw=1.2, label="MODEL.md reference")
+        ax.plot(mu, 1.0 - np.asarray(reference, float), "^:", color="0.3", lw=1.2, label="reference (docs/model.md)")
     ax.set_xlabel("track friction coefficient μ (–)")
     ax.set_ylabel("seizure failure probability Pf = 1 − R (–)")
     ax.set_ylim(-0.03, 1.03)
@@ -468,7 +468,7 @@ def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[fl
     if np.isfinite(paper).any():
         ax.plot(delta_mm, paper, "s--", color="tab:red", lw=1.4, label="paper, Table 2")
     if reference is not None and len(reference) == len(delta_mm):
-        ax.plot(delta_mm, np.asarray(reference, float), "^:", color="0.3", lw=1.2, label="MODEL.md reference")
+        ax.plot(delta_mm, np.asarray(reference, float), "^:", color="0.3", lw=1.2, label="reference (docs/model.md)")
     ax.set_xlabel("total wear Δ (mm), lowers the mean of w3")
     ax.set_ylabel("reliability of deflection accuracy R (–)")
     ax.set_ylim(-0.03, 1.03)

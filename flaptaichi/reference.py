@@ -1,6 +1,6 @@
-"""Independent NumPy reference of the flap-mechanism model of MODEL.md: the test oracle of the kernel.
+"""Independent NumPy reference of the flap-mechanism model of docs/model.md: the test oracle of the kernel.
 
-Written from MODEL.md alone. Everything is vectorised over samples (leading axis N); the time loop is a
+Written from docs/model.md alone. Everything is vectorised over samples (leading axis N); the time loop is a
 Python loop. Units: m, rad, s, kg, N; channels and outputs follow ``layout`` (degrees where named).
 """
 from __future__ import annotations
@@ -178,7 +178,7 @@ def _sigma(s_dot: Array, deadband: float) -> Array:
 def assemble_system(
     params: Array, state: Array, sgn_fn: Array | float, velocity_deadband: float = 0.0
 ) -> tuple[Array, Array]:
-    """The 28 x 28 dynamic system A x = b (MODEL.md rows, layout.UNKNOWNS columns) for state (N, N_STATE).
+    """The 28 x 28 dynamic system A x = b (docs/model.md "Rows", layout.UNKNOWNS columns) for state (N, N_STATE).
 
     sgn_fn (scalar or (N,)) is the assumed sign of FN; velocity_deadband (m/s) defines sigma's rest band.
     Rows: crank (0-2), link 2 (3-5), flap (6-8), carriage (9-10), link 5 (11-13), loop 1 (14-15),

@@ -3,7 +3,7 @@
 `write_report(mc_file, sweep_files, out_dir)` reads the files through flaptaichi.store (read_mc) and
 flaptaichi.sweeps (read_sweep), runs the studies (convergence, error curves, force families, wear projection),
 draws each figure with flaptaichi.plots and writes `report.md` beside the PNGs. Every comparison value below is
-quoted from the paper or from MODEL.md's prototype ("reference") for the reader; none enters a computation.
+quoted from the paper or from docs/model.md's prototype ("reference") for the reader; none enters a computation.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from .reliability import ReliabilityEstimate
 
 
 
-# MODEL.md, "Reference figures (prototype, vectorised NumPy)": nominal extension, mu = 0.05.
+# docs/model.md, "Prototype reference figures": nominal extension, mu = 0.05.
 REFERENCE_PEAK_FORCE = {"B": 113.0, "C": 202.0, "D": 58.0, "track": 295.0}
 REFERENCE_C_DIRECTION_DEG = (-114.0, -102.0)
 REFERENCE_TORQUE_RANGE = (-40.9, 6.6)
@@ -161,7 +161,7 @@ def _error_section(curves: Any) -> list[str]:
                      _f(peak(curves.peak_std_at_deg, key), ".1f")))
     return ["## Error curves (Fig. 5)", "",
             f"Sample minus nominal at the same time step, against the nominal deflection. Paper: "
-            f"{PAPER_CLAIMS['error_peak']}; MODEL.md reference: std of δ peaks at δ ≈ {REFERENCE_STD_PEAK_DEG:g}° "
+            f"{PAPER_CLAIMS['error_peak']}; docs/model.md reference: std of δ peaks at δ ≈ {REFERENCE_STD_PEAK_DEG:g}° "
             "relative to the sample's own retracted position, as here (≈ 17° in absolute attitude).", "",
             _table(("quantity", "max |mean error|", "at δ (deg)", "max std", "at δ (deg)"), rows), ""]
 
@@ -185,10 +185,10 @@ def _force_section(fam: Any) -> list[str]:
          f"{REFERENCE_TORQUE_RANGE[0]:g} … {REFERENCE_TORQUE_RANGE[1]:g}", "max at δ = 8–12°"),
     ]
     return ["## Forces and torque (Figs. 6–8)", "",
-            "Peaks of the mean curves over the extension stroke (μ and wear of this run; the MODEL.md reference is "
-            "the nominal mechanism at μ = 0.05, no wear). MODEL.md notes that the paper's force claims contradict "
+            "Peaks of the mean curves over the extension stroke (μ and wear of this run; the reference is the nominal "
+            "mechanism at μ = 0.05, no wear). Per docs/model.md (*Known gaps*), the paper's force claims contradict "
             "each other under its own masses.", "",
-            _table(("quantity", "this run", "MODEL.md reference", "paper"), rows), ""]
+            _table(("quantity", "this run", "reference (docs/model.md)", "paper"), rows), ""]
 
 
 def _wear_section(wear: Any) -> list[str]:
@@ -225,7 +225,7 @@ def _sweep_section(table: Any) -> list[str]:
         title, param, stat = "Table 3: reliability against seizure versus friction", "μ", "T (N·m)"
     return [f"## {title}", "", f"Limit state `{table.limit_state}`; interval: 95 % Clopper–Pearson.", "",
             _table((param, "R", "interval", "failures", f"mean {stat}", f"std {stat}", "paper R",
-                    "MODEL.md reference R"), rows), ""]
+                    "reference R (docs/model.md)"), rows), ""]
 
 
 # ------------------------------------------------------------------------------------------------ the report
@@ -299,7 +299,7 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     lines = ["# flaptaichi report", "",
              f"Monte Carlo result `{result.path}`" + (f" and {len(tables)} sweep file(s): " +
                                                        ", ".join(f"`{p}`" for p in sweep_files) if tables else "") +
-             ". Paper: *Analysis of Flap Mechanism Reliability*; model conventions: MODEL.md.", ""]
+             ". Paper: *Analysis of Flap Mechanism Reliability*; model conventions: docs/model.md.", ""]
     lines += _summary_section(result, rel)
     lines += _convergence_section(study)
     lines += _error_section(errors)

@@ -1,6 +1,6 @@
 """Wear projection (paper, Fig. 9): hinge C wear projected on the track/roller wear direction.
 
-Conventions (MODEL.md frame: X aft along the chord, Y up, angles from +X counter-clockwise). The track is
+Conventions (docs/model.md, "Frame and conventions": X aft, Y up, angles from +X counter-clockwise). The track is
 y = w3 - tan(α) x; as the track and roller wear, the carriage sinks along the track's inward normal
 -n = -(sin α, cos α), i.e. at the angle α from the downward chord normal (-90°), on the forward (-X) side. The
 hinge C wear vector e lies along the force the flap exerts on the carriage, direction φ_C (about -102..-114°

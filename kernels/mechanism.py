@@ -1,4 +1,4 @@
-"""Kinematics and the 28-row dynamic system of the flap mechanism (MODEL.md), as Taichi functions.
+"""The flap mechanism's kinematics and 28-row dynamic system (docs/model.md, "Dynamic system") as Taichi functions.
 
 `p` is one sample's parameter row (flaptaichi.layout.P), a local ti.Vector; angles in rad, SI units.
 Position unknowns q = (th2, th3, th5, s); their rates qd; the crank (th1, w1, a1) is prescribed.
@@ -9,15 +9,15 @@ from flaptaichi.layout import N_UNKNOWNS, P, UNKNOWNS, X
 
 NU = N_UNKNOWNS
 
-# Elimination order (a permutation of MODEL.md's rows and unknowns): the six kinematic rows and accelerations,
+# Elimination order (a permutation of the rows and unknowns of docs/model.md): the six kinematic rows and accelerations,
 # then the eight centroid accelerations, then the fourteen force rows. In this order the system is block lower
 # triangular: BLOCKS lists the diagonal blocks; nothing above them is ever written or read.
 _COL_ORDER = ("alpha2", "alpha3", "alpha4", "alpha5", "xc_dd", "yc_dd", "a1x", "a1y", "a2x", "a2y", "a3x", "a3y",
               "a5x", "a5y", "F01x", "F01y", "F12x", "F12y", "F23x", "F23y", "F34x", "F34y", "F35x", "F35y",
               "F05x", "F05y", "FN", "M")
 _ROW_ORDER = (14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 0, 1, 3, 4, 6, 7, 9, 10, 11, 12, 13, 8, 5, 2)
-CP = [_COL_ORDER.index(name) for name in UNKNOWNS]   # MODEL.md unknown index -> elimination column
-RP = [_ROW_ORDER.index(r) for r in range(NU)]          # MODEL.md row index -> elimination row
+CP = [_COL_ORDER.index(name) for name in UNKNOWNS]   # docs/model.md unknown index -> elimination column
+RP = [_ROW_ORDER.index(r) for r in range(NU)]          # docs/model.md row index -> elimination row
 BLOCKS = ((0, 6), (6, 14), (14, NU))
 
 
@@ -105,9 +105,9 @@ def acceleration_rhs(p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd):
 @ti.func
 def build_system(A: ti.template(), b: ti.template(), p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd,
                  sgn_fn: ti.f64, deadband: ti.f64):
-    """Fill A, b (local 28x28 matrix and vector) with the system of MODEL.md at one state.
+    """Fill A, b (local 28x28 matrix and vector) with the system of docs/model.md ("Rows") at one state.
 
-    Row r and unknown j of MODEL.md are stored at RP[r] and CP[j] (the elimination order, see BLOCKS).
+    Row r and unknown j of docs/model.md are stored at RP[r] and CP[j] (the elimination order, see BLOCKS).
 
     Unknowns in layout.UNKNOWNS order. sgn_fn is the assumed sign of FN; friction opposes the carriage velocity
     s_dot (zero inside the deadband).

@@ -1,4 +1,4 @@
-"""The Taichi kernel against the laws of mechanics, the NumPy reference and MODEL.md's nominal figures."""
+"""The Taichi kernel against the laws of mechanics, the NumPy reference and docs/model.md's reference figures."""
 from __future__ import annotations
 
 import dataclasses

@@ -1,4 +1,4 @@
-"""Checks of the NumPy reference (flaptaichi.reference) against MODEL.md's nominal figures and physics."""
+"""Checks of the NumPy reference (flaptaichi.reference) against docs/model.md's nominal figures and physics."""
 from __future__ import annotations
 
 import numpy as np
@@ -11,7 +11,7 @@ N_STEPS = 400
 
 
 def nominal_params(mu: float = 0.05) -> np.ndarray:
-    """One nominal parameter row (MODEL.md Table 1 and chosen values), zero clearances."""
+    """One nominal parameter row (docs/model.md, "Parameters"), zero clearances."""
     row = np.zeros(N_PARAMS)
     values = {
         "l1": 0.447, "l2": 1.070, "l3": 0.653, "l4": 1.007, "l5": 0.700,
@@ -30,7 +30,7 @@ def nominal_params(mu: float = 0.05) -> np.ndarray:
 
 
 def nominal_settings() -> np.ndarray:
-    """Nominal run settings (MODEL.md): extension from -160 deg to -37.95 deg in 2 s."""
+    """Nominal run settings (docs/model.md, "Motion law"): extension from -160 deg to -37.95 deg in 2 s."""
     s = np.zeros(N_SETTINGS)
     values = {
         "th1_retracted": np.radians(-160.0), "th1_stroke": np.radians(-37.95 + 160.0), "stroke_time": 2.0,

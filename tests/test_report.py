@@ -65,7 +65,7 @@ def test_report_holds_the_tables_and_embeds_every_png(written, mc_file):
     for name in (*FIGURES, "table2_wear_sweep", "fig10_friction_sweep"):
         assert f"]({name}.png)" in text, name
     assert "| deflection_accuracy |" in text and "| seizure |" in text
-    assert "stable from n" in text and "MODEL.md reference" in text and "paper R" in text
+    assert "stable from n" in text and "reference (docs/model.md)" in text and "paper R" in text
     # the paper's Table 2 value at zero wear and Table 3's at mu = 0.18 appear in the sweep tables
     assert "0.99995" in text and "0.81690" in text
     # Markdown tables: every row of a table has as many cells as its header

@@ -167,7 +167,7 @@ def test_cli_convergence_and_wear(small, tmp_path, result):
         assert "gamma =" in r.stdout and "Delta1 = |e| cos(gamma - alpha)" in r.stdout
         assert "w3 mean: 0.648000 ->" in r.stdout
     gamma = float(wear_nominal.stdout.split("gamma = ")[1].split(" deg")[0])
-    assert 12.0 < gamma < 24.0  # direction -102..-114 deg (MODEL.md)
+    assert 12.0 < gamma < 24.0  # direction -102..-114 deg (docs/model.md, "Wear projection")
     words = [("does not exist",), ("flaptaichi-sweep", "expected a 'flaptaichi-mc'"), ("--points",), ("--hinge",),
              ("--track",), ("does not exist",), ("flaptaichi-sweep",)]
     for r, w in zip(errors, words):

@@ -1,4 +1,4 @@
-"""Sweeps (paper Tables 2 and 3): monotone physics, agreement with MODEL.md's reference at reduced N, the
+"""Sweeps (paper Tables 2 and 3): monotone physics, agreement with docs/model.md's reference at reduced N, the
 sweep file and its tables, resuming point by point, and the command line with its bad-input errors."""
 from __future__ import annotations
 
@@ -90,11 +90,11 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
 def test_tables_agree_with_the_reference(tmp_path, taichi_cpu, config, parameter, values, fixed, reference, n_ref):
     """Table 2 (Δ = 0.012, 0.016, 0.020) and Table 3 (μ = 0.20) at N = 4000, 100 steps, seed 0.
 
-    μ = 0.18 is left out: there MODEL.md's reference (0.944) took T as the maximum over its 0.25 ms grid, which
+    μ = 0.18 is left out: there docs/model.md's reference (0.944) took T as the maximum over its 0.25 ms grid, which
     we measure 0.023 N m below the exact-edge T used here, and its T scatter is 3-4 % below ours (README,
     "What differs"); we measure 0.9285 at N = 1e5.
 
-    Tolerance: the reference R of MODEL.md is itself a Monte Carlo estimate (N = 1e5 for Table 2, 2e4 for
+    Tolerance: the reference R of docs/model.md is itself a Monte Carlo estimate (N = 1e5 for Table 2, 2e4 for
     Table 3). Two estimates of the same R agree when their 95 % Clopper-Pearson intervals overlap. The points
     are those where R is neither 0 nor 1 at these N, so the check can fail (at Δ <= 0.008 or μ >= 0.22 both
     sides are within a few failures of 0 or N and any model passes).
