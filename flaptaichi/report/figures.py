@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,13 +16,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from flaptaichi.model import paper
 from flaptaichi.model.limit_states import LIMIT_STATES
 
-# ------------------------------------------------------------------------------------ the paper's statements
-PAPER_CV_STABLE_FROM = 8e4              # Fig. 4: CV "stable nearly constant" beyond 8e4 simulations
-PAPER_PEAK_ERROR_BAND_DEG = (14.0, 20.0)  # Fig. 5 / 4.1: mean error and std of delta peak in 14..20 deg
-PAPER_HINGE_C_ANGLE_DEG = (-97.0, -91.0)  # Fig. 6: direction of the contact force at C
-PAPER_SEIZURE_WINDOW_DEG = (8.0, 12.0)    # Fig. 8 / 4.2: maximum drive torque at delta in 8..12 deg
 DPI = 100
 
 KIN = ("deflection", "omega", "alpha")
@@ -88,8 +85,8 @@ def fig4_convergence(study: Any, limits: Any) -> Figure:
             tol = getattr(study, "tolerance", None)
             within = f" (within {100 * tol:g} % of final)" if tol else ""
             ax.axvline(s, color="tab:green", ls="--", lw=1.2, label=f"stable from n = {int(s):,}{within}")
-        if n.size and n.max() >= PAPER_CV_STABLE_FROM:
-            ax.axvline(PAPER_CV_STABLE_FROM, color="tab:red", ls="-.", lw=1.2, label="paper: stable beyond 8×10⁴")
+        if n.size and n.max() >= paper.CV_STABLE_FROM:
+            ax.axvline(paper.CV_STABLE_FROM, color="tab:red", ls="-.", lw=1.2, label="paper: stable beyond 8×10⁴")
         ax.set_xscale("log")
         ax.set_xlabel("number of simulations n")
         ax.set_ylabel(f"c.o.v. of {KIN_SYMBOL[key]} (–)")
@@ -127,7 +124,7 @@ def fig5_error_curves(curves: Any) -> Figure:
     for ax, key in zip(axes, KIN, strict=False):
         unit = _unit(units, key, KIN_UNIT[key])
         mean, std = _finite(curves.mean_error[key]), _finite(curves.std[key])
-        _band(ax, *PAPER_PEAK_ERROR_BAND_DEG, "paper: δ error peaks at 14–20°")
+        _band(ax, *paper.PEAK_ERROR_BAND_DEG, "paper: δ error peaks at 14–20°")
         ax.plot(x, mean, color="tab:blue", lw=1.8, label=f"mean error (max |·| {np.nanmax(np.abs(mean)):.2g} {unit})")
         ax.plot(x, std, color="tab:red", lw=1.8, label=f"standard deviation (max {np.nanmax(std):.2g} {unit})")
         ax.axhline(0.0, color="0.4", lw=0.8)
@@ -228,7 +225,7 @@ def fig6_hinge_forces(families: Any) -> Figure:
         ax, _ = _family_panels(fig, grid[1, j], x, families, angle, HINGE_COLOURS[hinge], "direction", "deg",
                                angle=True)
         if hinge == "C":
-            _band(ax, *PAPER_HINGE_C_ANGLE_DEG, "paper: −91…−97°", colour="tab:red", alpha=0.18, vertical=False)
+            _band(ax, *paper.HINGE_C_ANGLE_DEG, "paper: −91…−97°", colour="tab:red", alpha=0.18, vertical=False)
         title = f"hinge {hinge}: direction of the flap's force"
         rng = getattr(families, "hinge_C_angle_range_deg", None) if hinge == "C" else None
         if rng is not None:
@@ -273,7 +270,7 @@ def fig8_drive_torque(families: Any, limit: float | None = 9.0) -> Figure:
     ax, dx = _family_panels(fig, fig.add_gridspec(1, 1)[0], x, families, "drive_torque", HINGE_COLOURS["torque"],
                             "M", "N·m")
     for axis, label in ((ax, "seizure window 8–12° (paper: max torque here)"), (dx, None)):
-        _band(axis, *PAPER_SEIZURE_WINDOW_DEG, label, colour="tab:orange")
+        _band(axis, *paper.SEIZURE_WINDOW_DEG, label, colour="tab:orange")
     if limit is not None:
         ax.axhline(limit, color="tab:red", ls="--", lw=1.2, label=f"[T] = {limit:g} N·m (Table 3 limit)")
         lo, hi = ax.get_ylim()
@@ -412,83 +409,95 @@ def _log_pf_panel(ax, x: np.ndarray, pf: np.ndarray, lo: np.ndarray, hi: np.ndar
     ax.legend(fontsize=8, loc="best")
 
 
+@dataclass(frozen=True)
+class SweepLayout:
+    """What differs between the two sweep figures: the x axis, the first panel's quantity, the variable."""
+
+    x_scale: float           # swept value -> plotted x
+    x_label: str
+    x_short: str
+    plot_pf: bool            # first panel: Pf = 1 - R (friction) or R (wear)
+    y_label: str
+    title: str
+    paper_label: str
+    legend_loc: str
+    what: str                # for the log panel's y label
+    variable_label: str
+    limit_label: str
+    two_sided: bool
+    variable_axis: str
+    variable_title: str
+    suptitle: str
+    default_limit_state: str
+
+
+FRICTION_LAYOUT = SweepLayout(
+    1.0, "track friction coefficient μ (–)", "track friction coefficient μ (–)", True,
+    "seizure failure probability Pf = 1 − R (–)", "failure probability", "paper, Table 3", "best", "seizure",
+    "seizure torque T, mean ± std", "[T] = {limit:g} N·m", False, "seizure torque T (N·m)",
+    "largest driving torque in the 8–12° window",
+    "Fig. 10 — failure probability of seizure versus friction (Table 3)", "seizure")
+WEAR_LAYOUT = SweepLayout(
+    1e3, "total wear Δ (mm), lowers the mean of w3", "total wear Δ (mm)", False,
+    "reliability of deflection accuracy R (–)", "reliability", "paper, Table 2", "lower left", "deflection",
+    "take-off error, mean ± std", "[Δθ] = ±{limit:g}°", True, "take-off deflection error (deg)",
+    "deflection error at take-off",
+    "Table 2 — reliability of flap deflection accuracy versus wear (μ = 0.05)", "deflection_accuracy")
+
+
+def sweep_figure(table: Any, layout: SweepLayout, limit: float | None,
+                 reference: Sequence[float] | None = None) -> Figure:
+    """A sweep as a figure: R or Pf versus the swept value with its Clopper-Pearson band and the paper's values,
+    the same Pf on a log scale, and the limit-state variable's mean ± std against its threshold."""
+    rows = _rows(table)
+    x = _column(rows, "value") * layout.x_scale
+    r = _column(rows, "reliability")
+    lo, hi = _column(rows, "ci_low"), _column(rows, "ci_high")
+    paper_r = _column(rows, "paper")
+    ref_r = None if reference is None or len(reference) != len(x) else np.asarray(reference, float)
+    fig = new_figure(17, 5.4)
+    ax, lx, bx = fig.subplots(1, 3)
+    shown = (lambda v: 1.0 - v) if layout.plot_pf else (lambda v: v)
+    band = (1.0 - hi, 1.0 - lo) if layout.plot_pf else (lo, hi)
+    ax.fill_between(x, *band, color="tab:blue", alpha=0.25, label="95 % Clopper–Pearson band")
+    n = int(rows[0]["samples"]) if rows and rows[0].get("samples") is not None else None
+    ax.plot(x, shown(r), "o-", color="tab:blue", lw=1.8, label=f"this model (n = {n:,} per point)" if n else
+            "this model")
+    if np.isfinite(paper_r).any():
+        ax.plot(x, shown(paper_r), "s--", color="tab:red", lw=1.4, label=layout.paper_label)
+    if ref_r is not None:
+        ax.plot(x, shown(ref_r), "^:", color="0.3", lw=1.2, label="docs/model.md reference")
+    ax.set_xlabel(layout.x_label)
+    ax.set_ylabel(layout.y_label)
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_title(f"{layout.title} (limit state: {getattr(table, 'limit_state', layout.default_limit_state)})",
+                 fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc=layout.legend_loc)
+    _log_pf_panel(lx, x, 1.0 - r, 1.0 - hi, 1.0 - lo, 1.0 - paper_r, None if ref_r is None else 1.0 - ref_r,
+                  n, layout.x_short, layout.what)
+    mean, std = _column(rows, "mean"), _column(rows, "std")
+    if np.isfinite(mean).any():
+        bx.errorbar(x, mean, yerr=std, fmt="o-", color="tab:brown", capsize=4, label=layout.variable_label)
+    if limit is not None:
+        bx.axhline(limit, color="tab:red", ls="--", lw=1.2, label=layout.limit_label.format(limit=limit))
+        if layout.two_sided:
+            bx.axhline(-limit, color="tab:red", ls="--", lw=1.2)
+    bx.set_xlabel(layout.x_short)
+    bx.set_ylabel(layout.variable_axis)
+    bx.set_title(layout.variable_title, fontsize=10)
+    bx.grid(True, alpha=0.3)
+    bx.legend(fontsize=8, loc="best")
+    fig.suptitle(layout.suptitle, fontsize=11)
+    return fig
+
+
 def fig10_friction_sweep(table: Any, limit: float | None = 9.0,
                          reference: Sequence[float] | None = None) -> Figure:
     """Fig. 10: seizure failure probability versus mu with its Clopper-Pearson band, and the paper's values."""
-    rows = _rows(table)
-    mu = _column(rows, "value")
-    pf = 1.0 - _column(rows, "reliability")
-    pf_lo, pf_hi = 1.0 - _column(rows, "ci_high"), 1.0 - _column(rows, "ci_low")
-    paper = _column(rows, "paper")
-    fig = new_figure(17, 5.4)
-    ax, lx, bx = fig.subplots(1, 3)
-    ax.fill_between(mu, pf_lo, pf_hi, color="tab:blue", alpha=0.25, label="95 % Clopper–Pearson band")
-    n = int(rows[0]["samples"]) if rows and rows[0].get("samples") is not None else None
-    ax.plot(mu, pf, "o-", color="tab:blue", lw=1.8, label=f"this model (n = {n:,} per point)" if n else "this model")
-    if np.isfinite(paper).any():
-        ax.plot(mu, 1.0 - paper, "s--", color="tab:red", lw=1.4, label="paper, Table 3")
-    if reference is not None and len(reference) == len(mu):
-        ax.plot(mu, 1.0 - np.asarray(reference, float), "^:", color="0.3", lw=1.2, label="reference (docs/model.md)")
-    ax.set_xlabel("track friction coefficient μ (–)")
-    ax.set_ylabel("seizure failure probability Pf = 1 − R (–)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.set_title(f"failure probability (limit state: {getattr(table, 'limit_state', 'seizure')})", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
-    _log_pf_panel(lx, mu, pf, pf_lo, pf_hi, 1.0 - paper,
-                  None if reference is None or len(reference) != len(mu) else 1.0 - np.asarray(reference, float),
-                  n, "track friction coefficient μ (–)", "seizure")
-    mean, std = _column(rows, "mean"), _column(rows, "std")
-    if np.isfinite(mean).any():
-        bx.errorbar(mu, mean, yerr=std, fmt="o-", color="tab:brown", capsize=4, label="seizure torque T, mean ± std")
-    if limit is not None:
-        bx.axhline(limit, color="tab:red", ls="--", lw=1.2, label=f"[T] = {limit:g} N·m")
-    bx.set_xlabel("track friction coefficient μ (–)")
-    bx.set_ylabel("seizure torque T (N·m)")
-    bx.set_title("largest driving torque in the 8–12° window", fontsize=10)
-    bx.grid(True, alpha=0.3)
-    bx.legend(fontsize=8, loc="best")
-    fig.suptitle("Fig. 10 — failure probability of seizure versus friction (Table 3)", fontsize=11)
-    return fig
+    return sweep_figure(table, FRICTION_LAYOUT, limit, reference)
 
 
 def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[float] | None = None) -> Figure:
     """Table 2 as a figure: deflection-accuracy reliability versus total wear, band and paper values."""
-    rows = _rows(table)
-    delta_mm = _column(rows, "value") * 1e3
-    r = _column(rows, "reliability")
-    lo, hi = _column(rows, "ci_low"), _column(rows, "ci_high")
-    paper = _column(rows, "paper")
-    fig = new_figure(17, 5.4)
-    ax, lx, bx = fig.subplots(1, 3)
-    ax.fill_between(delta_mm, lo, hi, color="tab:blue", alpha=0.25, label="95 % Clopper–Pearson band")
-    n = int(rows[0]["samples"]) if rows and rows[0].get("samples") is not None else None
-    label = f"this model (n = {n:,} per point)" if n else "this model"
-    ax.plot(delta_mm, r, "o-", color="tab:blue", lw=1.8, label=label)
-    if np.isfinite(paper).any():
-        ax.plot(delta_mm, paper, "s--", color="tab:red", lw=1.4, label="paper, Table 2")
-    if reference is not None and len(reference) == len(delta_mm):
-        ax.plot(delta_mm, np.asarray(reference, float), "^:", color="0.3", lw=1.2, label="reference (docs/model.md)")
-    ax.set_xlabel("total wear Δ (mm), lowers the mean of w3")
-    ax.set_ylabel("reliability of deflection accuracy R (–)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.set_title(f"reliability (limit state: {getattr(table, 'limit_state', 'deflection_accuracy')})", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
-    _log_pf_panel(lx, delta_mm, 1.0 - r, 1.0 - hi, 1.0 - lo, 1.0 - paper,
-                  None if reference is None or len(reference) != len(delta_mm) else 1.0 - np.asarray(reference, float),
-                  n, "total wear Δ (mm)", "deflection")
-    mean, std = _column(rows, "mean"), _column(rows, "std")
-    if np.isfinite(mean).any():
-        bx.errorbar(delta_mm, mean, yerr=std, fmt="o-", color="tab:brown", capsize=4,
-                    label="take-off error, mean ± std")
-    if limit is not None:
-        bx.axhline(limit, color="tab:red", ls="--", lw=1.2, label=f"[Δθ] = ±{limit:g}°")
-        bx.axhline(-limit, color="tab:red", ls="--", lw=1.2)
-    bx.set_xlabel("total wear Δ (mm)")
-    bx.set_ylabel("take-off deflection error (deg)")
-    bx.set_title("deflection error at take-off", fontsize=10)
-    bx.grid(True, alpha=0.3)
-    bx.legend(fontsize=8, loc="best")
-    fig.suptitle("Table 2 — reliability of flap deflection accuracy versus wear (μ = 0.05)", fontsize=11)
-    return fig
+    return sweep_figure(table, WEAR_LAYOUT, limit, reference)

@@ -15,29 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi.model import paper
 from flaptaichi.model.config import Limits
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.report import figures as plots
 from flaptaichi.storage import store
 from flaptaichi.studies import convergence, curves, sweeps, wear
-
-# docs/model.md, "Prototype reference figures": nominal extension, mu = 0.05.
-REFERENCE_PEAK_FORCE = {"B": 113.0, "C": 202.0, "D": 58.0, "track": 295.0}
-REFERENCE_C_DIRECTION_DEG = (-114.0, -102.0)
-REFERENCE_TORQUE_RANGE = (-40.9, 6.6)
-REFERENCE_STD_PEAK_DEG = 22.0            # relative to the sample's own retracted position (17 deg in absolute attitude)
-REFERENCE_TABLE2 = {0.0: 1.00000, 0.004: 0.99982, 0.008: 0.99229, 0.012: 0.91323, 0.016: 0.61314, 0.020: 0.22335}
-REFERENCE_TABLE3 = {0.14: 1.000, 0.16: 1.000, 0.18: 0.944, 0.20: 0.011, 0.22: 0.0, 0.24: 0.0, 0.26: 0.0}
-# The paper (text of section 3.2 and 4).
-PAPER_CLAIMS = {
-    "cv": "coefficient of variation stable beyond 8×10⁴ simulations",
-    "error_peak": "mean error and std of δ peak together at δ = 14–20°",
-    "C_ratio": "peak force at C ≈ 3 × B and D",
-    "track": "track peak only slightly above B and D",
-    "C_direction": "−91…−97°",
-    "torque": "maximum drive torque at δ = 8–12°",
-}
 
 
 @dataclass
@@ -147,7 +131,7 @@ def _convergence_section(study: Any) -> list[str]:
     return ["## Convergence (Fig. 4)", "",
             f"Coefficient of variation of δ at the stroke end and of the stroke peaks of ω and α (the rest-to-rest "
             f"law ends with ω = α = 0, so their end values carry no information), over the first n of {n:,} "
-            f"samples. Paper: {PAPER_CLAIMS['cv']}.", "",
+            f"samples. Paper: {paper.CLAIMS['cv']}.", "",
             _table(("quantity", "final c.o.v.", "stable from n"), rows), ""]
 
 
@@ -164,7 +148,8 @@ def _error_section(curves: Any) -> list[str]:
                      _f(peak(curves.peak_std_at_deg, key), ".1f")))
     return ["## Error curves (Fig. 5)", "",
             f"Sample minus nominal at the same time step, against the nominal deflection. Paper: "
-            f"{PAPER_CLAIMS['error_peak']}; docs/model.md reference: std of δ peaks at δ ≈ {REFERENCE_STD_PEAK_DEG:g}° "
+            f"{paper.CLAIMS['error_peak']}; docs/model.md reference: std of δ peaks at "
+            f"δ ≈ {paper.REFERENCE_STD_PEAK_DEG:g}° "
             "relative to the sample's own retracted position, as here (≈ 17° in absolute attitude).", "",
             _table(("quantity", "max |mean error|", "at δ (deg)", "max std", "at δ (deg)"), rows), ""]
 
@@ -172,20 +157,21 @@ def _error_section(curves: Any) -> list[str]:
 def _force_section(fam: Any) -> list[str]:
     peaks = fam.peak_mean_force
     rows = [(f"peak {'|F| at hinge ' + k if k != 'track' else 'track support force FN'} (N)", _f(peaks.get(k), ".1f"),
-             _f(REFERENCE_PEAK_FORCE[k], ".0f"), "–") for k in ("B", "C", "D", "track")]
+             _f(paper.REFERENCE_PEAK_FORCE[k], ".0f"), "–") for k in ("B", "C", "D", "track")]
     lo, hi = fam.hinge_C_angle_range_deg
     tlo, thi = fam.torque_range
     rows += [
         ("peak C / peak B", _f(fam.ratio_C_to_B, ".2f"),
-         _f(REFERENCE_PEAK_FORCE["C"] / REFERENCE_PEAK_FORCE["B"], ".2f"), "≈ 3"),
+         _f(paper.REFERENCE_PEAK_FORCE["C"] / paper.REFERENCE_PEAK_FORCE["B"], ".2f"), "≈ 3"),
         ("peak C / peak D", _f(fam.ratio_C_to_D, ".2f"),
-         _f(REFERENCE_PEAK_FORCE["C"] / REFERENCE_PEAK_FORCE["D"], ".2f"), "≈ 3"),
+         _f(paper.REFERENCE_PEAK_FORCE["C"] / paper.REFERENCE_PEAK_FORCE["D"], ".2f"), "≈ 3"),
         ("track peak / max(B, D)", _f(peaks["track"] / max(peaks["B"], peaks["D"]), ".2f"),
-         _f(REFERENCE_PEAK_FORCE["track"] / REFERENCE_PEAK_FORCE["B"], ".2f"), "slightly above 1"),
+         _f(paper.REFERENCE_PEAK_FORCE["track"] / paper.REFERENCE_PEAK_FORCE["B"], ".2f"), "slightly above 1"),
         ("direction of the flap's force at C (deg)", f"{lo:.1f} … {hi:.1f}",
-         f"{REFERENCE_C_DIRECTION_DEG[0]:g} … {REFERENCE_C_DIRECTION_DEG[1]:g}", PAPER_CLAIMS["C_direction"]),
+         f"{paper.REFERENCE_C_DIRECTION_DEG[0]:g} … {paper.REFERENCE_C_DIRECTION_DEG[1]:g}",
+         paper.CLAIMS["C_direction"]),
         ("drive torque M (N·m)", f"{tlo:.1f} … {thi:.1f}",
-         f"{REFERENCE_TORQUE_RANGE[0]:g} … {REFERENCE_TORQUE_RANGE[1]:g}", "max at δ = 8–12°"),
+         f"{paper.REFERENCE_TORQUE_RANGE[0]:g} … {paper.REFERENCE_TORQUE_RANGE[1]:g}", "max at δ = 8–12°"),
     ]
     return ["## Forces and torque (Figs. 6–8)", "",
             "Peaks of the mean curves over the extension stroke (μ and wear of this run; the reference is the nominal "
@@ -213,7 +199,7 @@ def _wear_section(wear: Any) -> list[str]:
 
 def _sweep_section(table: Any) -> list[str]:
     wear = table.parameter == "wear"
-    reference = REFERENCE_TABLE2 if wear else REFERENCE_TABLE3
+    reference = paper.REFERENCE_TABLE2 if wear else paper.REFERENCE_TABLE3
     rows = []
     for r in table.rows:
         n = int(r["samples"])
@@ -222,7 +208,7 @@ def _sweep_section(table: Any) -> list[str]:
         rows.append((f"{value:g}", f"{float(r['reliability']):.{d}f}",
                      f"[{float(r['ci_low']):.{d}f}, {float(r['ci_high']):.{d}f}]", f"{int(r['failures'])} / {n:,}",
                      _f(r.get("mean"), ".3f"), _f(r.get("std"), ".3f"), _f(r.get("paper"), ".5f"),
-                     _f(sweeps.lookup(reference, value), ".5f")))
+                     _f(paper.lookup(reference, value), ".5f")))
     if wear:
         title, param, stat = "Table 2: reliability of deflection accuracy versus wear (μ = 0.05)", "Δ (m)", "err (deg)"
     else:
@@ -290,12 +276,12 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     for i, table in enumerate(tables):
         suffix = f"_{i + 1}" if sum(t.parameter == table.parameter for t in tables) > 1 else ""
         if table.parameter == "wear":
-            ref = [REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in table.rows]
+            ref = [paper.REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in table.rows]
             emit(f"table2_wear_sweep{suffix}", "Table 2 — reliability of deflection accuracy versus wear",
                  plots.fig_wear_sweep(table, limits.deflection_error_deg,
                                       ref if all(v is not None for v in ref) else None))
         else:
-            ref = [REFERENCE_TABLE3.get(round(float(r["value"]), 6)) for r in table.rows]
+            ref = [paper.REFERENCE_TABLE3.get(round(float(r["value"]), 6)) for r in table.rows]
             emit(f"fig10_friction_sweep{suffix}", "Fig. 10 — failure probability of seizure versus friction",
                  plots.fig10_friction_sweep(table, limits.seizure_torque,
                                             ref if all(v is not None for v in ref) else None))

@@ -27,19 +27,13 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi.model import paper
 from flaptaichi.model.config import Config
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import ReliabilityEstimate, estimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
 from flaptaichi.storage import provenance, store
 from flaptaichi.studies.convergence import result_config
-
-#: The paper's Table 2: reliability of flap deflection accuracy (μ = 0.05, [Δθ] = 1.5°, m = 1e5) by wear Δ (m).
-PAPER_TABLE2: dict[float, float] = {0.000: 0.99995, 0.004: 0.99915, 0.008: 0.98090, 0.012: 0.84414,
-                                    0.016: 0.48511, 0.020: 0.14292}
-#: The paper's Table 3: reliability against seizure (Δ = 0.012, [T] = 9 N m, m = 1e5) by friction coefficient μ.
-PAPER_TABLE3: dict[float, float] = {0.14: 1.0, 0.16: 0.99456, 0.18: 0.81690, 0.20: 0.25962, 0.22: 0.01658,
-                                    0.24: 0.00014, 0.26: 0.0}
 
 PARAMETERS: dict[str, dict[str, str]] = {
     "wear": {"limit_state": "deflection_accuracy", "variable": "takeoff_deflection_error_deg", "unit": "deg",
@@ -49,21 +43,17 @@ PARAMETERS: dict[str, dict[str, str]] = {
 CSV_COLUMNS = ("value", "reliability", "ci_low", "ci_high", "failures", "samples", "paper")
 
 
-def lookup(table: dict[float, float], value: float) -> float | None:
-    """table[value] for a float key within 1e-9 of value, else None."""
-    for key, r in table.items():
-        if abs(key - value) < 1e-9:
-            return r
-    return None
-
-
 def paper_value(parameter: str, value: float, config: Config) -> float | None:
     """The paper's reliability for this point, or None where the paper gives none for this setting."""
     if parameter == "wear":
-        same = abs(config.friction.mu - 0.05) < 1e-12 and abs(config.limits.deflection_error_deg - 1.5) < 1e-12
-        return lookup(PAPER_TABLE2, value) if same else None
-    same = abs(config.wear.delta - 0.012) < 1e-12 and abs(config.limits.seizure_torque - 9.0) < 1e-12
-    return lookup(PAPER_TABLE3, value) if same else None
+        conditions = paper.TABLE2_CONDITIONS
+        same = (abs(config.friction.mu - conditions["mu"]) < 1e-12
+                and abs(config.limits.deflection_error_deg - conditions["deflection_error_deg"]) < 1e-12)
+        return paper.lookup(paper.TABLE2, value) if same else None
+    conditions = paper.TABLE3_CONDITIONS
+    same = (abs(config.wear.delta - conditions["wear"]) < 1e-12
+            and abs(config.limits.seizure_torque - conditions["seizure_torque"]) < 1e-12)
+    return paper.lookup(paper.TABLE3, value) if same else None
 
 
 def point_config(parameter: str, value: float, config: Config) -> Config:
