@@ -10,6 +10,7 @@ in README.md ("The HDF5 file").
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -22,6 +23,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
 
@@ -318,6 +320,16 @@ class MCResult:
     def to_xarray(self) -> Any:
         """The file as an xarray DataTree (every axis named: sample, member, time)."""
         return open_datatree(self.path)
+
+    @functools.cached_property
+    def config(self) -> Config:
+        """The configuration the run used (its attrs['config_toml']), parsed once."""
+        if "config_toml" not in self.attrs:
+            raise StoreError(f"file {str(self.path)!r}: holds no configuration (config_toml)")
+        try:
+            return config_from_toml(str(self.attrs["config_toml"]))
+        except ConfigError as exc:
+            raise StoreError(f"file {str(self.path)!r}: its configuration is not valid now ({exc})") from None
 
 
 def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flaptaichi.model.config import Config, ConfigError, config_from_toml
+from flaptaichi.model.config import Config
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import ReliabilityCurve, estimate_curve
 from flaptaichi.storage.store import MCResult, StoreError
@@ -34,13 +34,8 @@ class StudyError(StoreError):
 
 
 def result_config(result: MCResult) -> Config:
-    """The configuration a result was computed with (its attrs['config_toml'])."""
-    if "config_toml" not in result.attrs:
-        raise StudyError(f"file {str(result.path)!r}: holds no configuration (config_toml)")
-    try:
-        return config_from_toml(str(result.attrs["config_toml"]))
-    except ConfigError as exc:
-        raise StudyError(f"file {str(result.path)!r}: its configuration is not valid now ({exc})") from None
+    """The configuration a result was computed with (parsed once by the storage layer)."""
+    return result.config
 
 
 @dataclass
