@@ -5,16 +5,16 @@ code that runs; the parts are timed per sample-step with the state held fixed.
 """
 import taichi as ti
 
-from flaptaichi.kernels.mechanism import build_system
-from flaptaichi.kernels.simulate import (
+from flaptaichi.kernels.dynamics import solve_dynamics
+from flaptaichi.kernels.kinematics import (
     assemble,
-    channel_values,
     kinematic_acceleration,
     motion,
-    solve_dynamics,
     solve_positions,
     solve_velocities,
 )
+from flaptaichi.kernels.mechanism import build_system
+from flaptaichi.kernels.simulate import channel_values
 from flaptaichi.model.layout import N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET
 
 ND2 = ti.types.ndarray(dtype=ti.f64, ndim=2)

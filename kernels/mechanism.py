@@ -103,6 +103,17 @@ def acceleration_rhs(p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd):
 
 
 @ti.func
+def slip_sign(s_dot: ti.f64, deadband: ti.f64):
+    """Sign of the carriage velocity s_dot (m/s): the direction kinetic friction opposes; 0 inside the deadband."""
+    sigma = 0.0
+    if s_dot > deadband:
+        sigma = 1.0
+    elif s_dot < -deadband:
+        sigma = -1.0
+    return sigma
+
+
+@ti.func
 def build_system(A: ti.template(), b: ti.template(), p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd,
                  sgn_fn: ti.f64, deadband: ti.f64):
     """Fill A, b (local 28x28 matrix and vector) with the system of MODEL.md at one state.
@@ -129,11 +140,7 @@ def build_system(A: ti.template(), b: ti.template(), p, th1: ti.f64, w1: ti.f64,
     alpha = p[P["alpha"]]
     u = track_dir(p)
     nrm = ti.Vector([ti.sin(alpha), ti.cos(alpha)])
-    sigma = 0.0
-    if qd[3] > deadband:
-        sigma = 1.0
-    elif qd[3] < -deadband:
-        sigma = -1.0
+    sigma = slip_sign(qd[3], deadband)
     mu = p[P["mu"]]
     f_aero = p[P["F"]] * ek
 

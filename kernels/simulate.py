@@ -9,133 +9,14 @@ import taichi as ti
 
 from flaptaichi.model.layout import N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET, STATUS, C, X
 
-from .linalg import solve_block_lower, solve_dense
-from .mechanism import (
-    BLOCKS,
-    CP,
-    acceleration_rhs,
-    build_system,
-    loop_jacobian,
-    loop_residual,
-    max_abs4,
-    track_dir,
-    velocity_rhs,
-)
+from .dynamics import solve_dynamics
+from .kinematics import TWO_PI, assemble, kinematic_acceleration, locate, motion, solve_positions, solve_velocities
+from .mechanism import loop_residual, max_abs4, track_dir
 
 DEG = 180.0 / math.pi  # degrees per radian
-TWO_PI = 2.0 * math.pi
 FINITE_MAX = 1e300     # |x| above this (or NaN, for which the comparison is false) counts as non-finite
 NO_VALUE = -1e308      # start of a running maximum
 OK = STATUS["ok"]
-
-
-@ti.func
-def motion(st, t: ti.f64):
-    """Cycloidal crank law: angle (rad), rate (rad/s), acceleration (rad/s^2) at time t (s)."""
-    period = st[SET["stroke_time"]]
-    stroke = st[SET["th1_stroke"]]
-    tau = t / period
-    th1 = st[SET["th1_retracted"]] + stroke * (tau - ti.sin(TWO_PI * tau) / TWO_PI)
-    w1 = stroke / period * (1.0 - ti.cos(TWO_PI * tau))
-    a1 = stroke / (period * period) * TWO_PI * ti.sin(TWO_PI * tau)
-    return th1, w1, a1
-
-
-@ti.func
-def solve_positions(p, st, th1: ti.f64, q0):
-    """Newton on the four loop equations from q0; returns (q, converged)."""
-    q = q0
-    ok = 0
-    max_iter = ti.cast(st[SET["newton_max_iter"]], ti.i32)
-    for it in range(max_iter + 1):
-        r = loop_residual(p, th1, q)
-        if max_abs4(r) <= st[SET["newton_tol"]]:
-            ok = 1
-            break
-        if it < max_iter:
-            J = loop_jacobian(p, q)
-            dq = -r
-            solve_dense(J, dq, 0.0)
-            q = q + dq
-    return q, ok
-
-
-@ti.func
-def solve_velocities(p, th1: ti.f64, w1: ti.f64, q):
-    """Exact velocity analysis: J qd = -(d loop / d th1) w1."""
-    J = loop_jacobian(p, q)
-    qd = velocity_rhs(p, th1, w1)
-    solve_dense(J, qd, 0.0)
-    return qd
-
-
-@ti.func
-def kinematic_acceleration(p, st, t: ti.f64, q, qd):
-    """qdd from the loop acceleration rows alone (the same rows as in the 28x28 system)."""
-    th1, w1, a1 = motion(st, t)
-    J = loop_jacobian(p, q)
-    qdd = acceleration_rhs(p, th1, w1, a1, q, qd)
-    solve_dense(J, qdd, 0.0)
-    return qdd
-
-
-@ti.func
-def solve_dynamics(p, st, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd):
-    """The 28 unknowns at one state; FN > 0 assumed first, re-solved with sgn(FN) = -1 if FN < 0."""
-    A = ti.Matrix.zero(ti.f64, N_UNKNOWNS, N_UNKNOWNS)
-    x = ti.Vector.zero(ti.f64, N_UNKNOWNS)
-    y = ti.Vector.zero(ti.f64, N_UNKNOWNS)
-    ok = 1
-    sgn = 1.0
-    for _attempt in range(2):
-        build_system(A, y, p, th1, w1, a1, q, qd, sgn, st[SET["velocity_deadband"]])
-        ok = solve_block_lower(A, y, BLOCKS, st[SET["pivot_tol"]])
-        for j in ti.static(range(N_UNKNOWNS)):
-            x[j] = y[CP[j]]
-        if x[X["FN"]] >= 0.0 or sgn < 0.0:
-            break
-        sgn = -1.0
-    return x, ok
-
-
-@ti.func
-def assemble(p, st):
-    """Newton at the branch seed, then continuation to the retracted crank angle; returns (q, ok)."""
-    q = ti.Vector([st[SET["th2_branch"]], st[SET["th3_branch"]], st[SET["th5_branch"]], st[SET["s_branch"]]])
-    th_seed = st[SET["th1_branch"]]
-    th_end = st[SET["th1_retracted"]]
-    n_inc = ti.max(1, ti.cast(ti.ceil(ti.abs(th_end - th_seed) / st[SET["assembly_increment"]]), ti.i32))
-    ok = 1
-    for j in range(n_inc + 1):  # j = 0 solves at the seed itself
-        if ok == 1:
-            q, ok = solve_positions(p, st, th_seed + (th_end - th_seed) * j / n_inc, q)
-    return q, ok
-
-
-@ti.func
-def locate(p, st, on_crank: ti.i32, target: ti.f64, th3_ret: ti.f64, q0, guess: ti.f64):
-    """Time where the deflection (on_crank = 0) or the crank angle (on_crank = 1) equals target (rad): Newton
-    on t from guess, kept within the stroke, with d(delta)/dt = -w3 or d(th1)/dt = w1. Returns (t, q, qd, ok)."""
-    t = guess
-    q = q0
-    qd = ti.Vector.zero(ti.f64, 4)
-    ok = 0
-    for _it in range(ti.cast(st[SET["newton_max_iter"]], ti.i32)):
-        th1, w1, _a1 = motion(st, t)
-        q, solved = solve_positions(p, st, th1, q)
-        qd = solve_velocities(p, th1, w1, q)
-        miss = th1 - target
-        slope = w1
-        if on_crank == 0:
-            miss = -(q[1] - th3_ret) - target
-            slope = -qd[1]
-        if solved == 0:
-            break
-        if ti.abs(miss) <= st[SET["locate_tol"]]:
-            ok = 1
-            break
-        t = ti.min(ti.max(t - miss / slope, 0.0), st[SET["stroke_time"]])
-    return t, q, qd, ok
 
 
 @ti.func

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flaptaichi.model.config import Config
-from flaptaichi.model.layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET, O
+from flaptaichi.model.layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET, P
 from flaptaichi.model.sampling import nominal_inputs, parameter_table
 
 _TAICHI: dict[str, object] = {}
@@ -52,6 +52,14 @@ def _kernels():
     return simulate
 
 
+def _limit_kernels():
+    if "key" not in _TAICHI:
+        init_taichi()
+    from flaptaichi.kernels import limit_states
+
+    return limit_states
+
+
 @dataclass(frozen=True)
 class RunSettings:
     """Crank angles of the run (rad), derived once from the nominal mechanism, and the kernel settings array."""
@@ -59,6 +67,7 @@ class RunSettings:
     th1_takeoff: float
     th1_full: float
     array: np.ndarray
+    seed_params: np.ndarray | None = None  # the config's nominal mechanism (1, N_PARAMS): limit-state kernel seeds
 
 
 def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.ndarray:
@@ -94,7 +103,8 @@ def run_settings(config: Config) -> RunSettings:
         raise EngineError(f"the nominal mechanism does not reach deflections {np.degrees(targets)} deg "
                           "from the retracted crank angle: check motion.* and the branch seed")
     return RunSettings(th1_takeoff=float(crank[0]), th1_full=float(crank[1]),
-                       array=_settings_array(config, float(crank[0]), float(crank[1])))
+                       array=_settings_array(config, float(crank[0]), float(crank[1])),
+                       seed_params=parameter_table(config, nominal_inputs(config)))
 
 
 @dataclass
@@ -136,21 +146,70 @@ class LimitStateChunk:
 LIMIT_SELECTIONS = ("both", "deflection_accuracy", "seizure")
 
 
-def limit_state_chunk(params: np.ndarray, settings: RunSettings, steps: int, limit: str = "both") -> LimitStateChunk:
-    """The two limit-state outputs of the rows of params (layout.PARAM_NAMES), the same numbers as `run_chunk`.
+#: Largest distance (max norm over th2, th3, th5 in rad and s in m) between a sample's position and the nominal's
+#: at the same crank angle that the limit-state kernel's direct solve accepts; beyond it (or across a sign change
+#: of the loop Jacobian's determinant) the sample takes the continuation. Manufacturing scatter and wear move the
+#: position by ~0.01-0.05; another assembly mode lies radians away.
+BRANCH_BOUND = 0.2
 
-    limit: "both", "deflection_accuracy" or "seizure" (the other output is NaN).
+_SEEDS: dict[tuple[bytes, bytes, int], tuple[np.ndarray, int]] = {}
+
+
+def _nominal_seeds(settings: RunSettings, steps: int) -> tuple[np.ndarray, int]:
+    """The nominal mechanism's q at the grid instants and at take-off, (steps + 2, 4), and the last grid index
+    where its deflection is below the seizure window (cached per settings and steps)."""
+    if settings.seed_params is None:
+        raise EngineError("RunSettings without seed_params: build them with run_settings(config)")
+    key = (settings.array.tobytes(), settings.seed_params.tobytes(), steps)
+    if key not in _SEEDS:
+        positions = np.empty((steps + 2, 4))
+        _limit_kernels().branch_positions(settings.seed_params, settings.array, steps, positions)
+        if not np.all(np.isfinite(positions)):
+            raise EngineError("the nominal mechanism does not assemble along the stroke: check the branch seed")
+        delta = -(positions[:steps + 1, 1] - positions[0, 1])
+        below = np.flatnonzero(delta < settings.array[SET["window_lo"]])
+        _SEEDS[key] = (positions, int(below[-1]))
+    return _SEEDS[key]
+
+
+def _limit_states(params: np.ndarray, settings: RunSettings, steps: int, mus: np.ndarray, takeoff: bool,
+                  seizure: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One launch of the limit-state kernel: take-off deflection (n,) deg, T (n, m) N m, status (n, m) int8."""
+    seeds, k_start = _nominal_seeds(settings, steps)
+    n = params.shape[0]
+    deflection = np.empty(n)
+    torque = np.empty(mus.shape)
+    status = np.empty(mus.shape, dtype=np.int32)
+    _limit_kernels().limit_state_samples(np.ascontiguousarray(params, dtype=np.float64), settings.array, steps,
+                                         seeds, k_start, BRANCH_BOUND, int(takeoff), int(seizure),
+                                         np.ascontiguousarray(mus, dtype=np.float64), deflection, torque, status)
+    return deflection, torque, status.astype(np.int8)
+
+
+def limit_state_chunk(params: np.ndarray, settings: RunSettings, steps: int, limit: str = "both") -> LimitStateChunk:
+    """The two limit-state outputs of the rows of params (layout.PARAM_NAMES), the numbers of `run_chunk` (to
+    1e-9 deg, 1e-8 N m) from the limit-state kernel: positions, velocities and accelerations at the instants
+    the limit states need, no time stepping. `steps` sets the grid t_k = k stroke_time / steps of T.
+
+    limit: "both", "deflection_accuracy" (no dynamics at all) or "seizure" (the other output is NaN).
     """
     if limit not in LIMIT_SELECTIONS:
         raise ValueError(f"limit {limit!r}: allowed {', '.join(LIMIT_SELECTIONS)}")
-    result = run_chunk(params, settings, steps)
-    takeoff = result.outputs[:, O["takeoff_deflection_deg"]].copy()
-    torque = result.outputs[:, O["seizure_torque"]].copy()
-    if limit == "seizure":
-        takeoff[:] = np.nan
-    elif limit == "deflection_accuracy":
-        torque[:] = np.nan
-    return LimitStateChunk(takeoff, torque, result.status)
+    mus = params[:, P["mu"]].reshape(-1, 1)
+    deflection, torque, status = _limit_states(params, settings, steps, mus, limit != "seizure",
+                                               limit != "deflection_accuracy")
+    return LimitStateChunk(deflection, torque[:, 0], status[:, 0])
+
+
+def seizure_torque_multi_mu(params: np.ndarray, settings: RunSettings, steps: int,
+                            mus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Seizure torque T (N m) of every row of params at each friction coefficient of mus: (n, len(mus)) torques
+    and (n, len(mus)) int8 status. The kinematics are solved once per instant and shared by all mus; bit for bit
+    the `limit_state_chunk` results with params[:, P["mu"]] = mu."""
+    mus = np.asarray(mus, dtype=np.float64).reshape(-1)
+    table = np.broadcast_to(mus, (params.shape[0], mus.size))
+    _deflection, torque, status = _limit_states(params, settings, steps, table, False, True)
+    return torque, status
 
 
 def time_grid(config: Config, steps: int | None = None) -> np.ndarray:
