@@ -1,15 +1,15 @@
 """The limit-state kernel: per sample, the take-off deflection and the seizure torque T without time stepping.
 
 Every instant is solved directly (the crank motion is prescribed; one degree of freedom): a position analysis
-by Newton from the nominal mechanism's position at the same crank angle, the velocity analysis, and for T the
+by Newton from the nominal mechanism's position at the same crank angle (plus the sample's offset from the nominal
+at the previous instant solved, zero at the retracted position), the velocity analysis, and for T the
 28-unknown solve (kernels/dynamics.py). Numbers and status codes are those of the full-stroke kernel
 (kernels/simulate.py), which marches the same instants: δ's datum is the retracted position, the take-off
 deflection is δ at th1_takeoff, and T is the largest M at the exact window edges (located as the full kernel
 does, from the previous grid point) and at the grid instants t_k = k h with δ inside the window.
 
 Branch safety: a direct solve is accepted only if Newton converged, within branch_bound (max norm over
-(th2, th3, th5, s), rad and m) of the nominal's position, with the same sign of det(d loop / dq) as the nominal
-there (another assembly mode lies across a singular configuration, where the determinant changes sign).
+(th2, th3, th5, s), rad and m) of its seed, with the same sign of det(d loop / dq) as at the seed (another assembly mode lies across a singular configuration, where the determinant changes sign).
 Otherwise the sample falls back to the full kernel's continuation from the last accepted position (the branch
 seed for the retracted position), and gets failed_to_assemble only if that fails too.
 
@@ -135,6 +135,7 @@ def limit_state_samples(params: ND2, settings: ND1, n_steps: ti.i32, seeds: ND2,
         code = OK
         phase = RETRACTED
         anchor, anchor_th = branch_seed(st), st[SET["th1_branch"]]
+        offset = ti.Vector.zero(ti.f64, 4)  # sample minus nominal at the last anchor: added to the next seed
         th3_ret = 0.0
         takeoff_rad = ti.math.nan
         in_window = 0
@@ -150,13 +151,15 @@ def limit_state_samples(params: ND2, settings: ND1, n_steps: ti.i32, seeds: ND2,
             elif phase != RETRACTED:
                 th1, _w1, _a1 = motion(st, k * h)
                 row = k
-            q, ok = on_branch(p, st, th1, seed_row(seeds, row), anchor, anchor_th, branch_bound)
+            nominal = seed_row(seeds, row)
+            q, ok = on_branch(p, st, th1, nominal + offset, anchor, anchor_th, branch_bound)
             if ok == 0:
                 code = STATUS["failed_to_assemble"]
                 phase = DONE
             else:
                 if phase != TAKEOFF:  # the take-off position is no anchor: T must not depend on the limit asked
                     anchor, anchor_th = q, th1
+                    offset = q - nominal
                 delta = -(q[1] - th3_ret)
                 if phase == RETRACTED:
                     th3_ret = q[1]

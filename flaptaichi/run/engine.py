@@ -155,6 +155,12 @@ BRANCH_BOUND = 0.2
 _SEEDS: dict[tuple[bytes, bytes, int], tuple[np.ndarray, int]] = {}
 
 
+def branch_positions(settings: RunSettings, steps: int) -> np.ndarray:
+    """The nominal mechanism's q = (th2, th3, th5, s) at the grid instants 0..steps and at take-off (last row),
+    (steps + 2, 4), by continuation from the branch seed: the limit-state kernel's seeds."""
+    return _nominal_seeds(settings, steps)[0].copy()
+
+
 def _nominal_seeds(settings: RunSettings, steps: int) -> tuple[np.ndarray, int]:
     """The nominal mechanism's q at the grid instants and at take-off, (steps + 2, 4), and the last grid index
     where its deflection is below the seizure window (cached per settings and steps)."""

@@ -1,0 +1,100 @@
+"""The limit-state kernel (engine.limit_state_chunk) against the full-stroke kernel: same numbers, same status,
+same assembly branch; the friction sweep (engine.seizure_torque_multi_mu) against separate runs."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flaptaichi.model import sampling
+from flaptaichi.model.layout import SET, STATUS, O, P
+from flaptaichi.reference import numpy_model as reference
+from flaptaichi.run import engine
+
+N_AGREE = 2000  # per condition; bench/limit_states.py runs 1e4
+
+
+@pytest.fixture(scope="module", params=[(0.05, 0.0), (0.05, 0.012), (0.19, 0.0), (0.19, 0.012)],
+                ids=["mu0.05-wear0", "mu0.05-wear0.012", "mu0.19-wear0", "mu0.19-wear0.012"])
+def both_kernels(request, taichi_cpu, small_config):
+    mu, wear = request.param
+    cfg = small_config.with_values(mu=mu, wear=wear)
+    settings = engine.run_settings(cfg)
+    params = sampling.parameter_table(cfg, sampling.sample_inputs(cfg, seed=21, start=0, count=N_AGREE))
+    full = engine.run_chunk(params, settings, cfg.time.steps)
+    return params, settings, cfg.time.steps, full, engine.limit_state_chunk(params, settings, cfg.time.steps)
+
+
+def test_limit_states_agree_with_the_full_kernel(both_kernels):
+    _, _, _, full, limit = both_kernels
+    assert np.array_equal(limit.status, full.status)
+    assert np.count_nonzero(full.status == STATUS["ok"]) >= 0.99 * N_AGREE
+    ok = full.status == STATUS["ok"]
+    d_takeoff = np.abs(limit.takeoff_deflection_deg[ok] - full.outputs[ok, O["takeoff_deflection_deg"]])
+    d_torque = np.abs(limit.seizure_torque[ok] - full.outputs[ok, O["seizure_torque"]])
+    assert np.max(d_takeoff) <= 1e-9 and np.max(d_torque) <= 1e-8
+    assert np.all(np.isnan(limit.takeoff_deflection_deg[~ok])) and np.all(np.isnan(limit.seizure_torque[~ok]))
+
+
+def test_one_limit_state_alone_gives_the_same_numbers(both_kernels):
+    """deflection_accuracy skips the dynamics, seizure the take-off solve; neither changes the other's number."""
+    params, settings, steps, _, limit = both_kernels
+    rows = slice(0, 300)
+    deflection = engine.limit_state_chunk(params[rows], settings, steps, "deflection_accuracy")
+    seizure = engine.limit_state_chunk(params[rows], settings, steps, "seizure")
+    assert np.array_equal(deflection.takeoff_deflection_deg, limit.takeoff_deflection_deg[rows])
+    assert np.array_equal(seizure.seizure_torque, limit.seizure_torque[rows])
+    assert np.all(np.isnan(deflection.seizure_torque)) and np.all(np.isnan(seizure.takeoff_deflection_deg))
+
+
+def test_unassemblable_sample_gets_the_full_kernels_status(taichi_cpu, small_config):
+    inputs = sampling.nominal_inputs(small_config)
+    inputs["l2"] = np.array([0.2])  # link AB far too short to close loop 1
+    params = sampling.parameter_table(small_config, inputs)
+    settings = engine.run_settings(small_config)
+    full = engine.run_chunk(params, settings, small_config.time.steps)
+    for limit in engine.LIMIT_SELECTIONS:
+        result = engine.limit_state_chunk(params, settings, small_config.time.steps, limit)
+        assert result.status[0] == full.status[0] == STATUS["failed_to_assemble"]
+        assert np.isnan(result.takeoff_deflection_deg[0]) and np.isnan(result.seizure_torque[0])
+
+
+def test_a_seed_that_leads_to_another_branch_falls_back_to_the_full_kernels_branch(taichi_cpu, small_config):
+    """Grossly distorted mechanisms (lengths +-35 %) for which plain Newton from the nominal position lands on
+    another assembly mode at the retracted crank angle: the kernel's branch check must send them to the
+    continuation, so that they agree with the full kernel (angles compared modulo a turn)."""
+    settings = engine.run_settings(small_config)
+    steps = small_config.time.steps
+    rng = np.random.default_rng(1)
+    params = np.repeat(settings.seed_params, 1000, axis=0)
+    for name in ("l1", "l2", "l3", "l4", "l5", "w1", "w2", "w3"):
+        params[:, P[name]] *= 1.0 + rng.uniform(-0.35, 0.35, len(params))
+    full = engine.run_chunk(params, settings, steps)
+    nominal_retracted = engine.branch_positions(settings, steps)[0]
+    q, converged = reference.solve_positions(params, settings.array[SET["th1_retracted"]],
+                                             np.repeat(nominal_retracted[None], len(params), axis=0),
+                                             settings.array)
+    wrong = converged & (full.status == STATUS["ok"]) & (np.abs(q[:, 1] - full.outputs[:, O["retracted_th3"]]) > 1e-3)
+    assert np.count_nonzero(wrong) >= 10
+    limit = engine.limit_state_chunk(params[wrong], settings, steps)
+    assert np.all(limit.status == STATUS["ok"])
+    turns = (limit.takeoff_deflection_deg - full.outputs[wrong, O["takeoff_deflection_deg"]]) / 360.0
+    assert np.max(np.abs(turns - np.round(turns))) * 360.0 <= 1e-9
+    torque = full.outputs[wrong, O["seizure_torque"]]
+    assert np.max(np.abs(limit.seizure_torque - torque) / np.maximum(1.0, np.abs(torque))) <= 1e-8
+
+
+def test_friction_sweep_is_bit_identical_to_separate_runs(taichi_cpu, small_config):
+    cfg = small_config.with_values(wear=0.012)
+    settings = engine.run_settings(cfg)
+    params = sampling.parameter_table(cfg, sampling.sample_inputs(cfg, seed=4, start=0, count=300))
+    mus = np.array([0.05, 0.14, 0.19, 0.26])
+    torques, status = engine.seizure_torque_multi_mu(params, settings, cfg.time.steps, mus)
+    assert torques.shape == status.shape == (300, 4) and status.dtype == np.int8
+    for m, mu in enumerate(mus):
+        one = params.copy()
+        one[:, P["mu"]] = mu
+        for limit in ("seizure", "both"):
+            separate = engine.limit_state_chunk(one, settings, cfg.time.steps, limit)
+            assert np.array_equal(torques[:, m], separate.seizure_torque, equal_nan=True), (mu, limit)
+            assert np.array_equal(status[:, m], separate.status), (mu, limit)
+    assert np.all(np.diff(torques, axis=1) > 0)  # more friction, more torque to drive the flap out
