@@ -9,12 +9,15 @@ deflection is δ at th1_takeoff, and T is the largest M at the exact window edge
 does, from the previous grid point) and at the grid instants t_k = k h with δ inside the window.
 
 Branch safety: a direct solve is accepted only if Newton converged, within branch_bound (max norm over
-(th2, th3, th5, s), rad and m) of its seed, with the same sign of det(d loop / dq) as at the seed (another assembly mode lies across a singular configuration, where the determinant changes sign).
+(th2, th3, th5, s), rad and m) of its seed, with the same sign of det(d loop / dq) as at the seed (another
+assembly mode lies across a singular configuration, where the determinant changes sign).
 Otherwise the sample falls back to the full kernel's continuation from the last accepted position (the branch
 seed for the retracted position), and gets failed_to_assemble only if that fails too.
 
 The grid is scanned from the nominal's last grid instant below the window (k_start) down until the sample's δ
-is below the window, then up until it is above it; δ is taken to increase along the extension stroke.
+is below the window, then up until it is above it; δ is taken to increase along the extension stroke. A failure
+the full kernel meets only at instants the limit states do not need (a grid step after the window that does not
+assemble, seen in grossly distorted mechanisms) is not seen here: such a sample is ok here, not there.
 """
 import math
 

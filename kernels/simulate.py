@@ -47,6 +47,168 @@ def all_finite(v):
     return good
 
 
+@ti.dataclass
+class Running:
+    """One sample's running values along the stroke."""
+    seizure: ti.f64    # largest M so far at the window's grid instants and edges, N m
+    in_window: ti.i32  # 1 once any instant of the window was evaluated
+    takeoff: ti.f64    # deflection at the take-off crank angle, deg
+    peak_B: ti.f64     # largest |F| at hinge B, N
+    peak_C: ti.f64
+    peak_D: ti.f64
+    peak_FN: ti.f64    # largest |FN|, N
+    peak_omega: ti.f64  # largest |flap omega|, deg/s
+    peak_alpha: ti.f64  # largest |flap alpha|, deg/s^2
+    max_res: ti.f64    # largest loop residual, m
+
+
+@ti.func
+def start(p, st):
+    """Assembly at the retracted crank angle and the (zero) initial rates: (q, qd, th3_ret, code)."""
+    q, assembled = assemble(p, st)
+    code = OK
+    if assembled == 0:
+        code = STATUS["failed_to_assemble"]
+    qd = solve_velocities(p, st[SET["th1_retracted"]], 0.0, q)
+    return q, qd, q[1], code
+
+
+@ti.func
+def evaluation_points(p, st, k: ti.i32, t: ti.f64, h: ti.f64, th1: ti.f64, q, qd, delta: ti.f64, q_prev,
+                      delta_prev: ti.f64, th1_prev: ti.f64, th3_ret: ti.f64, code: ti.i32, run: ti.template()):
+    """Step k's evaluation points, each solved at its own instant: 0 the grid point (its 28 unknowns are
+    returned), 1 and 2 the seizure-window edges crossed since the previous step (M into run.seizure), 3 the
+    take-off crank angle once reached (δ into run.takeoff). Returns (x_grid, code)."""
+    x_grid = ti.Vector.zero(ti.f64, N_UNKNOWNS)
+    for point in range(4):
+        need = 0
+        target = 0.0
+        frac = 0.0
+        if point == 0:
+            need = 1
+        elif k > 0 and point < 3:
+            target = st[SET["window_lo"]] if point == 1 else st[SET["window_hi"]]
+            if (delta_prev - target) * (delta - target) < 0.0:
+                need = 1
+                frac = (target - delta_prev) / (delta - delta_prev)
+        elif k > 0:
+            target = st[SET["th1_takeoff"]]
+            if th1_prev < target and target <= th1:
+                need = 1
+                frac = (target - th1_prev) / (th1 - th1_prev)
+        if need == 1 and code == OK:
+            te, qe, qde = t, q, qd
+            if point > 0:
+                found = 0
+                te, qe, qde, found = locate(p, st, 1 if point == 3 else 0, target, th3_ret, q_prev, t - h + frac * h)
+                if found == 0:
+                    code = STATUS["failed_to_locate"]
+            if point == 3:
+                run.takeoff = -(qe[1] - th3_ret) * DEG
+            else:
+                th1e, w1e, a1e = motion(st, te)
+                xe, solved = solve_dynamics(p, st, th1e, w1e, a1e, qe, qde)
+                if solved == 0:
+                    code = STATUS["singular_system"]
+                if point == 0:
+                    x_grid = xe
+                else:
+                    run.seizure = ti.max(run.seizure, xe[X["M"]])
+                    run.in_window = 1
+    return x_grid, code
+
+
+@ti.func
+def step_channels(p, th1: ti.f64, q, qd, x_grid, th3_ret: ti.f64, code: ti.i32):
+    """The step's channel values (zero unless ok) and the code, non_finite if any channel is."""
+    v = ti.Vector.zero(ti.f64, N_CHANNELS)
+    if code == OK:
+        v = channel_values(th1, q, qd, x_grid, th3_ret, max_abs4(loop_residual(p, th1, q)))
+        if all_finite(v) == 0:
+            code = STATUS["non_finite"]
+    return v, code
+
+
+@ti.func
+def record(i: ti.i32, k: ti.i32, v, state, x_grid, n_trace: ti.i32, channels: ti.template(),
+           trace_state: ti.template(), trace_x: ti.template()):
+    """Write step k's channels, and for the first n_trace samples its state and 28 unknowns."""
+    for c in ti.static(range(N_CHANNELS)):
+        channels[i, k, c] = v[c]
+    if i < n_trace:
+        for j in ti.static(range(state.n)):
+            trace_state[i, k, j] = state[j]
+        for j in ti.static(range(N_UNKNOWNS)):
+            trace_x[i, k, j] = x_grid[j]
+
+
+@ti.func
+def accumulate(st, v, x_grid, delta: ti.f64, run: ti.template()):
+    """Peaks of the step's channels and M at a grid instant inside the seizure window into run."""
+    run.peak_B = ti.max(run.peak_B, v[C["hinge_B_force"]])
+    run.peak_C = ti.max(run.peak_C, v[C["hinge_C_force"]])
+    run.peak_D = ti.max(run.peak_D, v[C["hinge_D_force"]])
+    run.peak_FN = ti.max(run.peak_FN, ti.abs(v[C["track_force"]]))
+    run.peak_omega = ti.max(run.peak_omega, ti.abs(v[C["flap_omega"]]))
+    run.peak_alpha = ti.max(run.peak_alpha, ti.abs(v[C["flap_alpha"]]))
+    run.max_res = ti.max(run.max_res, v[C["loop_residual"]])
+    if st[SET["window_lo"]] <= delta and delta <= st[SET["window_hi"]]:
+        run.seizure = ti.max(run.seizure, x_grid[X["M"]])
+        run.in_window = 1
+
+
+@ti.func
+def advance(p, st, t: ti.f64, h: ti.f64, q, qd, x_grid):
+    """One step from t to t + h (s): stage 1 takes the accelerations of the 28x28 solve; RK4's stages 2..4 the
+    same loop rows solved alone; Taylor-2 stops at stage 1. Then the projection onto the position and velocity
+    constraints (if set). Returns (q, qd, ok)."""
+    u = track_dir(p)
+    k1v = ti.Vector([x_grid[X["alpha2"]], x_grid[X["alpha3"]], x_grid[X["alpha5"]],
+                     x_grid[X["xc_dd"]] * u[0] + x_grid[X["yc_dd"]] * u[1]])
+    if st[SET["integrator"]] < 0.5:
+        dq_sum = qd
+        dv_sum = k1v
+        kq = qd
+        kv = k1v
+        for stage in range(3):
+            frac = 0.5 if stage < 2 else 1.0
+            weight = 2.0 if stage < 2 else 1.0
+            vs = qd + frac * h * kv
+            kv = kinematic_acceleration(p, st, t + frac * h, q + frac * h * kq, vs)
+            kq = vs
+            dq_sum = dq_sum + weight * kq
+            dv_sum = dv_sum + weight * kv
+        q = q + h / 6.0 * dq_sum
+        qd = qd + h / 6.0 * dv_sum
+    else:
+        q = q + h * qd + 0.5 * h * h * k1v
+        qd = qd + h * k1v
+    ok = 1
+    if st[SET["project"]] > 0.5:
+        th1n, w1n, _a1n = motion(st, t + h)
+        q, ok = solve_positions(p, st, th1n, q)
+        qd = solve_velocities(p, th1n, w1n, q)
+    return q, qd, ok
+
+
+@ti.func
+def finish(i: ti.i32, n_steps: ti.i32, code: ti.i32, run: ti.template(), last, th3_ret: ti.f64,
+           outputs: ti.template(), channels: ti.template(), status: ti.template()):
+    """The sample's outputs (layout.SAMPLE_OUTPUTS) and status; NaN outputs and channels unless ok."""
+    if code == OK and (run.in_window == 0 or not (ti.abs(run.takeoff) <= FINITE_MAX)):
+        code = STATUS["failed_to_locate"]  # the window or the take-off position was never reached
+    out = ti.Vector([run.takeoff, run.seizure, run.peak_B, run.peak_C, run.peak_D, run.peak_FN, run.peak_omega,
+                     run.peak_alpha, last[C["deflection_deg"]], last[C["flap_omega"]], last[C["flap_alpha"]],
+                     run.max_res, th3_ret])
+    for j in ti.static(range(N_OUTPUTS)):
+        outputs[i, j] = out[j] if code == OK else ti.math.nan
+    if code != OK:
+        for k in range(n_steps + 1):
+            for c in ti.static(range(N_CHANNELS)):
+                channels[i, k, c] = ti.math.nan
+    status[i] = code
+
+
 @ti.kernel
 def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                      settings: ti.types.ndarray(dtype=ti.f64, ndim=1),
@@ -61,140 +223,35 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
 
     channels (N, n_steps + 1, N_CHANNELS), outputs (N, N_OUTPUTS), status (N,); the first n_trace samples
     also get their kinematic state (layout.STATE_NAMES) and the 28 unknowns per step in trace_state / trace_x.
-    Each expensive function has a single call site (inlining them twice multiplies the compile time): every step
-    visits up to four evaluation points, the grid point, the two seizure-window edges and the take-off position.
+    Each phase has a single call site (inlining a function twice multiplies the compile time).
     """
     for i in range(params.shape[0]):
         p = ti.Vector([params[i, j] for j in ti.static(range(N_PARAMS))])
         st = ti.Vector([settings[j] for j in ti.static(range(N_SETTINGS))])
-        q, assembled = assemble(p, st)
-        code = OK
-        if assembled == 0:
-            code = STATUS["failed_to_assemble"]
-        th3_ret = q[1]
-        qd = solve_velocities(p, st[SET["th1_retracted"]], 0.0, q)
-        u = track_dir(p)
+        q, qd, th3_ret, code = start(p, st)
         h = st[SET["stroke_time"]] / n_steps
-        seizure = NO_VALUE
-        in_window = 0
-        takeoff = ti.math.nan
-        peak = ti.Vector.zero(ti.f64, 6)  # |F| at B, C, D, |FN|, |flap omega|, |flap alpha|
-        max_res = 0.0
+        run = Running(seizure=NO_VALUE, takeoff=ti.math.nan)
         last = ti.Vector.zero(ti.f64, N_CHANNELS)
-        x_grid = ti.Vector.zero(ti.f64, N_UNKNOWNS)
-        q_prev = q
-        delta_prev = 0.0
-        th1_prev = st[SET["th1_retracted"]]
+        q_prev, delta_prev, th1_prev = q, 0.0, st[SET["th1_retracted"]]
         for k in range(n_steps + 1):
             t = k * h
             th1, w1, a1 = motion(st, t)
             delta = -(q[1] - th3_ret)
-            for point in range(4):  # 0: grid point, 1: lower window edge, 2: upper window edge, 3: take-off
-                need = 0
-                target = 0.0
-                frac = 0.0
-                if point == 0:
-                    need = 1
-                elif k > 0 and point < 3:
-                    target = st[SET["window_lo"]] if point == 1 else st[SET["window_hi"]]
-                    if (delta_prev - target) * (delta - target) < 0.0:
-                        need = 1
-                        frac = (target - delta_prev) / (delta - delta_prev)
-                elif k > 0:
-                    target = st[SET["th1_takeoff"]]
-                    if th1_prev < target and target <= th1:
-                        need = 1
-                        frac = (target - th1_prev) / (th1 - th1_prev)
-                if need == 1 and code == OK:
-                    te, qe, qde = t, q, qd
-                    if point > 0:
-                        found = 0
-                        te, qe, qde, found = locate(p, st, 1 if point == 3 else 0, target, th3_ret, q_prev,
-                                                    t - h + frac * h)
-                        if found == 0:
-                            code = STATUS["failed_to_locate"]
-                    if point == 3:
-                        takeoff = -(qe[1] - th3_ret) * DEG
-                    else:
-                        th1e, w1e, a1e = motion(st, te)
-                        xe, solved = solve_dynamics(p, st, th1e, w1e, a1e, qe, qde)
-                        if solved == 0:
-                            code = STATUS["singular_system"]
-                        if point == 0:
-                            x_grid = xe
-                        else:
-                            seizure = ti.max(seizure, xe[X["M"]])
-                            in_window = 1
-            residual = 0.0
-            v = ti.Vector.zero(ti.f64, N_CHANNELS)
+            x_grid, code = evaluation_points(p, st, k, t, h, th1, q, qd, delta, q_prev, delta_prev, th1_prev,
+                                             th3_ret, code, run)
+            v, code = step_channels(p, th1, q, qd, x_grid, th3_ret, code)
             if code == OK:
-                residual = max_abs4(loop_residual(p, th1, q))
-                v = channel_values(th1, q, qd, x_grid, th3_ret, residual)
-                if all_finite(v) == 0:
-                    code = STATUS["non_finite"]
-            if code == OK:
-                for c in ti.static(range(N_CHANNELS)):
-                    channels[i, k, c] = v[c]
-                if i < n_trace:
-                    state = ti.Vector([th1, w1, a1, q[0], q[1], q[2], q[3], qd[0], qd[1], qd[2], qd[3]])
-                    for j in ti.static(range(state.n)):
-                        trace_state[i, k, j] = state[j]
-                    for j in ti.static(range(N_UNKNOWNS)):
-                        trace_x[i, k, j] = x_grid[j]
-                for j in ti.static(range(3)):
-                    peak[j] = ti.max(peak[j], v[C["hinge_B_force"] + j])
-                peak[3] = ti.max(peak[3], ti.abs(v[C["track_force"]]))
-                peak[4] = ti.max(peak[4], ti.abs(v[C["flap_omega"]]))
-                peak[5] = ti.max(peak[5], ti.abs(v[C["flap_alpha"]]))
-                max_res = ti.max(max_res, residual)
-                if st[SET["window_lo"]] <= delta and delta <= st[SET["window_hi"]]:
-                    seizure = ti.max(seizure, x_grid[X["M"]])
-                    in_window = 1
+                state = ti.Vector([th1, w1, a1, q[0], q[1], q[2], q[3], qd[0], qd[1], qd[2], qd[3]])
+                record(i, k, v, state, x_grid, n_trace, channels, trace_state, trace_x)
+                accumulate(st, v, x_grid, delta, run)
                 last = v
-                q_prev = q
-                delta_prev = delta
-                th1_prev = th1
+                q_prev, delta_prev, th1_prev = q, delta, th1
                 if k < n_steps:
-                    # Stage 1 takes the accelerations of the 28x28 solve; RK4's stages 2..4 the same loop rows
-                    # solved alone; Taylor-2 stops at stage 1.
-                    k1v = ti.Vector([x_grid[X["alpha2"]], x_grid[X["alpha3"]], x_grid[X["alpha5"]],
-                                     x_grid[X["xc_dd"]] * u[0] + x_grid[X["yc_dd"]] * u[1]])
-                    if st[SET["integrator"]] < 0.5:
-                        dq_sum = qd
-                        dv_sum = k1v
-                        kq = qd
-                        kv = k1v
-                        for stage in range(3):
-                            frac = 0.5 if stage < 2 else 1.0
-                            weight = 2.0 if stage < 2 else 1.0
-                            vs = qd + frac * h * kv
-                            kv = kinematic_acceleration(p, st, t + frac * h, q + frac * h * kq, vs)
-                            kq = vs
-                            dq_sum = dq_sum + weight * kq
-                            dv_sum = dv_sum + weight * kv
-                        q = q + h / 6.0 * dq_sum
-                        qd = qd + h / 6.0 * dv_sum
-                    else:
-                        q = q + h * qd + 0.5 * h * h * k1v
-                        qd = qd + h * k1v
-                    if st[SET["project"]] > 0.5:
-                        th1n, w1n, _a1n = motion(st, t + h)
-                        q, projected = solve_positions(p, st, th1n, q)
-                        qd = solve_velocities(p, th1n, w1n, q)
-                        if projected == 0:
-                            code = STATUS["failed_to_assemble"]
-        if code == OK and (in_window == 0 or not (ti.abs(takeoff) <= FINITE_MAX)):
-            code = STATUS["failed_to_locate"]  # the window or the take-off position was never reached
-        out = ti.Vector([takeoff, seizure, peak[0], peak[1], peak[2], peak[3], peak[4], peak[5],
-                         last[C["deflection_deg"]],
-                         last[C["flap_omega"]], last[C["flap_alpha"]], max_res, th3_ret])
-        for j in ti.static(range(N_OUTPUTS)):
-            outputs[i, j] = out[j] if code == OK else ti.math.nan
-        if code != OK:
-            for k in range(n_steps + 1):
-                for c in ti.static(range(N_CHANNELS)):
-                    channels[i, k, c] = ti.math.nan
-        status[i] = code
+                    projected = 1
+                    q, qd, projected = advance(p, st, t, h, q, qd, x_grid)
+                    if projected == 0:
+                        code = STATUS["failed_to_assemble"]
+        finish(i, n_steps, code, run, last, th3_ret, outputs, channels, status)
 
 
 @ti.kernel
