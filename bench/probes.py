@@ -5,7 +5,7 @@ code that runs; the parts are timed per sample-step with the state held fixed.
 """
 import taichi as ti
 
-from flaptaichi.kernels.dynamics import solve_dynamics
+from flaptaichi.kernels.dynamics import accelerations, solve_dynamics
 from flaptaichi.kernels.kinematics import (
     assemble,
     kinematic_acceleration,
@@ -13,9 +13,8 @@ from flaptaichi.kernels.kinematics import (
     solve_positions,
     solve_velocities,
 )
-from flaptaichi.kernels.mechanism import build_system
 from flaptaichi.kernels.simulate import channel_values
-from flaptaichi.model.layout import N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET
+from flaptaichi.model.layout import N_PARAMS, N_SETTINGS, SET
 
 ND2 = ti.types.ndarray(dtype=ti.f64, ndim=2)
 ND1 = ti.types.ndarray(dtype=ti.f64, ndim=1)
@@ -33,22 +32,20 @@ def _setup(params: ti.template(), settings: ti.template(), i):
 
 
 @ti.kernel
-def probe_assembly(params: ND2, settings: ND1, n: ti.i32, out: ND1):
-    """Building the 28x28 system."""
+def probe_accelerations(params: ND2, settings: ND1, n: ti.i32, out: ND1):
+    """The kinematic rows: the 4x4 acceleration solve and the centroid accelerations."""
     for i in range(params.shape[0]):
         p, st, q, qd, th1, w1, a1 = _setup(params, settings, i)
         acc = 0.0
-        A = ti.Matrix.zero(ti.f64, N_UNKNOWNS, N_UNKNOWNS)
-        b = ti.Vector.zero(ti.f64, N_UNKNOWNS)
         for k in range(n):
-            build_system(A, b, p, th1 + 1e-12 * k, w1, a1, q, qd, 1.0, st[SET["velocity_deadband"]])
-            acc += b[3] + A[5, 4]
+            qdd, a, _ok = accelerations(p, th1 + 1e-12 * k, w1, a1, q, qd, st[SET["pivot_tol"]])
+            acc += qdd[1] + a[2, 0]
         out[i] = acc
 
 
 @ti.kernel
 def probe_dynamics(params: ND2, settings: ND1, n: ti.i32, out: ND1):
-    """Building and solving the 28x28 system (the FN sign check included)."""
+    """The 28 unknowns: accelerations, the 5x5 force core and the substitutions (the FN sign check included)."""
     for i in range(params.shape[0]):
         p, st, q, qd, th1, w1, a1 = _setup(params, settings, i)
         acc = 0.0
@@ -96,6 +93,7 @@ def probe_channels(params: ND2, settings: ND1, n: ti.i32, out: ND1):
         out[i] = acc
 
 
-PROBES = {"assembly (build 28x28)": probe_assembly, "assembly + solve 28x28": probe_dynamics,
+PROBES = {"accelerations (4x4 solve + centroid rows)": probe_accelerations,
+          "28 unknowns (accelerations + 5x5 force core)": probe_dynamics,
           "projection (Newton + velocities)": probe_kinematics, "one RK4 stage (4x4 solve)": probe_stage,
           "channel values": probe_channels}

@@ -218,6 +218,20 @@ def seizure_torque_multi_mu(params: np.ndarray, settings: RunSettings, steps: in
     return torque, status
 
 
+def dynamics_at(params: np.ndarray, states: np.ndarray, settings: RunSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The full kernel's 28 unknowns (n, 28; layout.UNKNOWNS) at arbitrary kinematic states (n, layout.N_STATE),
+    and ok (n,) bool (False: singular system). For checks of the solve against numpy."""
+    if "key" not in _TAICHI:
+        init_taichi()
+    from flaptaichi.kernels import states as state_kernels
+
+    x = np.empty((params.shape[0], N_UNKNOWNS))
+    ok = np.empty(params.shape[0], dtype=np.int32)
+    state_kernels.solve_states(np.ascontiguousarray(params, dtype=np.float64),
+                               np.ascontiguousarray(states, dtype=np.float64), settings.array, x, ok)
+    return x, ok.astype(bool)
+
+
 def time_grid(config: Config, steps: int | None = None) -> np.ndarray:
     """Time of each step (s), steps + 1 points over the extension stroke."""
     steps = steps or config.time.steps
