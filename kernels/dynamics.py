@@ -1,12 +1,12 @@
 """The 28 unknowns (forces, drive torque M, accelerations) at one kinematic state, as Taichi functions.
 
 MODEL.md's 28 rows are block lower triangular: the six kinematic rows give the accelerations (the 4x4 loop
-Jacobian system J qdd = rhs with alpha4 = alpha3 and (xc'', yc'') = s'' u), the eight centroid rows give the
-centroid accelerations explicitly, and the fourteen force rows are then solved by substitution with unit pivots
-(link 2's and link 5's force rows give F12 and F05, the carriage's F34, the crank's F01 and M) around a 5x5
-core in (F23, F35, FN): link 2's and link 5's moment rows and the flap's three rows. Both small systems are
-solved with partial pivoting; a pivot below pivot_tol flags the state singular. Equal to numpy.linalg.solve of
-the 28x28 system to ~1e-13 relative (tests/test_kernel.py, bench/limit_states.py).
+Jacobian system J qdd = rhs with alpha4 = alpha3 and (xc'', yc'') = s'' u, mechanism.solve_loop_system), the
+eight centroid rows give the centroid accelerations explicitly, and the fourteen force rows are then solved by
+substitution with unit pivots (link 2's and link 5's force rows give F12 and F05, the carriage's F34, the crank's
+F01 and M) around a 5x5 core in (F23, F35, FN): link 2's and link 5's moment rows and the flap's three rows
+(partial pivoting). A pivot below pivot_tol flags the state singular. Equal to numpy.linalg.solve of the 28x28
+system to ~1e-13 relative (tests/test_dynamics_solve.py, bench/limit_states.py).
 
 The friction enters only as FN times (-sigma mu sgn(FN) u) in the carriage rows, a rank-one term of the core:
 force_line solves it once without friction and once for that column, after which any mu costs a few flops
@@ -18,7 +18,7 @@ import taichi as ti
 from flaptaichi.model.layout import N_UNKNOWNS, SET, P, X
 
 from .linalg import solve_dense
-from .mechanism import acceleration_rhs, cross, e, en, loop_jacobian, slip_sign, track_dir
+from .mechanism import acceleration_rhs, cross, e, en, loop_jacobian, slip_sign, solve_loop_system, track_dir
 
 CORE = ("F23x", "F23y", "F35x", "F35y", "FN")  # unknowns of the 5x5 force core, in its column order
 FN_CORE = CORE.index("FN")
@@ -31,7 +31,7 @@ def accelerations(p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd, pivot_tol: ti.f
     matrix in the order a1, a2, a3, a5, carriage."""
     J = loop_jacobian(p, q)
     qdd = acceleration_rhs(p, th1, w1, a1, q, qd)
-    ok = solve_dense(J, qdd, pivot_tol)
+    ok = solve_loop_system(J, qdd, pivot_tol)
     th4 = q[1] + p[P["theta_c"]]
     phi = p[P["theta_k"]] + th4 - ti.math.pi
     crank = a1 * en(th1) - w1 * w1 * e(th1)

@@ -9,8 +9,7 @@ import taichi as ti
 
 from flaptaichi.model.layout import SET
 
-from .linalg import solve_dense
-from .mechanism import acceleration_rhs, loop_jacobian, loop_residual, max_abs4, velocity_rhs
+from .mechanism import acceleration_rhs, loop_jacobian, loop_residual, max_abs4, solve_loop_system, velocity_rhs
 
 TWO_PI = 2.0 * math.pi
 
@@ -41,7 +40,7 @@ def solve_positions(p, st, th1: ti.f64, q0):
         if it < max_iter:
             J = loop_jacobian(p, q)
             dq = -r
-            solve_dense(J, dq, 0.0)
+            solve_loop_system(J, dq, 0.0)
             q = q + dq
     return q, ok
 
@@ -51,7 +50,7 @@ def solve_velocities(p, th1: ti.f64, w1: ti.f64, q):
     """Exact velocity analysis: J qd = -(d loop / d th1) w1."""
     J = loop_jacobian(p, q)
     qd = velocity_rhs(p, th1, w1)
-    solve_dense(J, qd, 0.0)
+    solve_loop_system(J, qd, 0.0)
     return qd
 
 
@@ -61,7 +60,7 @@ def kinematic_acceleration(p, st, t: ti.f64, q, qd):
     th1, w1, a1 = motion(st, t)
     J = loop_jacobian(p, q)
     qdd = acceleration_rhs(p, th1, w1, a1, q, qd)
-    solve_dense(J, qdd, 0.0)
+    solve_loop_system(J, qdd, 0.0)
     return qdd
 
 

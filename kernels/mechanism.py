@@ -7,6 +7,10 @@ import taichi as ti
 
 from flaptaichi.model.layout import P
 
+from .linalg import solve_dense
+
+CANCELLATION = 1e-8  # relative size of solve_loop_system's 2x2 determinant below which it takes partial pivoting
+
 
 @ti.func
 def e(a: ti.f64):
@@ -65,6 +69,41 @@ def loop_jacobian(p, q):
         [0.0, n4[0], n5[0], -u[0]],
         [0.0, n4[1], n5[1], -u[1]],
     ])
+
+
+@ti.func
+def solve_loop_system(J: ti.template(), x: ti.template(), pivot_tol: ti.f64):
+    """Solve J x = b in place for a loop Jacobian (pattern of loop_jacobian); returns ok as linalg.solve_dense.
+
+    Straight-line elimination in a fixed order: th2 leaves loop 1's rows and th5 loop 2's by the perpendicular of
+    their columns, a 2x2 system gives (th3, s), then th2 and th5 from each loop's better-conditioned row. Where
+    the 2x2 determinant cancels to below CANCELLATION of its terms (or the column is shorter than pivot_tol), the
+    order is abandoned for partial pivoting (linalg.solve_dense).
+    """
+    b0, b1, b2, b3 = x[0], x[1], x[2], x[3]
+    m11 = J[1, 0] * J[0, 1] - J[0, 0] * J[1, 1]  # loop 1 without th2: m11 th3 + m12 s = r1
+    m12 = J[1, 0] * J[0, 3] - J[0, 0] * J[1, 3]
+    r1 = J[1, 0] * b0 - J[0, 0] * b1
+    m21 = J[3, 2] * J[2, 1] - J[2, 2] * J[3, 1]  # loop 2 without th5
+    m22 = J[3, 2] * J[2, 3] - J[2, 2] * J[3, 3]
+    r2 = J[3, 2] * b2 - J[2, 2] * b3
+    det = m11 * m22 - m12 * m21
+    big1 = ti.max(ti.abs(J[0, 0]), ti.abs(J[1, 0]))
+    big2 = ti.max(ti.abs(J[2, 2]), ti.abs(J[3, 2]))
+    ok = 1
+    if ti.abs(det) > CANCELLATION * (ti.abs(m11 * m22) + ti.abs(m12 * m21)) and ti.min(big1, big2) > pivot_tol:
+        th3 = (r1 * m22 - m12 * r2) / det
+        s = (m11 * r2 - r1 * m21) / det
+        th2 = (b0 - J[0, 1] * th3 - J[0, 3] * s) / J[0, 0]
+        if ti.abs(J[1, 0]) > ti.abs(J[0, 0]):
+            th2 = (b1 - J[1, 1] * th3 - J[1, 3] * s) / J[1, 0]
+        th5 = (b2 - J[2, 1] * th3 - J[2, 3] * s) / J[2, 2]
+        if ti.abs(J[3, 2]) > ti.abs(J[2, 2]):
+            th5 = (b3 - J[3, 1] * th3 - J[3, 3] * s) / J[3, 2]
+        x[0], x[1], x[2], x[3] = th2, th3, th5, s
+    else:
+        ok = solve_dense(J, x, pivot_tol)
+    return ok
 
 
 @ti.func
