@@ -15,6 +15,7 @@ import numpy as np
 from flaptaichi.model.config import Config
 from flaptaichi.model.layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET, P
 from flaptaichi.model.sampling import nominal_inputs, parameter_table
+from flaptaichi.run import kernel_cache
 
 _TAICHI: dict[str, object] = {}
 
@@ -92,13 +93,19 @@ def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.n
 
 
 def run_settings(config: Config) -> RunSettings:
-    """Take-off and full-deflection crank angles of the nominal mechanism (unworn), and the settings array."""
+    """Take-off and full-deflection crank angles of the nominal mechanism (unworn), and the settings array.
+    The crank angles are kept on disk per configuration (run.kernel_cache): a warm start traces no kernel here."""
     nominal_config = config.with_values(wear=0.0)
     params = parameter_table(nominal_config, nominal_inputs(nominal_config))
     provisional = _settings_array(config, math.nan, math.nan)
     targets = np.radians([config.motion.takeoff_deflection_deg, config.motion.full_deflection_deg])
-    crank = np.zeros(2)
-    _kernels().crank_angles_at_deflections(params, provisional, targets, crank)
+
+    def compute() -> np.ndarray:
+        crank = np.zeros(2)
+        _kernels().crank_angles_at_deflections(params, provisional, targets, crank)
+        return crank
+
+    crank = kernel_cache.cached("crank_angles", (params, provisional, targets), compute)
     if not np.all(np.isfinite(crank)):
         raise EngineError(f"the nominal mechanism does not reach deflections {np.degrees(targets)} deg "
                           "from the retracted crank angle: check motion.* and the branch seed")
@@ -168,8 +175,13 @@ def _nominal_seeds(settings: RunSettings, steps: int) -> tuple[np.ndarray, int]:
         raise EngineError("RunSettings without seed_params: build them with run_settings(config)")
     key = (settings.array.tobytes(), settings.seed_params.tobytes(), steps)
     if key not in _SEEDS:
-        positions = np.empty((steps + 2, 4))
-        _limit_kernels().branch_positions(settings.seed_params, settings.array, steps, positions)
+        def compute() -> np.ndarray:
+            positions = np.empty((steps + 2, 4))
+            _limit_kernels().branch_positions(settings.seed_params, settings.array, steps, positions)
+            return positions
+
+        positions = kernel_cache.cached("branch_positions", (settings.seed_params, settings.array,
+                                                             np.array([steps])), compute)
         if not np.all(np.isfinite(positions)):
             raise EngineError("the nominal mechanism does not assemble along the stroke: check the branch seed")
         delta = -(positions[:steps + 1, 1] - positions[0, 1])
