@@ -1,7 +1,7 @@
 """The 28 unknowns (forces, drive torque M, accelerations) at one kinematic state, as Taichi functions.
 
-The 28 rows of docs/model.md ("Dynamic system") are block lower triangular: the six kinematic rows give the accelerations (the 4x4 loop
-Jacobian system J qdd = rhs with alpha4 = alpha3 and (xc'', yc'') = s'' u, mechanism.solve_loop_system), the
+The 28 rows of docs/model.md ("Dynamic system") are block lower triangular: the six kinematic rows give the
+accelerations (the 4x4 loop Jacobian system J qdd = rhs with alpha4 = alpha3 and (xc'', yc'') = s'' u, mechanism.solve_loop_system), the
 eight centroid rows give the centroid accelerations explicitly, and the fourteen force rows are then solved by
 substitution with unit pivots (link 2's and link 5's force rows give F12 and F05, the carriage's F34, the crank's
 F01 and M) around a 5x5 core in (F23, F35, FN): link 2's and link 5's moment rows and the flap's three rows

@@ -1,5 +1,6 @@
 """The kernel's 28-unknown solve (4x4 accelerations, explicit centroid rows, 5x5 force core, substitutions)
-against numpy.linalg.solve of the full 28x28 system of docs/model.md ("Rows"), at random kinematic states and friction."""
+against numpy.linalg.solve of the full 28x28 system of docs/model.md ("Rows"), at random kinematic states and
+friction."""
 from __future__ import annotations
 
 import numpy as np
