@@ -1,12 +1,12 @@
 """The 28 unknowns (forces, drive torque M, accelerations) at one kinematic state, as Taichi functions.
 
 The 28 rows of docs/model.md ("Dynamic system") are block lower triangular: the six kinematic rows give the
-accelerations (the 4x4 loop Jacobian system J qdd = rhs with alpha4 = alpha3 and (xc'', yc'') = s'' u, mechanism.solve_loop_system), the
-eight centroid rows give the centroid accelerations explicitly, and the fourteen force rows are then solved by
-substitution with unit pivots (link 2's and link 5's force rows give F12 and F05, the carriage's F34, the crank's
-F01 and M) around a 5x5 core in (F23, F35, FN): link 2's and link 5's moment rows and the flap's three rows
-(partial pivoting). A pivot below pivot_tol flags the state singular. Equal to numpy.linalg.solve of the 28x28
-system to ~1e-13 relative (tests/test_dynamics_solve.py, bench/limit_states.py).
+accelerations (the 4x4 loop Jacobian system J qdd = rhs with alpha4 = alpha3 and (xc'', yc'') = s'' u,
+mechanism.solve_loop_system), the eight centroid rows give the centroid accelerations explicitly, and the fourteen
+force rows are then solved by substitution with unit pivots (link 2's and link 5's force rows give F12 and F05, the
+carriage's F34, the crank's F01 and M) around a 5x5 core in (F23, F35, FN): link 2's and link 5's moment rows and
+the flap's three rows (partial pivoting). A pivot below pivot_tol flags the state singular. Equal to
+numpy.linalg.solve of the 28x28 system to ~1e-13 relative (tests/test_dynamics_solve.py, bench/limit_states.py).
 
 The friction enters only as FN times (-sigma mu sgn(FN) u) in the carriage rows, a rank-one term of the core:
 force_line solves it once without friction and once for that column, after which any mu costs a few flops
