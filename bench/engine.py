@@ -34,6 +34,7 @@ HERE = Path(__file__).resolve().parent
 def child_compile(cache: str, arch: str) -> dict:
     """In a fresh process: Taichi init, the two kernels' first launches (compile or cache load), one sample."""
     os.environ["TI_OFFLINE_CACHE_FILE_PATH"] = cache
+    os.environ["FLAPTAICHI_CACHE"] = cache  # cold: no crank angles on disk either
     t0 = time.perf_counter()
     engine.init_taichi(arch, 2)
     t1 = time.perf_counter()

@@ -2,7 +2,8 @@
 
 Prints samples/s of the limit-state kernel (deflection accuracy alone, both limit states) end to end (sampling +
 parameter table + kernel, with the split), of the full-stroke engine, their ratios, the cost of a 7-value
-friction sweep against one point, the full stroke's us per sample-step, and the agreement of the two kernels.
+friction sweep against one point, the full stroke's us per sample-step, the agreement of the two kernels and the
+28-unknown solve against numpy.linalg.solve at random states.
 Every timing is the median of --repeats runs (the machine may be shared).
 
     python bench/limit_states.py                      # 2e5 limit-state samples, 1e4 per agreement condition
@@ -13,7 +14,9 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -22,8 +25,12 @@ os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
 
 from flaptaichi.model import sampling  # noqa: E402
 from flaptaichi.model.config import load_config  # noqa: E402
-from flaptaichi.model.layout import STATUS, O, P  # noqa: E402
+from flaptaichi.model.layout import STATUS, O, P, X  # noqa: E402
+from flaptaichi.reference import numpy_model as reference  # noqa: E402
 from flaptaichi.run import engine  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_dynamics_solve import random_states  # noqa: E402
 
 CHUNK = 65536
 TABLE3_MU = np.array([0.14, 0.16, 0.18, 0.20, 0.22, 0.24, 0.26])
@@ -73,6 +80,7 @@ def main() -> None:
     ap.add_argument("--samples", default="2e5", help="limit-state samples per timing")
     ap.add_argument("--full-samples", default="4096", help="full-stroke samples per timing")
     ap.add_argument("--agree", default="1e4", help="samples per agreement condition (0: skip)")
+    ap.add_argument("--states", default="1e5", help="random states of the solve check against numpy (0: skip)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
@@ -119,6 +127,14 @@ def main() -> None:
                 d_delta, d_torque, mismatch, ok = agreement(config.with_values(mu=mu, wear=wear), n_agree)
                 print(row(f"  mu {mu}, wear {wear}", f"{d_delta:.1e} deg", f"{d_torque:.1e} Nm", f"{mismatch}",
                           f"{ok}"))
+    n_states = int(float(args.states))
+    if n_states:
+        params, states = random_states(config, settings, n_states, seed=9)
+        x, ok = engine.dynamics_at(params, states, settings)
+        x_ref = reference.solve_dynamics(params, states, settings.array)
+        worst = np.max(np.abs(x - x_ref) / np.maximum(1.0, np.abs(x_ref)))
+        print(row(f"28-unknown solve vs numpy.linalg.solve, {n_states:,} random states", f"{worst:.1e} rel",
+                  f"{np.count_nonzero(~ok)} singular", f"{np.count_nonzero(x_ref[:, X['FN']] < 0)} FN<0"))
     print(f"deflection-only/full-stroke: x{rates['deflection_accuracy'] / full_rate:.1f}; "
           f"both/full-stroke: x{rates['both'] / full_rate:.1f}; sweep/one point: x{t_sweep / t_one:.2f}")
 
