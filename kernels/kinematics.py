@@ -15,12 +15,24 @@ TWO_PI = 2.0 * math.pi
 
 
 @ti.func
-def motion(st, t: ti.f64):
-    """Cycloidal crank law: angle (rad), rate (rad/s), acceleration (rad/s^2) at time t (s)."""
-    period = st[SET["stroke_time"]]
+def stroke_start(st):
+    """Crank angle at t = 0 (rad) and the signed crank travel of the stroke (rad): extension runs from the
+    retracted angle by +th1_stroke, retraction from the full angle back by -th1_stroke."""
+    th0 = st[SET["th1_retracted"]]
     stroke = st[SET["th1_stroke"]]
+    if st[SET["stroke_direction"]] < 0.0:
+        th0 = th0 + stroke
+        stroke = -stroke
+    return th0, stroke
+
+
+@ti.func
+def motion(st, t: ti.f64):
+    """Cycloidal crank law of the stroke: angle (rad), rate (rad/s), acceleration (rad/s^2) at time t (s)."""
+    period = st[SET["stroke_time"]]
+    th0, stroke = stroke_start(st)
     tau = t / period
-    th1 = st[SET["th1_retracted"]] + stroke * (tau - ti.sin(TWO_PI * tau) / TWO_PI)
+    th1 = th0 + stroke * (tau - ti.sin(TWO_PI * tau) / TWO_PI)
     w1 = stroke / period * (1.0 - ti.cos(TWO_PI * tau))
     a1 = stroke / (period * period) * TWO_PI * ti.sin(TWO_PI * tau)
     return th1, w1, a1

@@ -7,16 +7,46 @@ import math
 
 import taichi as ti
 
-from flaptaichi.model.layout import N_CHANNELS, N_OUTPUTS, N_PARAMS, N_SETTINGS, N_UNKNOWNS, SET, STATUS, C, X
+from flaptaichi.model.layout import (
+    HINGES,
+    N_CHANNELS,
+    N_OUTPUTS,
+    N_PARAMS,
+    N_SETTINGS,
+    N_UNKNOWNS,
+    SET,
+    STATUS,
+    WEAR_FORCES,
+    WEAR_RATES,
+    C,
+    O,
+    X,
+)
 
 from .dynamics import solve_dynamics
-from .kinematics import TWO_PI, assemble, kinematic_acceleration, locate, motion, solve_positions, solve_velocities
+from .kinematics import (
+    TWO_PI,
+    assemble,
+    continuation,
+    kinematic_acceleration,
+    locate,
+    motion,
+    solve_positions,
+    solve_velocities,
+    stroke_start,
+)
 from .mechanism import loop_residual, max_abs4, track_dir
 
 DEG = 180.0 / math.pi  # degrees per radian
 FINITE_MAX = 1e300     # |x| above this (or NaN, for which the comparison is false) counts as non-finite
 NO_VALUE = -1e308      # start of a running maximum
 OK = STATUS["ok"]
+N_HINGES = len(HINGES)
+WEAR_FORCE_INDEX = tuple(X[WEAR_FORCES[h][0]] for h in HINGES)  # x-index of each hinge's wear force
+WEAR_FORCE_SIGN = tuple(WEAR_FORCES[h][1] for h in HINGES)
+WEAR_RATE_WEIGHTS = tuple(WEAR_RATES[h] for h in HINGES)
+WORK_OUT = O[f"wear_work_{HINGES[0]}"]            # first wear-work output; then the directions; then the track
+DIRECTION_OUT = O[f"wear_direction_{HINGES[0]}_deg"]
 
 
 @ti.func
@@ -60,17 +90,24 @@ class Running:
     peak_omega: ti.f64  # largest |flap omega|, deg/s
     peak_alpha: ti.f64  # largest |flap alpha|, deg/s^2
     max_res: ti.f64    # largest loop residual, m
+    work: ti.types.vector(N_HINGES + 1, ti.f64)   # Archard wear work: per hinge (N rad), then the track (J)
+    push: ti.types.matrix(N_HINGES, 2, ti.f64)    # per hinge the integral of |omega_rel| F (N rad), a vector
 
 
 @ti.func
 def start(p, st):
-    """Assembly at the retracted crank angle and the (zero) initial rates: (q, qd, th3_ret, code)."""
+    """Assembly at the retracted crank angle (its th3 is the deflection datum), continued to the stroke's start
+    (the same angle for extension, the full angle for retraction), and the (zero) initial rates:
+    (q, qd, th3_ret, code)."""
     q, assembled = assemble(p, st)
+    th3_ret = q[1]
+    th0, _stroke = stroke_start(st)
+    q, moved = continuation(p, st, q, st[SET["th1_retracted"]], th0)
     code = OK
-    if assembled == 0:
+    if assembled * moved == 0:
         code = STATUS["failed_to_assemble"]
-    qd = solve_velocities(p, st[SET["th1_retracted"]], 0.0, q)
-    return q, qd, q[1], code
+    qd = solve_velocities(p, th0, 0.0, q)
+    return q, qd, th3_ret, code
 
 
 @ti.func
@@ -93,7 +130,7 @@ def evaluation_points(p, st, k: ti.i32, t: ti.f64, h: ti.f64, th1: ti.f64, q, qd
                 frac = (target - delta_prev) / (delta - delta_prev)
         elif k > 0:
             target = st[SET["th1_takeoff"]]
-            if th1_prev < target and target <= th1:
+            if (th1_prev < target and target <= th1) or (th1_prev > target and target >= th1):
                 need = 1
                 frac = (target - th1_prev) / (th1 - th1_prev)
         if need == 1 and code == OK:
@@ -113,7 +150,7 @@ def evaluation_points(p, st, k: ti.i32, t: ti.f64, h: ti.f64, th1: ti.f64, q, qd
                 if point == 0:
                     x_grid = xe
                 else:
-                    run.seizure = ti.max(run.seizure, xe[X["M"]])
+                    run.seizure = ti.max(run.seizure, st[SET["stroke_direction"]] * xe[X["M"]])
                     run.in_window = 1
     return x_grid, code
 
@@ -143,8 +180,9 @@ def record(i: ti.i32, k: ti.i32, v, state, x_grid, n_trace: ti.i32, channels: ti
 
 
 @ti.func
-def accumulate(st, v, x_grid, delta: ti.f64, run: ti.template()):
-    """Peaks of the step's channels and M at a grid instant inside the seizure window into run."""
+def accumulate(st, v, x_grid, w1: ti.f64, qd, weight: ti.f64, delta: ti.f64, run: ti.template()):
+    """Peaks of the step's channels, M at a grid instant inside the seizure window, and the step's share
+    weight (s, the trapezoid rule's) of the wear-work integrals into run."""
     run.peak_B = ti.max(run.peak_B, v[C["hinge_B_force"]])
     run.peak_C = ti.max(run.peak_C, v[C["hinge_C_force"]])
     run.peak_D = ti.max(run.peak_D, v[C["hinge_D_force"]])
@@ -153,8 +191,16 @@ def accumulate(st, v, x_grid, delta: ti.f64, run: ti.template()):
     run.peak_alpha = ti.max(run.peak_alpha, ti.abs(v[C["flap_alpha"]]))
     run.max_res = ti.max(run.max_res, v[C["loop_residual"]])
     if st[SET["window_lo"]] <= delta and delta <= st[SET["window_hi"]]:
-        run.seizure = ti.max(run.seizure, x_grid[X["M"]])
+        run.seizure = ti.max(run.seizure, st[SET["stroke_direction"]] * x_grid[X["M"]])
         run.in_window = 1
+    rates = ti.Vector([w1, qd[0], qd[1], qd[2]])
+    for h in ti.static(range(N_HINGES)):
+        force = WEAR_FORCE_SIGN[h] * ti.Vector([x_grid[WEAR_FORCE_INDEX[h]], x_grid[WEAR_FORCE_INDEX[h] + 1]])
+        rel = ti.abs(rates.dot(ti.Vector(WEAR_RATE_WEIGHTS[h])))
+        run.work[h] += weight * force.norm() * rel
+        run.push[h, 0] += weight * rel * force[0]
+        run.push[h, 1] += weight * rel * force[1]
+    run.work[N_HINGES] += weight * ti.abs(x_grid[X["FN"]] * qd[3])
 
 
 @ti.func
@@ -197,9 +243,16 @@ def finish(i: ti.i32, n_steps: ti.i32, code: ti.i32, run: ti.template(), last, t
     """The sample's outputs (layout.SAMPLE_OUTPUTS) and status; NaN outputs and channels unless ok."""
     if code == OK and (run.in_window == 0 or not (ti.abs(run.takeoff) <= FINITE_MAX)):
         code = STATUS["failed_to_locate"]  # the window or the take-off position was never reached
-    out = ti.Vector([run.takeoff, run.seizure, run.peak_B, run.peak_C, run.peak_D, run.peak_FN, run.peak_omega,
-                     run.peak_alpha, last[C["deflection_deg"]], last[C["flap_omega"]], last[C["flap_alpha"]],
-                     run.max_res, th3_ret])
+    out = ti.Vector.zero(ti.f64, N_OUTPUTS)
+    first = ti.Vector([run.takeoff, run.seizure, run.peak_B, run.peak_C, run.peak_D, run.peak_FN, run.peak_omega,
+                       run.peak_alpha, last[C["deflection_deg"]], last[C["flap_omega"]], last[C["flap_alpha"]],
+                       run.max_res, th3_ret])
+    for j in ti.static(range(first.n)):
+        out[j] = first[j]
+    for h in ti.static(range(N_HINGES)):
+        out[WORK_OUT + h] = run.work[h]
+        out[DIRECTION_OUT + h] = ti.atan2(run.push[h, 1], run.push[h, 0]) * DEG
+    out[O["track_wear_work"]] = run.work[N_HINGES]
     for j in ti.static(range(N_OUTPUTS)):
         outputs[i, j] = out[j] if code == OK else ti.math.nan
     if code != OK:
@@ -219,7 +272,7 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
                      trace_state: ti.types.ndarray(dtype=ti.f64, ndim=3),
                      trace_x: ti.types.ndarray(dtype=ti.f64, ndim=3),
                      n_trace: ti.i32):
-    """Simulate every row of params over the extension stroke.
+    """Simulate every row of params over the stroke of settings (extension or retraction).
 
     channels (N, n_steps + 1, N_CHANNELS), outputs (N, N_OUTPUTS), status (N,); the first n_trace samples
     also get their kinematic state (layout.STATE_NAMES) and the 28 unknowns per step in trace_state / trace_x.
@@ -243,7 +296,7 @@ def simulate_samples(params: ti.types.ndarray(dtype=ti.f64, ndim=2),
             if code == OK:
                 state = ti.Vector([th1, w1, a1, q[0], q[1], q[2], q[3], qd[0], qd[1], qd[2], qd[3]])
                 record(i, k, v, state, x_grid, n_trace, channels, trace_state, trace_x)
-                accumulate(st, v, x_grid, delta, run)
+                accumulate(st, v, x_grid, w1, qd, h * (0.5 if k == 0 or k == n_steps else 1.0), delta, run)
                 last = v
                 q_prev, delta_prev, th1_prev = q, delta, th1
                 if k < n_steps:

@@ -15,6 +15,7 @@ import typer
 from flaptaichi.cli.options import OptionError, choice, count, number
 from flaptaichi.model import constraints
 from flaptaichi.model.config import ConfigError, load_config
+from flaptaichi.model.layout import STROKES
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
 from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
@@ -64,9 +65,11 @@ def _threads(text: Optional[str]) -> Optional[int]:
     return None if text is None else count("--threads", text, 1, 1024)
 
 
-def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None):
+def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None,
+            stroke: Optional[str] = None):
     config = load_config(path)
     return config.with_values(
+        stroke=None if stroke is None else choice("--stroke", stroke, STROKES),
         mu=None if mu is None else number("--mu", mu, constraints.MU),
         wear=None if wear is None else number("--wear", wear, constraints.WEAR),
         steps=None if steps is None else count("--steps", steps, int(constraints.STEPS.low),
@@ -104,6 +107,8 @@ def mc(
     wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
     steps: StepsOption = None,
+    stroke: Optional[str] = typer.Option(None, "--stroke", help="extension (retracted to full, the default) or "
+                                         "retraction (full back to retracted; full runs only)."),
     chunk: ChunkOption = "4096",
     threads: ThreadsOption = None,
     arch: str = typer.Option("cpu", "--arch", help="cpu or cuda."),
@@ -123,7 +128,7 @@ def mc(
     from flaptaichi.cli import progress
     from flaptaichi.run import montecarlo
 
-    cfg = _config(config, mu, wear, steps)
+    cfg = _config(config, mu, wear, steps, stroke)
     arch = choice("--arch", arch, ("cpu", "cuda"))
     n_threads = _threads(threads)
     _check_scheduler(scheduler)
@@ -135,6 +140,9 @@ def mc(
     limit = choice("--limit", limit, LIMIT_SELECTIONS)
     if only == "all" and limit != "both":
         fail(f"--limit {limit}: only with --only limit-states (a full run evaluates both limit states)")
+    if only != "all" and cfg.motion.stroke != STROKES[0]:
+        fail(f"--stroke {cfg.motion.stroke}: --only limit-states evaluates the extension stroke; "
+             "run the retraction with --only all")
     spec = RunSpec(cfg, samples=count("--samples", samples, 1, MAX_SAMPLES), seed=count("--seed", seed, 0, 2**63 - 1),
                    chunk=count("--chunk", chunk, 1, 10**7),
                    family=count("--family", family, 0, 10**5) if only == "all" else 0,

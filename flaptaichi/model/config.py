@@ -21,7 +21,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from flaptaichi.model import constraints
-from flaptaichi.model.layout import HINGES, INTEGRATORS
+from flaptaichi.model.layout import HINGES, INTEGRATORS, STROKES
 
 
 class ConfigError(ValueError):
@@ -91,6 +91,7 @@ class Motion:
     full_deflection_deg: float
     branch_seed: BranchSeed
     assembly_increment_deg: float
+    stroke: str
 
 
 @dataclass(frozen=True)
@@ -140,9 +141,11 @@ class Config:
     toml_text: str = dataclasses.field(default="", compare=False, repr=False)
 
     def with_values(self, *, mu: float | None = None, wear: float | None = None,
-                    steps: int | None = None) -> Config:
-        """A copy with friction mu, wear delta (m) or time steps replaced, validated like the file."""
+                    steps: int | None = None, stroke: str | None = None) -> Config:
+        """A copy with friction mu, wear delta (m), time steps or the stroke replaced, validated like the file."""
         raw = _to_raw(self)
+        if stroke is not None:
+            raw["motion"]["stroke"] = stroke
         if mu is not None:
             raw["friction"]["mu"] = mu
         if wear is not None:
@@ -212,6 +215,7 @@ SCHEMA: dict[str, Any] = {
             "s": (float, _any),
         },
         "assembly_increment_deg": (float, _in_range(0.0, 10.0, lo_open=True)),
+        "stroke": (str, lambda v: None if v in STROKES else f"must be one of {', '.join(STROKES)}"),
     },
     "time": {"steps": (int, _within(constraints.STEPS))},
     "numerics": {

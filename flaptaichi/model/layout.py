@@ -75,9 +75,31 @@ SAMPLE_OUTPUTS: tuple[tuple[str, str], ...] = (
     ("end_flap_alpha", "deg/s^2"),
     ("max_loop_residual", "m"),
     ("retracted_th3", "rad"),
+    # Archard wear work over the stroke (trapezoid on the time grid): at each hinge the integral of |F| |omega_rel|,
+    # the contact force times the relative rotation rate of the two bodies at the pin (N rad); WEAR_FORCES says
+    # which force and WEAR_RATES which rate.
+    *((f"wear_work_{h}", "N rad") for h in HINGES),
+    # direction of the integral of |omega_rel| F (the force-work-weighted mean direction of the contact force,
+    # deg from +X): the pin wears its bushing where it pushes
+    *((f"wear_direction_{h}_deg", "deg") for h in HINGES),
+    ("track_wear_work", "J"),              # integral of |FN| |s_dot| over the stroke (roller on track)
 )
 O = {name: i for i, (name, _) in enumerate(SAMPLE_OUTPUTS)}
 N_OUTPUTS = len(SAMPLE_OUTPUTS)
+
+#: Per hinge, the force whose direction the hinge's wear offset follows: the force on the body that carries the
+#: hinge's offset point (docs/model.md, "Hinge clearance": O' on the crank, A' on link 2, B' on the flap, the track
+#: point on the carriage, D' on the flap, E' on link 5), as (unknown x-index, sign). The carriage feels -F34.
+WEAR_FORCES: dict[str, tuple[str, float]] = {
+    "O": ("F01x", 1.0), "A": ("F12x", 1.0), "B": ("F23x", 1.0), "C": ("F34x", -1.0), "D": ("F35x", 1.0),
+    "E": ("F05x", 1.0),
+}
+#: Per hinge, the relative rotation rate of its two bodies as weights on (omega1, omega2, omega3, omega5): the
+#: carriage and the ground do not rotate.
+WEAR_RATES: dict[str, tuple[float, float, float, float]] = {
+    "O": (1.0, 0.0, 0.0, 0.0), "A": (-1.0, 1.0, 0.0, 0.0), "B": (0.0, -1.0, 1.0, 0.0), "C": (0.0, 0.0, 1.0, 0.0),
+    "D": (0.0, 0.0, 1.0, -1.0), "E": (0.0, 0.0, 0.0, 1.0),
+}
 
 #: Sample status codes: 1 the position analysis failed (at the retracted angle or at a step); 2 a pivot of the
 #: 28x28 solve vanished; 3 a channel came out NaN or infinite; 4 a seizure-window edge or the take-off position
@@ -102,7 +124,9 @@ SETTING_NAMES: tuple[str, ...] = (
     "pivot_tol",            # |pivot| below this: singular system
     "project",              # 1: project onto the position/velocity constraints after each step; 0: free integration
     "integrator",           # 0: classical RK4; 1: Taylor step from the solved accelerations (global order 1)
+    "stroke_direction",     # +1: extension (retracted to full); -1: retraction (full back to retracted)
 )
+STROKES = ("extension", "retraction")   # stroke_direction +1, -1
 INTEGRATORS = ("rk4", "taylor")
 SET = {name: i for i, name in enumerate(SETTING_NAMES)}
 N_SETTINGS = len(SETTING_NAMES)

@@ -88,10 +88,19 @@ def _bcast(value: Array | float, n: int) -> Array:
 # ---------------------------------------------------------------------------------------------------------
 # motion law and kinematics
 # ---------------------------------------------------------------------------------------------------------
+def stroke_start(settings: Array) -> tuple[float, float]:
+    """Crank angle at t = 0 and the signed crank travel (rad): extension from the retracted angle forward,
+    retraction (stroke_direction < 0) from the full angle back to the retracted one."""
+    th0, dth = settings[SET["th1_retracted"]], settings[SET["th1_stroke"]]
+    if settings[SET["stroke_direction"]] < 0.0:
+        return th0 + dth, -dth
+    return th0, dth
+
+
 def motion(settings: Array, t: Array) -> tuple[Array, Array, Array]:
-    """Cycloidal crank law: th1 (rad), omega1 (rad/s), alpha1 (rad/s^2) at times t (s)."""
+    """Cycloidal crank law of the stroke: th1 (rad), omega1 (rad/s), alpha1 (rad/s^2) at times t (s)."""
     t = np.asarray(t, dtype=np.float64)
-    th0, dth, T = settings[SET["th1_retracted"]], settings[SET["th1_stroke"]], settings[SET["stroke_time"]]
+    (th0, dth), T = stroke_start(settings), settings[SET["stroke_time"]]
     w = 2.0 * np.pi * t / T
     th1 = th0 + dth * (t / T - np.sin(w) / (2.0 * np.pi))
     omega1 = dth / T * (1.0 - np.cos(w))
@@ -377,17 +386,52 @@ def power_residual(params: Array, state: Array, x: Array) -> tuple[Array, Array]
 # ---------------------------------------------------------------------------------------------------------
 # simulation
 # ---------------------------------------------------------------------------------------------------------
-def _assemble(params: Array, settings: Array) -> tuple[Array, Array]:
-    """Branch seed at th1_branch, continued to th1_retracted: q (N, 4) and converged (N,)."""
+def _continue(params: Array, settings: Array, q: Array, th_from: float, th_to: float) -> tuple[Array, Array]:
+    """Positions continued from q at th_from to th_to in crank steps of at most the assembly increment."""
+    ok = np.ones(q.shape[0], dtype=bool)
+    n_inc = int(np.ceil(abs(th_to - th_from) / settings[SET["assembly_increment"]] - 1e-12))
+    for th in np.linspace(th_from, th_to, n_inc + 1)[1:]:
+        q, conv = solve_positions(params, th, q, settings)
+        ok &= conv
+    return q, ok
+
+
+def _assemble(params: Array, settings: Array) -> tuple[Array, Array, Array]:
+    """Branch seed at th1_branch, continued to th1_retracted (th3 there is the deflection datum, (N,)), then to
+    the stroke's start angle: q (N, 4) at the start, th3 at the retracted angle, converged (N,)."""
     n = params.shape[0]
     th_b, th_r = settings[SET["th1_branch"]], settings[SET["th1_retracted"]]
     seed = np.array([settings[SET[k]] for k in ("th2_branch", "th3_branch", "th5_branch", "s_branch")])
     q, ok = solve_positions(params, th_b, np.tile(seed, (n, 1)), settings)
-    n_inc = int(np.ceil(abs(th_r - th_b) / settings[SET["assembly_increment"]] - 1e-12))
-    for th in np.linspace(th_b, th_r, n_inc + 1)[1:]:
-        q, conv = solve_positions(params, th, q, settings)
-        ok &= conv
-    return q, ok
+    q, conv = _continue(params, settings, q, th_b, th_r)
+    th3_retracted = q[:, 1].copy()
+    q, conv2 = _continue(params, settings, q, th_r, stroke_start(settings)[0])
+    return q, th3_retracted, ok & conv & conv2
+
+
+def wear_work(params: Array, state: Array, x: Array, time: Array) -> dict[str, Array]:
+    """Archard wear work over the stroke (docs/model.md, "Wear life"), trapezoid rule on the time grid.
+
+    state (N, n+1, N_STATE), x (N, n+1, 28): per hinge the integral of |F| |omega_rel| (N rad) and of
+    |omega_rel| F (the (N, 2) vector whose direction is the wear direction), with F the force on the body that
+    carries the hinge's offset point and omega_rel the relative rotation rate of the two bodies at the pin; and
+    the track's integral of |FN| |s_dot| (J). Keys 'work_<h>', 'push_<h>', 'track'.
+    """
+    st = {name: state[..., i] for name, i in S.items()}
+
+    def force(name: str, sign: float = 1.0) -> Array:
+        return sign * np.stack([x[..., X[name + "x"]], x[..., X[name + "y"]]], axis=-1)
+
+    w1, w2, w3, w5 = st["omega1"], st["omega2"], st["omega3"], st["omega5"]
+    hinges = {"O": (force("F01"), w1), "A": (force("F12"), w2 - w1), "B": (force("F23"), w3 - w2),
+              "C": (force("F34", -1.0), w3), "D": (force("F35"), w3 - w5), "E": (force("F05"), w5)}
+    out: dict[str, Array] = {}
+    for h, (f, rate) in hinges.items():
+        rel = np.abs(rate)
+        out[f"work_{h}"] = np.trapezoid(np.hypot(f[..., 0], f[..., 1]) * rel, time, axis=-1)
+        out[f"push_{h}"] = np.trapezoid(f * rel[..., None], time, axis=-2)
+    out["track"] = np.trapezoid(np.abs(x[..., X["FN"]] * st["s_dot"]), time, axis=-1)
+    return out
 
 
 def _state_at(
@@ -424,7 +468,7 @@ def _edge_torque(
 
 
 def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
-    """Extension stroke of every sample on t_k = k T / n_steps, k = 0..n_steps.
+    """The settings' stroke (extension or retraction) of every sample on t_k = k T / n_steps, k = 0..n_steps.
 
     Returns 'time' (n+1,) s, 'channels' (N, n+1, N_CHANNELS), 'state' (N, n+1, N_STATE), 'x' (N, n+1, 28),
     'outputs' (N, N_OUTPUTS) and 'status' (N,) int8 (layout.STATUS). Failed samples get NaN outputs.
@@ -438,7 +482,7 @@ def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
     xs = np.full((n, n_steps + 1, N_UNKNOWNS), np.nan)
     residual = np.full((n, n_steps + 1), np.nan)
 
-    q, ok = _assemble(params, settings)
+    q, th3_0, ok = _assemble(params, settings)
     status[~ok] = STATUS["failed_to_assemble"]
     q[~ok] = np.nan
     for k, tk in enumerate(time):
@@ -449,7 +493,6 @@ def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
         states[:, k], xs[:, k], residual[:, k] = st, x, res
         q = st[:, S["th2"]:S["s"] + 1]
 
-    th3_0 = states[:, 0, S["th3"]]
     delta = -(states[..., S["th3"]] - th3_0[:, None])
     ch = np.full((n, n_steps + 1, N_CHANNELS), np.nan)
     ch[..., C["crank_angle_deg"]] = np.degrees(states[..., S["th1"]])
@@ -473,10 +516,11 @@ def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
     # seizure: max M over steps in the window and at the exact window-edge crossings
     lo, hi = settings[SET["window_lo"]], settings[SET["window_hi"]]
     M = xs[..., X["M"]]
-    seize = np.max(np.where((delta >= lo) & (delta <= hi), M, -np.inf), axis=1)
+    drive = settings[SET["stroke_direction"]]  # T: the torque in the stroke's driving direction
+    seize = np.max(np.where((delta >= lo) & (delta <= hi), drive * M, -np.inf), axis=1)
     for edge in (lo, hi):
         idx, m_edge = _edge_torque(params, settings, time, delta, states, th3_0, edge)
-        np.maximum.at(seize, idx, m_edge)
+        np.maximum.at(seize, idx, drive * m_edge)
     out[:, O["seizure_torque"]] = np.where(np.isinf(seize), np.nan, seize)
     for h in "BCD":
         out[:, O[f"peak_hinge_{h}_force"]] = np.max(ch[..., C[f"hinge_{h}_force"]], axis=1)
@@ -488,6 +532,11 @@ def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
     out[:, O["end_flap_alpha"]] = ch[:, -1, C["flap_alpha"]]
     out[:, O["max_loop_residual"]] = np.max(residual, axis=1)
     out[:, O["retracted_th3"]] = th3_0
+    work = wear_work(params, states, xs, time)
+    for h in "OABCDE":
+        out[:, O[f"wear_work_{h}"]] = work[f"work_{h}"]
+        out[:, O[f"wear_direction_{h}_deg"]] = np.degrees(np.arctan2(work[f"push_{h}"][:, 1], work[f"push_{h}"][:, 0]))
+    out[:, O["track_wear_work"]] = work["track"]
 
     failed = status != STATUS["ok"]
     status[~failed & ~np.all(np.isfinite(out), axis=1)] = STATUS["non_finite"]

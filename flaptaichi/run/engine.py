@@ -13,7 +13,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from flaptaichi.model.config import Config
-from flaptaichi.model.layout import INTEGRATORS, N_CHANNELS, N_OUTPUTS, N_SETTINGS, N_STATE, N_UNKNOWNS, SET, P
+from flaptaichi.model.layout import (
+    INTEGRATORS,
+    N_CHANNELS,
+    N_OUTPUTS,
+    N_SETTINGS,
+    N_STATE,
+    N_UNKNOWNS,
+    SET,
+    STROKES,
+    P,
+)
 from flaptaichi.model.sampling import nominal_inputs, parameter_table
 from flaptaichi.run import kernel_cache
 
@@ -71,7 +81,7 @@ class RunSettings:
     seed_params: np.ndarray | None = None  # the config's nominal mechanism (1, N_PARAMS): limit-state kernel seeds
 
 
-def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.ndarray:
+def _settings_array(config: Config, th1_takeoff: float, th1_full: float, stroke: str) -> np.ndarray:
     mo, nu, seed = config.motion, config.numerics, config.motion.branch_seed
     th0 = math.radians(mo.retracted_crank_deg)
     s = np.zeros(N_SETTINGS)
@@ -86,6 +96,7 @@ def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.n
         "newton_tol": nu.newton_tol, "newton_max_iter": nu.newton_max_iter, "locate_tol": nu.locate_tol,
         "velocity_deadband": nu.velocity_deadband, "pivot_tol": nu.pivot_tol, "project": float(nu.project),
         "integrator": float(INTEGRATORS.index(nu.integrator)),
+        "stroke_direction": 1.0 if stroke == STROKES[0] else -1.0,
     }
     for name, value in values.items():
         s[SET[name]] = value
@@ -93,11 +104,12 @@ def _settings_array(config: Config, th1_takeoff: float, th1_full: float) -> np.n
 
 
 def run_settings(config: Config) -> RunSettings:
-    """Take-off and full-deflection crank angles of the nominal mechanism (unworn), and the settings array.
-    The crank angles are kept on disk per configuration (run.kernel_cache): a warm start traces no kernel here."""
+    """Take-off and full-deflection crank angles of the nominal mechanism (unworn), and the settings array of
+    the configured stroke (motion.stroke). The crank angles are kept on disk per configuration
+    (run.kernel_cache): a warm start traces no kernel here."""
     nominal_config = config.with_values(wear=0.0)
     params = parameter_table(nominal_config, nominal_inputs(nominal_config))
-    provisional = _settings_array(config, math.nan, math.nan)
+    provisional = _settings_array(config, math.nan, math.nan, STROKES[0])
     targets = np.radians([config.motion.takeoff_deflection_deg, config.motion.full_deflection_deg])
 
     def compute() -> np.ndarray:
@@ -110,7 +122,7 @@ def run_settings(config: Config) -> RunSettings:
         raise EngineError(f"the nominal mechanism does not reach deflections {np.degrees(targets)} deg "
                           "from the retracted crank angle: check motion.* and the branch seed")
     return RunSettings(th1_takeoff=float(crank[0]), th1_full=float(crank[1]),
-                       array=_settings_array(config, float(crank[0]), float(crank[1])),
+                       array=_settings_array(config, float(crank[0]), float(crank[1]), config.motion.stroke),
                        seed_params=parameter_table(config, nominal_inputs(config)))
 
 
@@ -127,7 +139,7 @@ class ChunkResult:
 
 
 def run_chunk(params: np.ndarray, settings: RunSettings, steps: int, n_trace: int = 0) -> ChunkResult:
-    """Simulate the rows of params (layout.PARAM_NAMES) over the stroke in `steps` time steps."""
+    """Simulate the rows of params (layout.PARAM_NAMES) over the settings' stroke in `steps` time steps."""
     n = params.shape[0]
     channels = np.empty((n, steps + 1, N_CHANNELS))
     outputs = np.empty((n, N_OUTPUTS))
@@ -173,6 +185,9 @@ def _nominal_seeds(settings: RunSettings, steps: int) -> tuple[np.ndarray, int]:
     where its deflection is below the seizure window (cached per settings and steps)."""
     if settings.seed_params is None:
         raise EngineError("RunSettings without seed_params: build them with run_settings(config)")
+    if settings.array[SET["stroke_direction"]] < 0.0:
+        raise EngineError("the limit states are evaluated on the extension stroke: motion.stroke = 'retraction' "
+                          "runs only the full stroke (not --only limit-states)")
     key = (settings.array.tobytes(), settings.seed_params.tobytes(), steps)
     if key not in _SEEDS:
         def compute() -> np.ndarray:
@@ -245,7 +260,7 @@ def dynamics_at(params: np.ndarray, states: np.ndarray, settings: RunSettings) -
 
 
 def time_grid(config: Config, steps: int | None = None) -> np.ndarray:
-    """Time of each step (s), steps + 1 points over the extension stroke."""
+    """Time of each step (s), steps + 1 points over the stroke (from its start)."""
     steps = steps or config.time.steps
     return np.linspace(0.0, config.motion.stroke_time, steps + 1)
 

@@ -280,6 +280,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
             "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config),
             "seed": spec.seed, "samples": spec.samples, "chunk": spec.chunk, "family": spec.family,
             "steps": steps, "mu": spec.config.friction.mu, "wear": spec.config.wear.delta,
+            "stroke": spec.config.motion.stroke,
             "only": spec.only, "limit": spec.limit, "store": spec.store, "inputs_reproducible": INPUTS_NOTE,
             "th1_takeoff_deg": math.degrees(nominal.settings.th1_takeoff),
             "th1_full_deg": math.degrees(nominal.settings.th1_full),
