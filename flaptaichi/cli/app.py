@@ -321,3 +321,9 @@ def report(
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
+
+
+# ------------------------------------------------------------------------------------------------ wear life
+from flaptaichi.cli import life as _life  # noqa: E402  (registers `flaptaichi life`)
+
+_life.register(app, user_errors, _config, fail)

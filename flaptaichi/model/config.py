@@ -121,6 +121,38 @@ class Wear:
 
 
 @dataclass(frozen=True)
+class LogNormal:
+    """A lognormal wear coefficient: `median` (m^2/N) and coefficient of variation `cov` (std / mean)."""
+
+    median: float
+    cov: float
+
+    @property
+    def sigma_log(self) -> float:
+        """Standard deviation of ln K."""
+        return math.sqrt(math.log1p(self.cov * self.cov))
+
+    @property
+    def mean(self) -> float:
+        """E[K] = median exp(sigma_log^2 / 2) = median sqrt(1 + cov^2)."""
+        return self.median * math.sqrt(1.0 + self.cov * self.cov)
+
+
+@dataclass(frozen=True)
+class WearLife:
+    """Archard wear of the hinges and the track over flights (docs/model.md, "Wear life")."""
+
+    hinge_coefficient: dict[str, LogNormal]   # K_h per hinge (m^2/N); a hinge with median 0 does not wear
+    bushing_length: dict[str, float]          # b_h per hinge, m
+    track_coefficient: LogNormal              # K_t, m^2/N
+    track_contact_area: float                 # A_t, m^2
+    strokes_per_flight: dict[str, int]        # per stroke ("extension", "retraction")
+    service_goal_flights: int                 # the flights at which the default K give 12 mm mean projected wear
+    block_flights: int                        # flights between updates of the wear rates
+    rate_steps: int                           # time steps of the full-stroke passes that give the wear rates
+
+
+@dataclass(frozen=True)
 class Limits:
     deflection_error_deg: float
     seizure_torque: float
@@ -138,6 +170,7 @@ class Config:
     friction: Friction
     wear: Wear
     limits: Limits
+    wear_life: WearLife
     toml_text: str = dataclasses.field(default="", compare=False, repr=False)
 
     def with_values(self, *, mu: float | None = None, wear: float | None = None,
@@ -229,6 +262,17 @@ SCHEMA: dict[str, Any] = {
     },
     "friction": {"mu": (float, _within(constraints.MU))},
     "wear": {"delta": (float, _within(constraints.WEAR))},
+    "wear_life": {
+        "hinge_coefficient": {h: {"median": (float, _non_negative), "cov": (float, _in_range(0.0, 10.0))}
+                              for h in HINGES},
+        "bushing_length": {h: (float, _positive) for h in HINGES},
+        "track_coefficient": {"median": (float, _non_negative), "cov": (float, _in_range(0.0, 10.0))},
+        "track_contact_area": (float, _positive),
+        "strokes_per_flight": {stroke: (int, _in_range(0, 100)) for stroke in STROKES},
+        "service_goal_flights": (int, _in_range(1, 10**7)),
+        "block_flights": (int, _in_range(1, 10**7)),
+        "rate_steps": (int, _within(constraints.STEPS)),
+    },
     "limits": {
         "deflection_error_deg": (float, _positive),
         "seizure_torque": (float, _positive),
@@ -314,6 +358,17 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
         **{k: m[k] for k in ("theta_c_deg", "theta_k_deg", "gravity", "centroid_fraction", "rc3", "flap_inertia")},
     )
     limits = v["limits"]
+    life = v["wear_life"]
+    if sum(life["strokes_per_flight"].values()) == 0:
+        raise _fail("wear_life.strokes_per_flight", life["strokes_per_flight"], "must hold at least one stroke")
+    wear_life = WearLife(
+        hinge_coefficient={h: LogNormal(**life["hinge_coefficient"][h]) for h in HINGES},
+        bushing_length=dict(life["bushing_length"]),
+        track_coefficient=LogNormal(**life["track_coefficient"]),
+        track_contact_area=life["track_contact_area"],
+        strokes_per_flight=dict(life["strokes_per_flight"]),
+        service_goal_flights=life["service_goal_flights"], block_flights=life["block_flights"],
+        rate_steps=life["rate_steps"])
     return Config(
         mechanism=mechanism,
         clearance=Clearance(hinges=tuple(hinges), tolerance=v["clearance"]["tolerance"]),
@@ -324,6 +379,7 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
         wear=Wear(**v["wear"]),
         limits=Limits(deflection_error_deg=limits["deflection_error_deg"], seizure_torque=limits["seizure_torque"],
                       seizure_window_deg=(lo, hi), confidence=limits["confidence"]),
+        wear_life=wear_life,
         toml_text=toml_text,
     )
 

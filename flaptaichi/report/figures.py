@@ -501,3 +501,39 @@ def fig10_friction_sweep(table: Any, limit: float | None = 9.0,
 def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[float] | None = None) -> Figure:
     """Table 2 as a figure: deflection-accuracy reliability versus total wear, band and paper values."""
     return sweep_figure(table, WEAR_LAYOUT, limit, reference)
+
+
+LIFE_COLOURS = {"deflection_accuracy": "tab:blue", "seizure": "tab:red"}
+
+
+def fig_life(table: Any) -> Figure:
+    """Wear life (flaptaichi.studies.life.LifeTable): R versus flights for each limit state with its pointwise
+    Clopper-Pearson band and the target, and the mean wear depth per hinge, of the track and the projected Δ."""
+    n = table.flights / 1e3
+    fig = new_figure(14, 5.2)
+    ax, wx = fig.subplots(1, 2)
+    for name in table.estimates:
+        colour = LIFE_COLOURS.get(name, "0.3")
+        ax.fill_between(n, table.column(name, "ci_low"), table.column(name, "ci_high"), color=colour, alpha=0.25)
+        ax.plot(n, table.column(name, "reliability"), "o-", color=colour, lw=1.8,
+                label=f"{LIMIT_STATES[name].label} (95 % band)")
+    ax.axhline(table.target, color="0.3", ls="--", lw=1.0, label=f"target R = {table.target:g}")
+    ax.set_xlabel("flights (thousands)")
+    ax.set_ylabel("reliability R (–)")
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(f"R(n), {table.attrs.get('model', '')} model, {int(table.attrs.get('samples', 0)):,} samples, "
+                 "common random numbers", fontsize=10)
+    for j, h in enumerate("OABCDE"):
+        wx.plot(n, 1e3 * table.mean_hinge_depth[:, j], "-", lw=1.5, label=f"hinge {h}",
+                color=HINGE_COLOURS.get(h))
+    wx.plot(n, 1e3 * table.mean_track_depth, "--", lw=1.8, color=HINGE_COLOURS["track"], label="track")
+    wx.plot(n, 1e3 * table.mean_projected_wear, "k-", lw=2.2, label="projected Δ = Δ1 + Δ2")
+    wx.set_xlabel("flights (thousands)")
+    wx.set_ylabel("mean wear depth (mm)")
+    wx.grid(True, alpha=0.3)
+    wx.legend(fontsize=8, loc="upper left")
+    wx.set_title("mean Archard wear per hinge (summed over strokes), track, projected", fontsize=10)
+    fig.suptitle("Wear life: reliability versus flight cycles", fontsize=11)
+    return fig
