@@ -27,6 +27,7 @@ from .dynamics import solve_dynamics
 from .kinematics import (
     TWO_PI,
     assemble,
+    branch_seed,
     continuation,
     kinematic_acceleration,
     locate,
@@ -96,13 +97,16 @@ class Running:
 
 @ti.func
 def start(p, st):
-    """Assembly at the retracted crank angle (its th3 is the deflection datum), continued to the stroke's start
-    (the same angle for extension, the full angle for retraction), and the (zero) initial rates:
-    (q, qd, th3_ret, code)."""
+    """Assembly at the retracted crank angle (its th3 is the deflection datum) and at the stroke's start (the same
+    angle for extension; for retraction the full angle, by continuation from the branch seed, which lies
+    between the two), and the (zero) initial rates: (q, qd, th3_ret, code)."""
     q, assembled = assemble(p, st)
     th3_ret = q[1]
     th0, _stroke = stroke_start(st)
-    q, moved = continuation(p, st, q, st[SET["th1_retracted"]], th0)
+    q_from, th_from = q, st[SET["th1_retracted"]]
+    if st[SET["stroke_direction"]] < 0.0:
+        q_from, th_from = branch_seed(st), st[SET["th1_branch"]]
+    q, moved = continuation(p, st, q_from, th_from, th0)
     code = OK
     if assembled * moved == 0:
         code = STATUS["failed_to_assemble"]

@@ -397,16 +397,19 @@ def _continue(params: Array, settings: Array, q: Array, th_from: float, th_to: f
 
 
 def _assemble(params: Array, settings: Array) -> tuple[Array, Array, Array]:
-    """Branch seed at th1_branch, continued to th1_retracted (th3 there is the deflection datum, (N,)), then to
-    the stroke's start angle: q (N, 4) at the start, th3 at the retracted angle, converged (N,)."""
+    """Branch seed at th1_branch, continued to th1_retracted (th3 there is the deflection datum, (N,)) and, for
+    the retraction, from the seed to the full angle: q (N, 4) at the stroke's start, th3 at the retracted
+    angle, converged (N,)."""
     n = params.shape[0]
     th_b, th_r = settings[SET["th1_branch"]], settings[SET["th1_retracted"]]
     seed = np.array([settings[SET[k]] for k in ("th2_branch", "th3_branch", "th5_branch", "s_branch")])
-    q, ok = solve_positions(params, th_b, np.tile(seed, (n, 1)), settings)
-    q, conv = _continue(params, settings, q, th_b, th_r)
+    q_seed, ok = solve_positions(params, th_b, np.tile(seed, (n, 1)), settings)
+    q, conv = _continue(params, settings, q_seed, th_b, th_r)
     th3_retracted = q[:, 1].copy()
-    q, conv2 = _continue(params, settings, q, th_r, stroke_start(settings)[0])
-    return q, th3_retracted, ok & conv & conv2
+    if settings[SET["stroke_direction"]] < 0.0:
+        q, conv_start = _continue(params, settings, q_seed, th_b, stroke_start(settings)[0])
+        conv &= conv_start
+    return q, th3_retracted, ok & conv
 
 
 def wear_work(params: Array, state: Array, x: Array, time: Array) -> dict[str, Array]:
