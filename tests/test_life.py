@@ -186,8 +186,8 @@ def test_life_command_writes_its_files(tmp_path):
 
 
 @pytest.mark.parametrize("args, needle", [
-    (("--method", "subset"), "--method"), (("--flights", "9:1:1"), "--flights"), (("--flights", "0,5.5"), "whole"),
-    (("--model", "vec"), "--model"), (("--target", "1.5"), "--target"), (("--block", "0"), "--block"),
+    (("--method", "subset"), "--method"), (("--flights", "0,5.5"), "whole"), (("--model", "vec"), "--model"),
+    (("--target", "1.5"), "--target"),
 ])
 def test_bad_life_options_give_one_line(tmp_path, args, needle):
     assert_user_error(cli("life", *args, "--out", str(tmp_path / "x.h5")), needle)

@@ -150,6 +150,7 @@ class WearLife:
     service_goal_flights: int                 # the flights at which the default K give 12 mm mean projected wear
     block_flights: int                        # flights between updates of the wear rates
     rate_steps: int                           # time steps of the full-stroke passes that give the wear rates
+    rate_assembly_increment_deg: float        # crank step of those passes' assembly continuation, deg
 
 
 @dataclass(frozen=True)
@@ -272,6 +273,7 @@ SCHEMA: dict[str, Any] = {
         "service_goal_flights": (int, _in_range(1, 10**7)),
         "block_flights": (int, _in_range(1, 10**7)),
         "rate_steps": (int, _within(constraints.STEPS)),
+        "rate_assembly_increment_deg": (float, _in_range(0.0, 10.0, lo_open=True)),
     },
     "limits": {
         "deflection_error_deg": (float, _positive),
@@ -368,7 +370,7 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
         track_contact_area=life["track_contact_area"],
         strokes_per_flight=dict(life["strokes_per_flight"]),
         service_goal_flights=life["service_goal_flights"], block_flights=life["block_flights"],
-        rate_steps=life["rate_steps"])
+        rate_steps=life["rate_steps"], rate_assembly_increment_deg=life["rate_assembly_increment_deg"])
     return Config(
         mechanism=mechanism,
         clearance=Clearance(hinges=tuple(hinges), tolerance=v["clearance"]["tolerance"]),

@@ -19,6 +19,7 @@ run resumes and the numbers do not depend on the chunk size.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.model.config import Config, config_from_toml
-from flaptaichi.model.layout import HINGES, STATUS, STROKES, O, P
+from flaptaichi.model.layout import HINGES, SET, STATUS, STROKES, O, P
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import nominal_inputs, parameter_table, sample_inputs, wear_coefficients
 from flaptaichi.reliability.intervals import ReliabilityEstimate
@@ -133,17 +134,29 @@ def worn_parameters(base: np.ndarray, state: WearState, model: str) -> np.ndarra
 
 @dataclass(frozen=True)
 class StrokeSettings:
-    """Kernel settings of both strokes (the extension's also serve the limit states) and the pass steps."""
+    """Kernel settings: the extension of the limit states, the two strokes of the wear-rate passes (assembled in
+    coarser crank steps), and the time steps of each."""
 
     extension: engine.RunSettings
     retraction: engine.RunSettings
+    rate_extension: engine.RunSettings
     rate_steps: int
     limit_steps: int
 
     @classmethod
     def of(cls, config: Config) -> StrokeSettings:
-        return cls(engine.run_settings(config), engine.run_settings(config.with_values(stroke=STROKES[1])),
-                   config.wear_life.rate_steps, config.time.steps)
+        """The configured strokes; the retraction's and the rate passes' assembly in rate_assembly_increment_deg
+        steps (the limit states keep motion.assembly_increment_deg)."""
+        extension = engine.run_settings(config)
+        retraction = engine.run_settings(config.with_values(stroke=STROKES[1]))
+        return cls(extension, _coarse(retraction, config), _coarse(extension, config), config.wear_life.rate_steps,
+                   config.time.steps)
+
+
+def _coarse(settings: engine.RunSettings, config: Config) -> engine.RunSettings:
+    array = settings.array.copy()
+    array[SET["assembly_increment"]] = math.radians(config.wear_life.rate_assembly_increment_deg)
+    return dataclasses.replace(settings, array=array)
 
 
 def wear_rates(params: np.ndarray, coefficients: np.ndarray, config: Config,
@@ -157,7 +170,7 @@ def wear_rates(params: np.ndarray, coefficients: np.ndarray, config: Config,
     hinge_factor = coefficients[:, :N_HINGES] / (2.0 * np.array([life.bushing_length[h] for h in HINGES]))
     track_factor = coefficients[:, N_HINGES] / life.track_contact_area
     runs = 0
-    for stroke, settings in ((STROKES[0], strokes.extension), (STROKES[1], strokes.retraction)):
+    for stroke, settings in ((STROKES[0], strokes.rate_extension), (STROKES[1], strokes.retraction)):
         count = life.strokes_per_flight[stroke]
         if count == 0:
             continue
