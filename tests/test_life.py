@@ -84,10 +84,16 @@ def test_zero_wear_coefficients_leave_the_reliability_at_its_start(tmp_path, tai
 
 
 @pytest.fixture(scope="module")
-def worn(tmp_path_factory, taichi_cpu, small_config):
+def worn_file(tmp_path_factory, taichi_cpu, small_config):
     """The shipped wear coefficients at mu = 0.18 (both limit states fail within the life), projection model."""
-    return _run(tmp_path_factory.mktemp("life"), small_config.with_values(mu=0.18), "worn",
-                flights=tuple(range(0, 120001, 20000)))
+    directory = tmp_path_factory.mktemp("life")
+    _run(directory, small_config.with_values(mu=0.18), "worn", flights=tuple(range(0, 120001, 20000)))
+    return directory / "worn.h5"
+
+
+@pytest.fixture(scope="module")
+def worn(worn_file):
+    return life.read_table(worn_file)
 
 
 def test_reliability_falls_with_flights(worn):
@@ -191,3 +197,14 @@ def test_life_command_writes_its_files(tmp_path):
 ])
 def test_bad_life_options_give_one_line(tmp_path, args, needle):
     assert_user_error(cli("life", *args, "--out", str(tmp_path / "x.h5")), needle)
+
+
+def test_report_adds_the_wear_life_section(tmp_path, worn_file, small_config):
+    from flaptaichi.report.markdown import write_report
+    from flaptaichi.run.montecarlo import RunSpec, run_mc
+
+    mc = tmp_path / "mc.h5"
+    run_mc(RunSpec(small_config, samples=32, family=4), mc)
+    text = write_report(mc, [worn_file], tmp_path / "report").read_text()
+    assert "## Wear life" in text and "wear_life.png" in text and (tmp_path / "report" / "wear_life.png").exists()
+    assert "mean_projected_wear_m" in text

@@ -313,7 +313,8 @@ _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2:
 @user_errors
 def report(
     file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
-    sweeps: Optional[list[Path]] = typer.Argument(None, help="Sweep files written by flaptaichi sweep (any number)."),
+    sweeps: Optional[list[Path]] = typer.Argument(None, help="Sweep files (flaptaichi sweep) and life files "
+                                                  "(flaptaichi life), any number."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
     """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result and sweeps."""

@@ -20,8 +20,8 @@ from flaptaichi.model.config import Limits
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.report import figures as plots
-from flaptaichi.storage import store
-from flaptaichi.studies import convergence, curves, sweeps, wear
+from flaptaichi.storage import life_file, store
+from flaptaichi.studies import convergence, curves, life, sweeps, wear
 
 
 @dataclass
@@ -244,11 +244,13 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
 
 def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
                  hinge_wear: float | None = None, track_wear: float | None = None) -> Path:
-    """Write the figures (PNG) and `report.md` for one Monte Carlo result and any sweep files; return report.md."""
+    """Write the figures (PNG) and `report.md` for one Monte Carlo result and any sweep or life files (told apart
+    by their format); return report.md."""
     result = store.read_mc(mc_file)
-    tables: list[Any] = []
-    if sweep_files:
-        tables = [sweeps.read_sweep(path) for path in sweep_files]  # every input is checked before writing
+    life_paths = [path for path in sweep_files if life_file.is_life_file(path)]
+    sweep_files = [path for path in sweep_files if path not in life_paths]
+    tables: list[Any] = [sweeps.read_sweep(path) for path in sweep_files]  # every input is checked before writing
+    lives = [life.read_table(path) for path in life_paths]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rel = reliabilities(result)
@@ -286,6 +288,11 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
                  plots.fig10_friction_sweep(table, limits.seizure_torque,
                                             ref if all(v is not None for v in ref) else None))
         sections += _sweep_section(table)
+    for i, table in enumerate(lives):
+        name = f"wear_life_{i + 1}" if len(lives) > 1 else "wear_life"
+        emit(name, f"Wear life — R versus flights ({table.attrs.get('model', '')} model)", plots.fig_life(table))
+        sections += ["## Wear life", "", f"From `{life_paths[i]}` (docs/model.md, \"Wear life\").", "",
+                     table.markdown_text()]
 
     lines = ["# flaptaichi report", "",
              f"Monte Carlo result `{result.path}`" + (f" and {len(tables)} sweep file(s): " +

@@ -52,6 +52,15 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
     return path
 
 
+def is_life_file(path: str | Path) -> bool:
+    """True if `path` is a readable HDF5 file whose format attribute is FORMAT (anything else: False)."""
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("format") == FORMAT
+    except OSError:
+        return False
+
+
 def read_life(path: str | Path) -> tuple[dict[str, Any], np.ndarray, dict[str, dict[str, np.ndarray]],
                                          dict[str, np.ndarray]]:
     """(attrs, flights, reliability, wear) of a life file, as write_life took them."""
