@@ -207,7 +207,7 @@ def _get(mapping: Any, key: str) -> np.ndarray | None:
     return None if value is None else _finite(value)
 
 
-def fig6_hinge_forces(families: Any) -> Figure:
+def fig6_hinge_forces(families: Any, stroke: str = "extension") -> Figure:
     """|F| and direction at hinges B, C, D versus deflection: family, mean, nominal (and minus nominal below)."""
     x = _family_x(families, 0)
     fig = new_figure(15, 10.5)
@@ -237,11 +237,11 @@ def fig6_hinge_forces(families: Any) -> Figure:
     if getattr(families, "ratio_C_to_B", None) is not None:
         ratio = (f"\npeak of mean: C/B = {families.ratio_C_to_B:.2f}, C/D = {families.ratio_C_to_D:.2f} "
                  "(paper: C about 3× B and D); lower strips: each curve minus the nominal")
-    fig.suptitle(f"Fig. 6 — contact force and direction at hinges B, C, D during extension{ratio}", fontsize=11)
+    fig.suptitle(f"Fig. 6 — contact force and direction at hinges B, C, D during {stroke}{ratio}", fontsize=11)
     return fig
 
 
-def fig7_track_force(families: Any) -> Figure:
+def fig7_track_force(families: Any, stroke: str = "extension") -> Figure:
     """Track support force FN versus deflection: family, mean, nominal (and minus nominal below)."""
     x = _family_x(families, 0)
     fig = new_figure(9, 6.8)
@@ -258,12 +258,12 @@ def fig7_track_force(families: Any) -> Figure:
         ax.set_title("peaks of the mean: " + ", ".join(parts) + "\n(paper: track peak only slightly above B and D)",
                      fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
-    fig.suptitle("Fig. 7 — flap track support force during extension (lower strip: each curve minus the nominal)",
+    fig.suptitle(f"Fig. 7 — flap track support force during {stroke} (lower strip: each curve minus the nominal)",
                  fontsize=11)
     return fig
 
 
-def fig8_drive_torque(families: Any, limit: float | None = 9.0) -> Figure:
+def fig8_drive_torque(families: Any, limit: float | None = 9.0, stroke: str = "extension") -> Figure:
     """Drive torque M versus deflection with the 8-12 deg seizure window shaded."""
     x = _family_x(families, 0)
     fig = new_figure(9, 6.8)
@@ -283,7 +283,7 @@ def fig8_drive_torque(families: Any, limit: float | None = 9.0) -> Figure:
     ax.set_title(title, fontsize=10)
     ax.set_ylabel("drive torque M (N·m)")
     ax.legend(fontsize=8, loc="lower left")
-    fig.suptitle("Fig. 8 — drive torque during extension (lower strip: each curve minus the nominal)", fontsize=11)
+    fig.suptitle(f"Fig. 8 — drive torque during {stroke} (lower strip: each curve minus the nominal)", fontsize=11)
     return fig
 
 

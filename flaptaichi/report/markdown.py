@@ -86,6 +86,7 @@ def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]
         ("time steps over the stroke", _attr(a, "steps")),
         ("friction μ", _attr(a, "mu")),
         ("wear Δ (m)", _attr(a, "wear")),
+        ("stroke", _attr(a, "stroke", "extension")),
         ("take-off crank angle (deg)", _f(a.get("th1_takeoff_deg"), ".3f")),
         ("family curves stored", _attr(a, "family")),
         ("config sha256", f"`{str(_attr(a, 'config_sha256'))[:16]}…`"),
@@ -154,7 +155,7 @@ def _error_section(curves: Any) -> list[str]:
             _table(("quantity", "max |mean error|", "at δ (deg)", "max std", "at δ (deg)"), rows), ""]
 
 
-def _force_section(fam: Any) -> list[str]:
+def _force_section(fam: Any, stroke: str) -> list[str]:
     peaks = fam.peak_mean_force
     rows = [(f"peak {'|F| at hinge ' + k if k != 'track' else 'track support force FN'} (N)", _f(peaks.get(k), ".1f"),
              _f(paper.REFERENCE_PEAK_FORCE[k], ".0f"), "–") for k in ("B", "C", "D", "track")]
@@ -174,7 +175,7 @@ def _force_section(fam: Any) -> list[str]:
          f"{paper.REFERENCE_TORQUE_RANGE[0]:g} … {paper.REFERENCE_TORQUE_RANGE[1]:g}", "max at δ = 8–12°"),
     ]
     return ["## Forces and torque (Figs. 6–8)", "",
-            "Peaks of the mean curves over the extension stroke (μ and wear of this run; the reference is the nominal "
+            f"Peaks of the mean curves over the {stroke} stroke (μ and wear of this run; the reference is the nominal "
             "mechanism at μ = 0.05, no wear). Per docs/model.md (*Known gaps*), the paper's force claims contradict "
             "each other under its own masses.", "",
             _table(("quantity", "this run", "reference (docs/model.md)", "paper"), rows), ""]
@@ -259,6 +260,7 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     families = curves.force_families(result)
     projection = wear_projection(result, hinge_wear, track_wear)
     limits = _limits(result)
+    stroke = str(result.attrs.get("stroke", "extension"))
 
     figures: list[Figure] = []
 
@@ -269,9 +271,10 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
          plots.fig4_convergence(study, limits))
     emit("fig5_error_curves", "Fig. 5 — mean error and standard deviation", plots.fig5_error_curves(errors))
     emit("fig6_hinge_forces", "Fig. 6 — contact force and direction at hinges B, C, D",
-         plots.fig6_hinge_forces(families))
-    emit("fig7_track_force", "Fig. 7 — track support force", plots.fig7_track_force(families))
-    emit("fig8_drive_torque", "Fig. 8 — drive torque", plots.fig8_drive_torque(families, limits.seizure_torque))
+         plots.fig6_hinge_forces(families, stroke))
+    emit("fig7_track_force", "Fig. 7 — track support force", plots.fig7_track_force(families, stroke))
+    emit("fig8_drive_torque", "Fig. 8 — drive torque",
+         plots.fig8_drive_torque(families, limits.seizure_torque, stroke))
     emit("fig9_wear_projection", "Fig. 9 — wear projection", plots.fig9_wear_projection(
         projection, note=WEAR_NOTE if hinge_wear is None or track_wear is None else None))
     sections: list[str] = []
@@ -301,7 +304,7 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     lines += _summary_section(result, rel)
     lines += _convergence_section(study)
     lines += _error_section(errors)
-    lines += _force_section(families)
+    lines += _force_section(families, stroke)
     lines += _wear_section(projection)
     lines += sections
     lines += ["## Figures", ""]
