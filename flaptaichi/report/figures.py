@@ -504,6 +504,7 @@ def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[fl
 
 
 LIFE_COLOURS = {"deflection_accuracy": "tab:blue", "seizure": "tab:red"}
+LIFE_HINGE_COLOURS = {**HINGE_COLOURS, "O": "tab:gray", "A": "tab:orange", "E": "tab:olive"}
 
 
 def fig_life(table: Any) -> Figure:
@@ -527,7 +528,7 @@ def fig_life(table: Any) -> Figure:
                  "common random numbers", fontsize=10)
     for j, h in enumerate("OABCDE"):
         wx.plot(n, 1e3 * table.mean_hinge_depth[:, j], "-", lw=1.5, label=f"hinge {h}",
-                color=HINGE_COLOURS.get(h))
+                color=LIFE_HINGE_COLOURS[h])
     wx.plot(n, 1e3 * table.mean_track_depth, "--", lw=1.8, color=HINGE_COLOURS["track"], label="track")
     wx.plot(n, 1e3 * table.mean_projected_wear, "k-", lw=2.2, label="projected Δ = Δ1 + Δ2")
     wx.set_xlabel("flights (thousands)")
