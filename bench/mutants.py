@@ -1,0 +1,214 @@
+"""Mutation check: does the test suite fail when the code carries a bug a real change could make?
+
+Each mutant is one exact text replacement in one file (a known-bug pattern) and the tests that must catch it.
+The script applies each to a temporary copy of the repository (a detached `git worktree` of HEAD plus the working
+tree's uncommitted changes), runs only those tests there (`pytest -x -q`) and prints per mutant `killed` (the
+tests failed) or `SURVIVED` (they passed), then `killed K of N`. A pattern that is not found exactly once in its
+file is an ERROR, never a kill: kernels are being refactored, so patterns are short snippets, and
+tests/test_mutants.py checks in CI that every one is still present exactly once.
+
+    python bench/mutants.py              # every mutant (slow: a Taichi compile and a test run per mutant)
+    python bench/mutants.py --list       # the mutants, their files and their tests
+    python bench/mutants.py --only NAME  # one mutant (repeatable)
+
+Exit status 0 only if every mutant was killed.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """A known-bug mutation: replace `old` (present exactly once in `file`) by `new`; `tests` must then fail."""
+
+    name: str
+    file: str
+    old: str
+    new: str
+    tests: tuple[str, ...]   # pytest arguments: node ids, files, "-k" expressions
+
+
+KB = "tests/test_known_bugs.py"
+KERNEL = "tests/test_kernel.py"
+
+MUTANTS: tuple[Mutant, ...] = (
+    # ---- issue 17's six bugs the suite did not see
+    Mutant("fn_negative_resolve_disabled", "kernels/simulate.py",
+           'if x[X["FN"]] >= 0.0 or sgn < 0.0:', 'if True:',
+           (KB, "-k", "negative_track_force")),
+    Mutant("singular_pivot_accepted", "kernels/linalg.py",
+           "if big <= pivot_tol:", "if big < 0.0:",
+           (KB, "-k", "singular")),
+    Mutant("deflection_limit_without_abs", "flaptaichi/model/limit_states.py",
+           "(np.abs(values) if self.two_sided else values)", "(values if self.two_sided else values)",
+           (KB, "-k", "deflection_limit_state")),
+    Mutant("failed_samples_counted_as_valid", "flaptaichi/reliability/crude.py",
+           "valid = status == 0", "valid = status >= 0",
+           (KB, "-k", "reliabilities_count")),
+    Mutant("mc_job_counts_failed_samples", "flaptaichi/run/montecarlo.py",
+           'ReliabilityEstimate(failures[name], ok,', 'ReliabilityEstimate(failures[name], spec.samples,',
+           (KB, "-k", "job_counts")),
+    Mutant("mc_job_counts_failures_of_failed_samples", "flaptaichi/run/montecarlo.py",
+           "ls.failed(outputs, spec.config) & valid))", "ls.failed(outputs, spec.config)))",
+           (KB, "-k", "job_counts")),
+    Mutant("sweep_seed_per_point", "flaptaichi/studies/sweeps.py",
+           "RunSpec(cfg, samples=samples, seed=seed,", "RunSpec(cfg, samples=samples, seed=seed + i,",
+           (KB, "-k", "common_random_numbers")),
+    Mutant("sampling_blocks_reused", "flaptaichi/model/sampling.py",
+           "counter=[0, 0, 0, block]", "counter=[0, 0, 0, block // 2]",
+           (KB, "-k", "sampling_blocks")),
+    # ---- mechanics in the kernel
+    Mutant("friction_sign", "kernels/mechanism.py",
+           "dirn = nrm - sigma * mu * sgn_fn * u", "dirn = nrm + sigma * mu * sgn_fn * u",
+           (KERNEL, "-k", "power_balance and mu0.19")),
+    Mutant("lever_arm_crank_moment", "kernels/mechanism.py",
+           "r_a = (l1 - rc1) * e1", "r_a = l1 * e1",
+           (KERNEL, "-k", "power_balance and mu0.05")),
+    Mutant("lever_arm_flap_moment", "kernels/mechanism.py",
+           "r_dk = -l4 * e4 - rc3 * ek", "r_dk = -l4 * e4",
+           (KERNEL, "-k", "power_balance and mu0.05")),
+    Mutant("gravity_on_the_flap", "kernels/mechanism.py",
+           "b[RP[7]] = -f_aero[1] + m3 * g", "b[RP[7]] = -f_aero[1] - m3 * g",
+           (KERNEL, "-k", "power_balance and mu0.05")),
+    Mutant("aero_load_direction", "kernels/mechanism.py",
+           'f_aero = p[P["F"]] * ek', 'f_aero = -p[P["F"]] * ek',
+           (KERNEL, "-k", "power_balance and mu0.05")),
+    Mutant("flap_centripetal_sign", "kernels/mechanism.py",
+           "c3 = -rc3 * w3 * w3 * ek", "c3 = rc3 * w3 * w3 * ek",
+           (KERNEL, "-k", "centroid_accelerations and mu0.05")),
+    Mutant("loop2_centripetal_sign", "kernels/mechanism.py",
+           "rhs2 = l5 * w5 * w5 * e5 + l4 * w3 * w3 * e4", "rhs2 = l5 * w5 * w5 * e5 - l4 * w3 * w3 * e4",
+           (KERNEL, "-k", "solved_accelerations and mu0.05")),
+    # ---- the limit-state outputs in the kernel
+    Mutant("takeoff_at_the_grid_step", "kernels/simulate.py",
+           "takeoff = -(qe[1] - th3_ret) * DEG", "takeoff = -(q[1] - th3_ret) * DEG",
+           (KERNEL, "-k", "nominal_facts")),
+    Mutant("seizure_max_abs_torque", "kernels/simulate.py",
+           'seizure = ti.max(seizure, x_grid[X["M"]])', 'seizure = ti.max(seizure, ti.abs(x_grid[X["M"]]))',
+           (KERNEL, "-k", "sample_outputs_match_reference and mu0.05")),
+    Mutant("seizure_window_edge_skipped", "kernels/simulate.py",
+           'seizure = ti.max(seizure, xe[X["M"]])', "seizure = ti.max(seizure, NO_VALUE)",
+           (KERNEL, "-k", "seizure_torque_does_not_depend_on_the_step")),
+    # ---- statistics, sampling, the Monte Carlo job
+    Mutant("clopper_pearson_alpha_not_half", "flaptaichi/reliability/intervals.py",
+           "tail = 0.5 * (1.0 - _check_confidence(confidence))\n    return _cp_lower(",
+           "tail = (1.0 - _check_confidence(confidence))\n    return _cp_lower(",
+           ("tests/test_reliability.py", "-k", "clopper_pearson_reference_values")),
+    Mutant("sigma_tolerance_over_two", "flaptaichi/model/config.py",
+           '`tolerance / 3` (paper, Table 1)."""\n\n    nominal: float\n    tolerance: float\n\n    @property\n'
+           '    def sigma(self) -> float:\n        return self.tolerance / 3.0',
+           '`tolerance / 3` (paper, Table 1)."""\n\n    nominal: float\n    tolerance: float\n\n    @property\n'
+           '    def sigma(self) -> float:\n        return self.tolerance / 2.0',
+           (KB, "-k", "sampled_inputs_scatter")),
+    Mutant("chan_merge_mean_weight", "flaptaichi/run/reduce.py",
+           "self.mean + delta * (other.count / n)", "self.mean + delta * (self.count / n)",
+           ("tests/test_mc.py", "-k", "file_layout_and_statistics")),
+    Mutant("chunk_offset_in_sampling", "flaptaichi/model/sampling.py",
+           "offset = start - first * BLOCK", "offset = start - first",
+           ("tests/test_mc.py", "-k", "same_seed_same_numbers")),
+    Mutant("takeoff_error_sign", "flaptaichi/run/montecarlo.py",
+           'out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg',
+           'out[:, O["takeoff_deflection_deg"]] + nominal.takeoff_deflection_deg',
+           ("tests/test_mc.py", "-k", "file_layout_and_statistics")),
+    Mutant("error_against_the_worn_nominal", "flaptaichi/run/montecarlo.py",
+           "cfg = config if wear else config.with_values(wear=0.0)", "cfg = config",
+           ("tests/test_sweeps.py", "-k", "falls_with_wear")),
+    # ---- studies
+    Mutant("wear_projection_gamma_plus_alpha", "flaptaichi/studies/wear.py",
+           "math.cos(math.radians(gamma_deg - alpha_deg))", "math.cos(math.radians(gamma_deg + alpha_deg))",
+           ("tests/test_studies.py", "-k", "wear_projection_math")),
+)
+
+
+def by_name(names: list[str]) -> list[Mutant]:
+    known = {m.name: m for m in MUTANTS}
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise SystemExit(f"mutants.py: error: --only {unknown[0]!r}: not a mutant; allowed: {', '.join(known)}")
+    return [known[n] for n in names]
+
+
+def occurrences(mutant: Mutant, root: Path = ROOT) -> int:
+    """How often the mutant's old text occurs in its file under root (0 if the file is missing)."""
+    path = root / mutant.file
+    return path.read_text().count(mutant.old) if path.is_file() else 0
+
+
+def make_copy(tmp: Path) -> Path:
+    """A detached worktree of HEAD with the working tree's uncommitted changes and the package symlinks."""
+    copy = tmp / "repo"
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet", str(copy), "HEAD"], check=True)
+    diff = subprocess.run(["git", "-C", str(ROOT), "diff", "HEAD", "--binary"], check=True,
+                          capture_output=True).stdout
+    if diff:
+        subprocess.run(["git", "-C", str(copy), "apply", "--whitespace=nowarn"], input=diff, check=True)
+    untracked = subprocess.run(["git", "-C", str(ROOT), "ls-files", "--others", "--exclude-standard"], check=True,
+                               capture_output=True, text=True).stdout.split()
+    for name in untracked:
+        (copy / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, copy / name)
+    for link in ("kernels", "configs"):  # flaptaichi.kernels / flaptaichi.configs resolve to the copy's folders
+        target = copy / "flaptaichi" / link
+        if not target.exists():
+            target.symlink_to(Path("..") / link)
+    return copy
+
+
+def run_one(mutant: Mutant, copy: Path) -> str:
+    """'killed', 'SURVIVED' or 'ERROR: ...' for one mutant, applied to (and reverted in) the copy."""
+    path = copy / mutant.file
+    original = path.read_text()
+    if original.count(mutant.old) != 1:
+        return f"ERROR: old text found {original.count(mutant.old)} times in {mutant.file} (expected once)"
+    path.write_text(original.replace(mutant.old, mutant.new))
+    env = {**os.environ, "PYTHONPATH": str(copy), "TI_SKIP_VERSION_CHECK": "ON",
+           "ENABLE_TAICHI_HEADER_PRINT": "False"}
+    try:
+        proc = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *mutant.tests],
+                              cwd=copy, env=env, capture_output=True, text=True)
+    finally:
+        path.write_text(original)
+    if proc.returncode == 1:
+        return "killed"
+    if proc.returncode == 0:
+        return "SURVIVED"
+    tail = (proc.stdout + proc.stderr).strip().splitlines()[-1:] or [""]
+    return f"ERROR: pytest exit {proc.returncode} ({tail[0]})"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--only", action="append", default=[], metavar="NAME", help="run only this mutant (repeatable)")
+    args = ap.parse_args()
+    mutants = by_name(args.only) if args.only else list(MUTANTS)
+    if args.list:
+        for m in mutants:
+            print(f"{m.name:36s} {m.file:36s} {' '.join(m.tests)}")
+        return 0
+    killed = 0
+    with tempfile.TemporaryDirectory(prefix="flaptaichi-mutants-") as tmp:
+        copy = make_copy(Path(tmp))
+        try:
+            for m in mutants:
+                verdict = run_one(m, copy)
+                killed += verdict == "killed"
+                print(f"{m.name:36s} {verdict}  [{' '.join(m.tests)}]", flush=True)
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(copy)], check=False)
+    print(f"killed {killed} of {len(mutants)}")
+    return 0 if killed == len(mutants) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
