@@ -2,10 +2,11 @@
 
 Each mutant is one exact text replacement in one file (a known-bug pattern) and the tests that must catch it.
 The script applies each to a temporary copy of the repository (a detached `git worktree` of HEAD plus the working
-tree's uncommitted changes), runs only those tests there (`pytest -x -q`) and prints per mutant `killed` (the
-tests failed) or `SURVIVED` (they passed), then `killed K of N`. A pattern that is not found exactly once in its
-file is an ERROR, never a kill: kernels are being refactored, so patterns are short snippets, and
-tests/test_mutants.py checks in CI that every one is still present exactly once.
+tree's uncommitted changes), runs only those tests there (`pytest -x -q`; each selection first once on the
+unmutated copy, where it must pass) and prints per mutant `killed` (the tests failed) or `SURVIVED` (they passed),
+then `killed K of N`. A pattern that is not found exactly once in its file is an ERROR, never a kill: kernels are
+being refactored, so patterns are short snippets, and tests/test_mutants.py checks in CI that every one is still
+present exactly once.
 
     python bench/mutants.py              # every mutant (slow: a Taichi compile and a test run per mutant)
     python bench/mutants.py --list       # the mutants, their files and their tests
@@ -164,6 +165,19 @@ def make_copy(tmp: Path) -> Path:
     return copy
 
 
+def pytest_in(copy: Path, tests: tuple[str, ...]) -> subprocess.CompletedProcess:
+    """Run `pytest -x -q TESTS` in the copy, importing the package from it."""
+    env = {**os.environ, "PYTHONPATH": str(copy), "TI_SKIP_VERSION_CHECK": "ON",
+           "ENABLE_TAICHI_HEADER_PRINT": "False"}
+    return subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+                          cwd=copy, env=env, capture_output=True, text=True)
+
+
+def last_line(proc: subprocess.CompletedProcess) -> str:
+    lines = (proc.stdout + proc.stderr).strip().splitlines()
+    return lines[-1] if lines else ""
+
+
 def run_one(mutant: Mutant, copy: Path) -> str:
     """'killed', 'SURVIVED' or 'ERROR: ...' for one mutant, applied to (and reverted in) the copy."""
     path = copy / mutant.file
@@ -171,25 +185,23 @@ def run_one(mutant: Mutant, copy: Path) -> str:
     if original.count(mutant.old) != 1:
         return f"ERROR: old text found {original.count(mutant.old)} times in {mutant.file} (expected once)"
     path.write_text(original.replace(mutant.old, mutant.new))
-    env = {**os.environ, "PYTHONPATH": str(copy), "TI_SKIP_VERSION_CHECK": "ON",
-           "ENABLE_TAICHI_HEADER_PRINT": "False"}
     try:
-        proc = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *mutant.tests],
-                              cwd=copy, env=env, capture_output=True, text=True)
+        proc = pytest_in(copy, mutant.tests)
     finally:
         path.write_text(original)
     if proc.returncode == 1:
         return "killed"
     if proc.returncode == 0:
         return "SURVIVED"
-    tail = (proc.stdout + proc.stderr).strip().splitlines()[-1:] or [""]
-    return f"ERROR: pytest exit {proc.returncode} ({tail[0]})"
+    return f"ERROR: pytest exit {proc.returncode} ({last_line(proc)})"
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--only", action="append", default=[], metavar="NAME", help="run only this mutant (repeatable)")
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="skip running each test selection on the unmutated copy first")
     args = ap.parse_args()
     mutants = by_name(args.only) if args.only else list(MUTANTS)
     if args.list:
@@ -200,8 +212,14 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="flaptaichi-mutants-") as tmp:
         copy = make_copy(Path(tmp))
         try:
+            selections = dict.fromkeys(m.tests for m in mutants)
+            baseline = {} if args.no_baseline else {t: pytest_in(copy, t) for t in selections}
             for m in mutants:
-                verdict = run_one(m, copy)
+                clean = baseline.get(m.tests)
+                if clean is not None and clean.returncode != 0:
+                    verdict = f"ERROR: its tests fail without the mutation ({last_line(clean)})"
+                else:
+                    verdict = run_one(m, copy)
                 killed += verdict == "killed"
                 print(f"{m.name:36s} {verdict}  [{' '.join(m.tests)}]", flush=True)
         finally:
