@@ -86,7 +86,11 @@ def test_file_layout_and_statistics(reference_run, small_config):
     np.testing.assert_allclose(r.stats["deflection_error_deg"]["mean"], error.mean(axis=0), atol=1e-12)
     # take-off error is against the nominal design's deflection at the take-off crank angle
     err = r.outputs["takeoff_deflection_error_deg"]
-    assert np.all(np.isfinite(err)) and 0.1 < err.std() < 1.0
+    assert np.all(np.isfinite(err))
+    # MODEL.md: the take-off error's std is 0.33 deg at zero wear (0.332 measured over these 300 samples). A sample
+    # std's own std is about sigma / sqrt(2 n) = 0.0135 deg here: 4 of them allowed (sigma x 1.5 would give 0.50).
+    assert err.std(ddof=1) == pytest.approx(0.33, abs=4 * 0.33 / np.sqrt(2 * len(err)))
+    # unworn: mean error 0 within 4 standard errors (measured -0.032 deg, 4 se = 0.076 deg)
     assert abs(err.mean()) < 4 * err.std() / np.sqrt(len(err))
 
 

@@ -8,19 +8,11 @@ import numpy as np
 import pytest
 
 from cli_helpers import cli_many
-from flaptaichi.reliability.intervals import clopper_pearson
 from flaptaichi.run.montecarlo import RunError
 from flaptaichi.storage import store
 from flaptaichi.studies import sweeps
 
 STEPS = 100
-
-
-def r_interval(reliability: float, n: int) -> tuple[float, float]:
-    """95 % Clopper-Pearson interval of R for a Monte Carlo estimate `reliability` from n samples."""
-    k = round((1.0 - reliability) * n)
-    lo, hi = clopper_pearson(k, n)
-    return 1.0 - hi, 1.0 - lo
 
 
 def never(*args):
@@ -39,8 +31,13 @@ def test_reliability_falls_with_wear(wear_sweep):
     r = [p.reliability for p in wear_sweep.points]
     assert r[0] > r[1] > r[2]
     assert [p.paper for p in wear_sweep.points] == [0.98090, 0.84414, 0.48511]
-    means = [p.mean for p in wear_sweep.points]
-    assert means[0] < means[1] < means[2]  # the take-off error grows with wear (about 0.087 deg/mm)
+    # The mean take-off error grows nearly linearly with wear: measured 88.1 and 88.9 deg/m (MODEL.md: about 87
+    # from its rounded means). With common random numbers the slope's sampling error is the std of the per-sample
+    # slopes over sqrt(n): 0.95 / sqrt(1000) = 0.03 deg/m (0.03 %); 2 % is allowed for numerical changes.
+    # Against the worn nominal instead of the unworn design the mean error would stay near 0.
+    means = np.array([p.mean for p in wear_sweep.points])
+    slopes = np.diff(means) / np.diff([p.value for p in wear_sweep.points])
+    assert slopes == pytest.approx([88.1, 88.9], rel=0.02)
 
 
 def test_reliability_falls_with_friction(tmp_path, taichi_cpu, config):
@@ -49,7 +46,12 @@ def test_reliability_falls_with_friction(tmp_path, taichi_cpu, config):
     r = [p.reliability for p in table.points]
     assert r[0] > r[1] > r[2]
     assert table.limit_state == "seizure" and [p.paper for p in table.points] == [0.99456, 0.81690, 0.25962]
-    assert table.points[0].mean < table.points[1].mean < table.points[2].mean  # T grows with mu
+    # T grows with mu: measured 85.1 and 82.2 N m per unit mu (MODEL.md's reference 6.64 -> 8.34 -> 9.98 N m: 85
+    # and 82). The per-sample slopes scatter by about 1.3, so with common random numbers the sampling error is
+    # 1.3 / sqrt(1000) = 0.04 (0.05 %); 2 % is allowed for numerical changes.
+    means = np.array([p.mean for p in table.points])
+    slopes = np.diff(means) / np.diff([p.value for p in table.points])
+    assert slopes == pytest.approx([85.1, 82.2], rel=0.02)
 
 
 def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
@@ -84,27 +86,47 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
         sweeps.run_sweep("wear", [0.012], cfg, 500, 0, out, chunk=500, threads=2, source=never)
 
 
-@pytest.mark.parametrize("parameter,values,fixed,reference,n_ref", [
-    ("wear", [0.012, 0.016, 0.020], {"mu": 0.05}, [0.91323, 0.61314, 0.22335], 100_000),
-    ("friction", [0.20], {"wear": 0.012}, [0.011], 20_000),
+# MODEL.md's reference per point: R, and mean / std of the limit-state variable (rounded to 0.01 there).
+TABLE2_REFERENCE = [(0.91323, 1.04, 0.34), (0.61314, 1.40, 0.34), (0.22335, 1.76, 0.35)]
+#: T at mu = 0.20: the reference's 9.98 N m on its 0.25 ms grid plus the 0.03-0.04 N m its grid maximum misses
+#: at the window edges (MODEL.md), i.e. 10.015 +- 0.005.
+TABLE3_REFERENCE = [(0.011, 9.98 + 0.035, 0.42)]
+ROUNDING = 0.005       # half the last digit of MODEL.md's means and stds
+Z_MAX = 3.0            # allowed combined standard errors: a false alarm 0.27 % of seeds per check
+
+
+@pytest.mark.parametrize("parameter,values,fixed,reference,n_ref,offset", [
+    ("wear", [0.012, 0.016, 0.020], {"mu": 0.05}, TABLE2_REFERENCE, 100_000, 0.0),
+    ("friction", [0.20], {"wear": 0.012}, TABLE3_REFERENCE, 20_000, 0.005),
 ])
-def test_tables_agree_with_the_reference(tmp_path, taichi_cpu, config, parameter, values, fixed, reference, n_ref):
+def test_tables_agree_with_the_reference(tmp_path, taichi_cpu, config, parameter, values, fixed, reference, n_ref,
+                                         offset):
     """Table 2 (Δ = 0.012, 0.016, 0.020) and Table 3 (μ = 0.20) at N = 4000, 100 steps, seed 0.
 
     μ = 0.18 is left out: there MODEL.md's reference (0.944) took T as the maximum over its 0.25 ms grid, which
     we measure 0.023 N m below the exact-edge T used here, and its T scatter is 3-4 % below ours (README,
     "What differs"); we measure 0.9285 at N = 1e5.
 
-    Tolerance: the reference R of MODEL.md is itself a Monte Carlo estimate (N = 1e5 for Table 2, 2e4 for
-    Table 3). Two estimates of the same R agree when their 95 % Clopper-Pearson intervals overlap. The points
-    are those where R is neither 0 nor 1 at these N, so the check can fail (at Δ <= 0.008 or μ >= 0.22 both
-    sides are within a few failures of 0 or N and any model passes).
+    Stated tolerances (both sides are Monte Carlo estimates: ours with N = 4000, the reference with n_ref):
+    - R: |R - R_ref| <= 3 sqrt(R(1-R)/N + R(1-R)/n_ref).
+    - mean of the variable: <= rounding + offset + 3 sqrt(s^2/N + s^2/n_ref), offset = the spread of the edge
+      correction for T; std: <= rounding + 3 s sqrt(1/(2N) + 1/(2 n_ref)) (std of a sample std: s / sqrt(2n)).
+    The mean and std check separately the two parameters R depends on, so biases that offset in R still show.
+    Measured at seed 0: R 0.9068 / 0.5978 / 0.2263 (z = -1.4, -2.0, +0.4) and 0.9878 (z = +0.7); mean error
+    1.048 / 1.404 / 1.763 deg, std 0.344 / 0.348 / 0.352 deg; T 10.019 N m, std 0.429 N m. Seeds 1 and 2 give
+    |z| <= 1.6 and means and stds within the same tolerances.
     """
     cfg = config.with_values(steps=STEPS, **fixed)
-    table = sweeps.run_sweep(parameter, values, cfg, 4000, 0, tmp_path / "t.h5", chunk=2000, threads=2)
-    for point, ref in zip(table.points, reference, strict=False):
-        lo_ref, hi_ref = r_interval(ref, n_ref)
-        assert point.ci_low <= hi_ref and lo_ref <= point.ci_high, (point.value, point.row(), (lo_ref, hi_ref))
+    n = 4000
+    table = sweeps.run_sweep(parameter, values, cfg, n, 0, tmp_path / "t.h5", chunk=2000, threads=2)
+    for point, (r_ref, mean_ref, std_ref) in zip(table.points, reference, strict=True):
+        assert point.estimate.samples == n
+        r_se = np.sqrt(r_ref * (1 - r_ref) * (1 / n + 1 / n_ref))
+        assert abs(point.reliability - r_ref) <= Z_MAX * r_se, (point.value, point.reliability, r_ref, r_se)
+        mean_tol = ROUNDING + offset + Z_MAX * std_ref * np.sqrt(1 / n + 1 / n_ref)
+        assert abs(point.mean - mean_ref) <= mean_tol, (point.value, point.mean, mean_ref, mean_tol)
+        std_tol = ROUNDING + Z_MAX * std_ref * np.sqrt(1 / (2 * n) + 1 / (2 * n_ref))
+        assert abs(point.std - std_ref) <= std_tol, (point.value, point.std, std_ref, std_tol)
 
 
 def test_cli_sweep_and_bad_input(tmp_path):
