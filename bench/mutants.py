@@ -116,7 +116,7 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/test_mc.py", "-k", "file_layout_and_statistics")),
     Mutant("chunk_offset_in_sampling", "flaptaichi/model/sampling.py",
            "offset = start - first * BLOCK", "offset = start - first",
-           ("tests/test_mc.py", "-k", "same_seed_same_numbers")),
+           (KB, "-k", "do_not_depend_on_the_chunking")),
     Mutant("takeoff_error_sign", "flaptaichi/run/montecarlo.py",
            'out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg',
            'out[:, O["takeoff_deflection_deg"]] + nominal.takeoff_deflection_deg',

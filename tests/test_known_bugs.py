@@ -140,6 +140,16 @@ def test_sampling_blocks_are_all_different(config):
     np.testing.assert_array_equal(np.stack([later[n] for n in sampling.INPUT_NAMES], axis=1)[0], rows[1024])
 
 
+def test_sampled_inputs_do_not_depend_on_the_chunking(config):
+    """Chunks of 700 rows (straddling the 1024-row blocks) are slices of one 3000-row draw."""
+    whole = sampling.sample_inputs(config, seed=3, start=0, count=3000)
+    for start in range(0, 3000, 700):
+        count = min(700, 3000 - start)
+        part = sampling.sample_inputs(config, seed=3, start=start, count=count)
+        for name in sampling.INPUT_NAMES:
+            np.testing.assert_array_equal(part[name], whole[name][start:start + count], err_msg=(name, start))
+
+
 def test_sampled_inputs_scatter_as_tolerance_over_three(config):
     """Mean = nominal and std = tolerance / 3 (paper, Table 1) for every random input, from 4096 samples.
 

@@ -8,8 +8,11 @@ import numpy as np
 import pytest
 
 from cli_helpers import assert_user_error, cli_many
+from flaptaichi.model import sampling
+from flaptaichi.model.layout import C
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import estimate_curve
+from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.montecarlo import RunSpec, run_mc
 from flaptaichi.storage import store
 from flaptaichi.studies.convergence import convergence_study, cumulative_cv, sample_counts, stable_from
@@ -71,8 +74,11 @@ def test_convergence_cv_equals_numpy(result):
         direct = np.array([np.std(x[:n], ddof=1) / np.mean(x[:n]) for n in study.samples])
         np.testing.assert_allclose(study.cv[key], direct, rtol=1e-12)
         assert study.final_cv[key] == pytest.approx(np.std(x, ddof=1) / np.mean(x), rel=1e-12)
-        assert 0 < study.final_cv[key] < 0.1
         assert study.stable_from[key] == stable_from(study.samples, study.cv[key], 0.01)
+    # final c.o.v. measured on these 400 samples; a sample c.o.v.'s relative std is about 1 / sqrt(2 n) = 3.5 %
+    # (its mean is far from 0): 4 of them allowed
+    for key, measured in (("deflection", 0.00776), ("omega", 0.00658), ("alpha", 0.01137)):
+        assert study.final_cv[key] == pytest.approx(measured, rel=4 / np.sqrt(2 * n_ok)), key
     # at the end position of the rest-to-rest motion omega and alpha vanish: the study uses their peaks
     assert np.all(result.outputs["end_flap_omega"][ok] == 0.0)
     for name, curve in study.reliability.items():
@@ -120,7 +126,11 @@ def test_error_curves_relations(result):
     i = int(np.argmax(ec.std["deflection"]))
     assert ec.peak_std_at_deg == x[i] and ec.peak_std == ec.std["deflection"][i]
     assert ec.peak_mean_error_at_deg == x[int(np.argmax(np.abs(ec.mean_error["deflection"])))]
-    assert 5.0 < ec.peak_std_at_deg < 35.0  # inside the stroke (std is 0 at the retracted start)
+    # MODEL.md: the std of delta peaks at 22 deg (relative deflection); measured 21.7 deg here. Near its peak the
+    # std curve is flat (0.315..0.319 deg from 18.8 to 27.1 deg, less than a sample std's own error of
+    # 0.32 / sqrt(2 n) = 0.011 deg), so the grid point of the maximum is known to about two 3-deg steps: +-6 deg.
+    assert ec.peak_std_at_deg == pytest.approx(22.0, abs=6.0)
+    assert ec.peak_std == pytest.approx(0.32, abs=4 * 0.32 / np.sqrt(2 * len(result.status)))
     assert ec.units == {"deflection": "deg", "omega": "deg/s", "alpha": "deg/s^2"}
 
 
@@ -131,13 +141,26 @@ def test_force_families_relations(result):
         np.testing.assert_array_equal(ff.nominal[ch], result.nominal[ch])
         np.testing.assert_array_equal(ff.family[ch], result.family[ch])
         assert ff.family[ch].shape == (25, len(ff.nominal_deflection_deg))
+    # Independently of the file and its chunk-merged statistics: the same 400 samples through the engine, mean
+    # curves by NumPy.
+    cfg = _config(result)
+    inputs = sampling.sample_inputs(cfg, int(result.attrs["seed"]), 0, N)
+    run = engine.run_chunk(sampling.parameter_table(cfg, inputs), montecarlo.nominal_run(cfg).settings,
+                           cfg.time.steps)
+    mean = {ch: run.channels[run.status == 0][:, :, C[ch]].mean(axis=0) for ch in C}
     for key, ch in (("B", "hinge_B_force"), ("C", "hinge_C_force"), ("D", "hinge_D_force"), ("track", "track_force")):
-        assert ff.peak_mean_force[key] == np.max(np.abs(result.stats[ch]["mean"]))
-    assert ff.ratio_C_to_B == ff.peak_mean_force["C"] / ff.peak_mean_force["B"]
-    assert ff.ratio_C_to_D == ff.peak_mean_force["C"] / ff.peak_mean_force["D"]
-    assert ff.peak_mean_force["C"] > ff.peak_mean_force["B"] > ff.peak_mean_force["D"] > 0
+        assert ff.peak_mean_force[key] == pytest.approx(np.max(np.abs(mean[ch])), rel=1e-12)
+    np.testing.assert_allclose(ff.mean["drive_torque"], mean["drive_torque"], rtol=0, atol=1e-10)
+    # Measured ratios (mu = 0.18, wear 0.012): C/B 1.9154, C/D 3.1309. Their sampling errors (delta method on the
+    # ratio of two correlated means, 400 samples) are 0.0005 and 0.0028: 4 of them allowed.
+    assert ff.ratio_C_to_B == pytest.approx(1.9154, abs=4 * 0.00054)
+    assert ff.ratio_C_to_D == pytest.approx(3.1309, abs=4 * 0.0028)
+    # The direction of the flap's force on the carriage (mean curve) spans -114.25..-89.43 deg here (it points
+    # down); the per-step std over samples is at most 0.20 deg, so the mean's error is 0.01 deg: 0.1 allowed.
     lo, hi = ff.hinge_C_angle_range_deg
-    assert -135.0 < lo <= hi < -80.0  # the flap pushes the carriage down
+    assert (lo, hi) == pytest.approx((-114.25, -89.43), abs=0.1)
+    assert (np.min(mean["hinge_C_angle_deg"]), np.max(mean["hinge_C_angle_deg"])) == pytest.approx((lo, hi),
+                                                                                                   abs=1e-9)
     torque = result.stats["drive_torque"]["mean"]
     assert ff.torque_range == (np.min(torque), np.max(torque))
 
@@ -167,7 +190,9 @@ def test_cli_convergence_and_wear(small, tmp_path, result):
         assert "gamma =" in r.stdout and "Delta1 = |e| cos(gamma - alpha)" in r.stdout
         assert "w3 mean: 0.648000 ->" in r.stdout
     gamma = float(wear_nominal.stdout.split("gamma = ")[1].split(" deg")[0])
-    assert 12.0 < gamma < 24.0  # direction -102..-114 deg (MODEL.md)
+    # MODEL.md: gamma = 19.3 deg on the nominal mechanism. No sampling here; the force-weighted mean direction is a
+    # sum over the time grid, whose error is O(step): 19.45 deg at 40 steps, 19.26 at 400. 0.3 deg allowed.
+    assert gamma == pytest.approx(19.3, abs=0.3)
     words = [("does not exist",), ("flaptaichi-sweep", "expected a 'flaptaichi-mc'"), ("--points",), ("--hinge",),
              ("--track",), ("does not exist",), ("flaptaichi-sweep",)]
     for r, w in zip(errors, words, strict=False):
