@@ -206,7 +206,7 @@ def main() -> int:
     mutants = by_name(args.only) if args.only else list(MUTANTS)
     if args.list:
         for m in mutants:
-            print(f"{m.name:36s} {m.file:36s} {' '.join(m.tests)}")
+            print(f"{m.name:42s} {m.file:36s} {' '.join(m.tests)}")
         return 0
     killed = 0
     with tempfile.TemporaryDirectory(prefix="flaptaichi-mutants-") as tmp:
@@ -221,7 +221,7 @@ def main() -> int:
                 else:
                     verdict = run_one(m, copy)
                 killed += verdict == "killed"
-                print(f"{m.name:36s} {verdict}  [{' '.join(m.tests)}]", flush=True)
+                print(f"{m.name:42s} {verdict}  [{' '.join(m.tests)}]", flush=True)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(copy)], check=False)
     print(f"killed {killed} of {len(mutants)}")
