@@ -15,7 +15,7 @@ from flaptaichi.model.layout import STATUS, O, P, X
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.reliability.crude import reliabilities
-from flaptaichi.run import engine, montecarlo
+from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunSpec, run_mc
 from flaptaichi.storage import store
 from flaptaichi.studies import sweeps
@@ -88,34 +88,56 @@ def test_reliabilities_count_only_samples_that_simulated(config):
     assert (rel["seizure"].failures, rel["seizure"].samples) == (2, 5)
 
 
-def damaged_chunks(spec, nominal, indices):
-    """Real chunks in which every third sample is marked failed (status non_finite), half of those still
-    carrying a failing output, and every sixth sample (from row 1) valid with a take-off error of -2 deg."""
-    column = list(montecarlo.OUTPUT_UNITS).index("takeoff_deflection_error_deg")
-    for index in indices:
-        chunk = montecarlo.compute_chunk(spec, nominal, index)
-        status, outputs = chunk["status"].copy(), chunk["outputs"].copy()
-        status[::3] = STATUS["non_finite"]
-        outputs[::6] = np.nan
-        outputs[3::6, column] = 5.0
-        outputs[1::6, column] = -2.0
-        yield {**chunk, "status": status, "outputs": outputs}
+def _doctor(status: np.ndarray, takeoff: np.ndarray, torque: np.ndarray) -> None:
+    """In place, by row: every third sample failed (status non_finite), half of those with NaN outputs and half
+    still carrying failing outputs; every sixth sample (from row 1) valid with a take-off error near -3 deg."""
+    status[::3] = STATUS["non_finite"]
+    takeoff[::6] = torque[::6] = np.nan
+    takeoff[3::6] += 5.0
+    torque[3::6] = 30.0
+    takeoff[1::6] -= 3.0
 
 
-def test_the_mc_job_counts_only_samples_that_simulated(tmp_path, taichi_cpu, small_config):
-    """The job's own chunk-by-chunk count (written to the file) equals the count over the stored samples."""
-    spec = RunSpec(small_config, samples=60, seed=2, chunk=25, family=0, threads=2)
-    summary = run_mc(spec, tmp_path / "damaged.h5", source=damaged_chunks)
+@pytest.fixture
+def failing_engine(monkeypatch):
+    """The engine, with the outputs and statuses of its chunks doctored as `_doctor` says (the nominal run, a
+    single row, is left alone)."""
+    real_run, real_limit = engine.run_chunk, engine.limit_state_chunk
+
+    def run_chunk(params, settings, steps, n_trace=0):
+        result = real_run(params, settings, steps, n_trace)
+        if len(params) > 1:
+            out = result.outputs
+            _doctor(result.status, out[:, O["takeoff_deflection_deg"]], out[:, O["seizure_torque"]])
+        return result
+
+    def limit_state_chunk(params, settings, steps, limit="both"):
+        result = real_limit(params, settings, steps, limit)
+        _doctor(result.status, result.takeoff_deflection_deg, result.seizure_torque)
+        return result
+
+    monkeypatch.setattr(engine, "run_chunk", run_chunk)
+    monkeypatch.setattr(engine, "limit_state_chunk", limit_state_chunk)
+
+
+@pytest.mark.parametrize("only", ["all", "limit-states"])
+def test_the_mc_job_counts_only_samples_that_simulated(tmp_path, taichi_cpu, small_config, failing_engine, only):
+    """The job's own chunk-by-chunk counts (written to the file) leave out samples with status != 0, whatever
+    their outputs, and equal the count over the stored samples."""
+    spec = RunSpec(small_config, samples=60, seed=2, chunk=25, family=0, threads=2, only=only)
+    summary = run_mc(spec, tmp_path / "doctored.h5")
     rows = np.arange(60) % 25  # row within its chunk
     ok = rows % 3 != 0
-    expect_failures = int(np.count_nonzero(ok & (rows % 6 == 1)))
-    n_ok = int(np.count_nonzero(ok))
+    n_ok, expect_failures = int(np.count_nonzero(ok)), int(np.count_nonzero(ok & (rows % 6 == 1)))
     assert summary.ok == n_ok and 0 < expect_failures < n_ok < 60
-    est = summary.reliability["deflection_accuracy"]
-    assert (est.failures, est.samples) == (expect_failures, n_ok)
-    stored = store.read_mc(tmp_path / "damaged.h5")
-    again = reliabilities(stored.outputs, stored.status, small_config)["deflection_accuracy"]
-    assert (again.failures, again.samples) == (est.failures, est.samples)
+    deflection, seizure = summary.reliability["deflection_accuracy"], summary.reliability["seizure"]
+    assert (deflection.failures, deflection.samples) == (expect_failures, n_ok)
+    assert (seizure.failures, seizure.samples) == (0, n_ok)  # unworn, mu = 0.05: T far below [T]
+    stored = store.read_mc(tmp_path / "doctored.h5")
+    np.testing.assert_array_equal(stored.status == 0, ok)
+    again = reliabilities(stored.outputs, stored.status, small_config)
+    for name, est in summary.reliability.items():
+        assert (again[name].failures, again[name].samples) == (est.failures, est.samples), name
 
 
 # ------------------------------------------------------------------------------------------------ sampling

@@ -126,7 +126,7 @@ def test_error_curves_relations(result):
     i = int(np.argmax(ec.std["deflection"]))
     assert ec.peak_std_at_deg == x[i] and ec.peak_std == ec.std["deflection"][i]
     assert ec.peak_mean_error_at_deg == x[int(np.argmax(np.abs(ec.mean_error["deflection"])))]
-    # MODEL.md: the std of delta peaks at 22 deg (relative deflection); measured 21.7 deg here. Near its peak the
+    # docs/model.md: the std of delta peaks at 22 deg (relative deflection); measured 21.7 deg here. Near its peak the
     # std curve is flat (0.315..0.319 deg from 18.8 to 27.1 deg, less than a sample std's own error of
     # 0.32 / sqrt(2 n) = 0.011 deg), so the grid point of the maximum is known to about two 3-deg steps: +-6 deg.
     assert ec.peak_std_at_deg == pytest.approx(22.0, abs=6.0)
@@ -169,7 +169,7 @@ def test_force_families_relations(result):
 def test_cli_convergence_and_wear(small, tmp_path, result):
     sweep_like = tmp_path / "sweep.h5"
     store.write_sweep(sweep_like, {"parameter": "wear", "limit_state": "deflection_accuracy"},
-                      [("000", small, {"value": 0.012})])
+                      [("000", small, {"value": 0.012})], {"value": np.array([0.012])})
     calls = [("convergence", str(small), "--points", "12"),
              ("wear", "--hinge", "0.01", "--track", "0.002", str(small)),
              ("wear", "--hinge", "0.01", "--track", "0.002", "--steps", "40"),
@@ -190,7 +190,7 @@ def test_cli_convergence_and_wear(small, tmp_path, result):
         assert "gamma =" in r.stdout and "Delta1 = |e| cos(gamma - alpha)" in r.stdout
         assert "w3 mean: 0.648000 ->" in r.stdout
     gamma = float(wear_nominal.stdout.split("gamma = ")[1].split(" deg")[0])
-    # MODEL.md: gamma = 19.3 deg on the nominal mechanism. No sampling here; the force-weighted mean direction is a
+    # docs/model.md: gamma = 19.3 deg on the nominal mechanism. No sampling here; the force-weighted mean direction is a
     # sum over the time grid, whose error is O(step): 19.45 deg at 40 steps, 19.26 at 400. 0.3 deg allowed.
     assert gamma == pytest.approx(19.3, abs=0.3)
     words = [("does not exist",), ("flaptaichi-sweep", "expected a 'flaptaichi-mc'"), ("--points",), ("--hinge",),

@@ -1,4 +1,4 @@
-"""Sweeps (paper Tables 2 and 3): monotone physics, agreement with MODEL.md's reference at reduced N, the
+"""Sweeps (paper Tables 2 and 3): monotone physics, agreement with docs/model.md's reference at reduced N, the
 sweep file and its tables, resuming point by point, and the command line with its bad-input errors."""
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def test_reliability_falls_with_wear(wear_sweep):
     r = [p.reliability for p in wear_sweep.points]
     assert r[0] > r[1] > r[2]
     assert [p.paper for p in wear_sweep.points] == [0.98090, 0.84414, 0.48511]
-    # The mean take-off error grows nearly linearly with wear: measured 88.1 and 88.9 deg/m (MODEL.md: about 87
+    # The mean take-off error grows nearly linearly with wear: measured 88.1 and 88.9 deg/m (docs/model.md: about 87
     # from its rounded means). With common random numbers the slope's sampling error is the std of the per-sample
     # slopes over sqrt(n): 0.95 / sqrt(1000) = 0.03 deg/m (0.03 %); 2 % is allowed for numerical changes.
     # Against the worn nominal instead of the unworn design the mean error would stay near 0.
@@ -46,7 +46,7 @@ def test_reliability_falls_with_friction(tmp_path, taichi_cpu, config):
     r = [p.reliability for p in table.points]
     assert r[0] > r[1] > r[2]
     assert table.limit_state == "seizure" and [p.paper for p in table.points] == [0.99456, 0.81690, 0.25962]
-    # T grows with mu: measured 85.1 and 82.2 N m per unit mu (MODEL.md's reference 6.64 -> 8.34 -> 9.98 N m: 85
+    # T grows with mu: measured 85.1 and 82.2 N m per unit mu (docs/model.md's reference 6.64 -> 8.34 -> 9.98 N m: 85
     # and 82). The per-sample slopes scatter by about 1.3, so with common random numbers the sampling error is
     # 1.3 / sqrt(1000) = 0.04 (0.05 %); 2 % is allowed for numerical changes.
     means = np.array([p.mean for p in table.points])
@@ -86,12 +86,12 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
         sweeps.run_sweep("wear", [0.012], cfg, 500, 0, out, chunk=500, threads=2, source=never)
 
 
-# MODEL.md's reference per point: R, and mean / std of the limit-state variable (rounded to 0.01 there).
+# docs/model.md's reference per point: R, and mean / std of the limit-state variable (rounded to 0.01 there).
 TABLE2_REFERENCE = [(0.91323, 1.04, 0.34), (0.61314, 1.40, 0.34), (0.22335, 1.76, 0.35)]
 #: T at mu = 0.20: the reference's 9.98 N m on its 0.25 ms grid plus the 0.03-0.04 N m its grid maximum misses
-#: at the window edges (MODEL.md), i.e. 10.015 +- 0.005.
+#: at the window edges (docs/model.md), i.e. 10.015 +- 0.005.
 TABLE3_REFERENCE = [(0.011, 9.98 + 0.035, 0.42)]
-ROUNDING = 0.005       # half the last digit of MODEL.md's means and stds
+ROUNDING = 0.005       # half the last digit of docs/model.md's means and stds
 Z_MAX = 3.0            # allowed combined standard errors: a false alarm 0.27 % of seeds per check
 
 
@@ -103,7 +103,7 @@ def test_tables_agree_with_the_reference(tmp_path, taichi_cpu, config, parameter
                                          offset):
     """Table 2 (Δ = 0.012, 0.016, 0.020) and Table 3 (μ = 0.20) at N = 4000, 100 steps, seed 0.
 
-    μ = 0.18 is left out: there MODEL.md's reference (0.944) took T as the maximum over its 0.25 ms grid, which
+    μ = 0.18 is left out: there docs/model.md's reference (0.944) took T as the maximum over its 0.25 ms grid, which
     we measure 0.023 N m below the exact-edge T used here, and its T scatter is 3-4 % below ours (README,
     "What differs"); we measure 0.9285 at N = 1e5.
 
