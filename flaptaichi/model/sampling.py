@@ -7,6 +7,7 @@ blocks it overlaps, so chunking, threads, resume and a cluster never change a nu
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,7 @@ INPUT_NAMES: tuple[str, ...] = (
 INPUT_UNITS = {**{n: "m" for n in INPUT_NAMES}, "alpha_deg": "deg", "aero_load": "N"}
 
 
-def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
+def _means_sigmas(config: Config, sigma_scale: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     mech = config.mechanism
     means, sigmas = [], []
     for name in INPUT_NAMES[:10]:
@@ -34,7 +35,19 @@ def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
     for name in INPUT_NAMES[10:]:
         means.append(0.0)
         sigmas.append(config.clearance.sigma if name[3:] in config.clearance.hinges else 0.0)
-    return np.array(means), np.array(sigmas)
+    return np.array(means), np.array(sigmas) * _scale_factors(sigma_scale)
+
+
+def _scale_factors(sigma_scale: Mapping[str, float] | None) -> np.ndarray:
+    """Per-input factors on sigma (1 where not named): the what-if of a tightened or widened tolerance."""
+    factors = np.ones(len(INPUT_NAMES))
+    for name, factor in (sigma_scale or {}).items():
+        if name not in INPUT_NAMES:
+            raise ValueError(f"sigma scale of {name!r}: not an input; allowed {', '.join(INPUT_NAMES)}")
+        if not (math.isfinite(factor) and factor > 0.0):
+            raise ValueError(f"sigma scale of {name!r} = {factor!r}: must be a finite number > 0")
+        factors[INPUT_NAMES.index(name)] = factor
+    return factors
 
 
 @dataclass(frozen=True)
@@ -77,9 +90,10 @@ class InputSpace:
         return _standard_normals(seed, start, count)[:, index]
 
 
-def input_space(config: Config) -> InputSpace:
-    """The u <-> x map of this configuration (wear shifts the mean of w3)."""
-    means, sigmas = _means_sigmas(config)
+def input_space(config: Config, sigma_scale: Mapping[str, float] | None = None) -> InputSpace:
+    """The u <-> x map of this configuration (wear shifts the mean of w3); `sigma_scale` (input name -> factor
+    > 0) multiplies the sigma of the named inputs."""
+    means, sigmas = _means_sigmas(config, sigma_scale)
     random = sigmas > 0.0
     names = tuple(name for name, r in zip(INPUT_NAMES, random, strict=True) if r)
     return InputSpace(config, names, means[random], sigmas[random], means)
@@ -97,11 +111,13 @@ def _standard_normals(seed: int, start: int, count: int) -> np.ndarray:
     return z[offset:offset + count]
 
 
-def sample_inputs(config: Config, seed: int, start: int, count: int) -> dict[str, np.ndarray]:
-    """Inputs of samples start .. start + count - 1: name -> (count,) array (m, deg, N)."""
+def sample_inputs(config: Config, seed: int, start: int, count: int,
+                  sigma_scale: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """Inputs of samples start .. start + count - 1: name -> (count,) array (m, deg, N). `sigma_scale` (input
+    name -> factor) scales the named inputs' sigma on the same standard normals (common random numbers)."""
     if seed < 0 or start < 0 or count < 1:
         raise ValueError(f"sample range: seed={seed}, start={start}, count={count}: need seed, start >= 0, count >= 1")
-    means, sigmas = _means_sigmas(config)
+    means, sigmas = _means_sigmas(config, sigma_scale)
     values = means + sigmas * _standard_normals(seed, start, count)
     return {name: values[:, j].copy() for j, name in enumerate(INPUT_NAMES)}
 

@@ -1,0 +1,96 @@
+"""Reliability sensitivities of an existing `flaptaichi mc` result: score-function derivatives and a what-if.
+
+The samples' standard normals are recovered from the stored inputs (u = (x - mean) / sigma with the file's
+configuration); only samples with status 0 count, as in the file's crude estimate. The what-if of scaled
+tolerances re-weights those samples when ESS / n >= score.ESS_THRESHOLD, and otherwise runs the scaled
+configuration on the same (seed, sample) standard normals as the file (common random numbers), so the change
+of Pf is estimated on paired samples either way.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from flaptaichi.model.config import Config
+from flaptaichi.model.limit_states import limit_state
+from flaptaichi.model.sampling import input_space
+from flaptaichi.reliability import crude
+from flaptaichi.reliability.intervals import estimate
+from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.sensitivity import score
+from flaptaichi.storage.store import MCResult
+from flaptaichi.studies.convergence import result_config
+
+RERUN = "common-random-number crude run"
+
+
+@dataclass(frozen=True)
+class WhatIf:
+    """Pf with scaled tolerances, how it was obtained, and its paired change from the file's Pf."""
+
+    scale: dict[str, float]
+    result: ProbabilityResult
+    method: str
+    ess_fraction: float
+    change: float
+    change_se: float
+
+
+@dataclass(frozen=True)
+class ReliabilitySensitivity:
+    """Everything `flaptaichi sensitivity --reliability` reports."""
+
+    path: Path
+    limit: str
+    config: Config
+    samples: int
+    invalid: int
+    baseline: ProbabilityResult
+    score: score.ScoreSensitivities
+    what_if: WhatIf | None
+
+
+def _paired(new: np.ndarray, old: np.ndarray) -> tuple[float, float]:
+    diff = np.asarray(new, dtype=float) - np.asarray(old, dtype=float)
+    return float(diff.mean()), float(diff.std(ddof=1) / np.sqrt(len(diff)))
+
+
+def what_if(result: MCResult, config: Config, limit: str, scale: Mapping[str, float], u: np.ndarray,
+            failed: np.ndarray, valid: np.ndarray, chunk: int = 4096) -> WhatIf:
+    """Re-weight the valid samples (u, failed) if the weights stay usable, else a common-random-number run."""
+    space = input_space(config)
+    factors = score.scale_vector(space.names, scale)
+    confidence = config.limits.confidence
+    reused = score.reweighted(u, failed, factors, limit, confidence)
+    fraction = reused.diagnostics["ess_fraction"]
+    if fraction >= score.ESS_THRESHOLD:
+        weights = score.likelihood_ratio(u, factors)
+        change, se = _paired(weights * failed, failed)
+        return WhatIf(dict(scale), reused, score.REWEIGHTED, fraction, change, se)
+    n = len(result.status)
+    run = score.crn_run(config, int(result.attrs["seed"]), n, limit, dict(scale), chunk)
+    old = np.zeros(n, bool)
+    old[valid] = failed
+    both = run.valid & valid
+    change, se = _paired(run.failed[both], old[both])
+    return WhatIf(dict(scale), score.crn_result(run, limit, confidence), RERUN, fraction, change, se)
+
+
+def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, float] | None = None,
+                            chunk: int = 4096) -> ReliabilitySensitivity:
+    """Score-function sensitivities of `limit` from the samples of `result`, and the what-if of `scale`."""
+    ls = limit_state(limit)
+    config = result_config(result)
+    space = input_space(config)
+    valid = result.status == 0
+    failed_all = ls.failed(result.outputs, config) & valid
+    baseline = crude.as_result(limit, estimate(failed_all, valid, config.limits.confidence))
+    u = space.to_u({name: result.inputs[name][valid] for name in space.names})
+    failed = failed_all[valid]
+    sens = score.score_sensitivities(u, failed, space.sigmas, space.names, limit)
+    change = what_if(result, config, limit, scale, u, failed, valid, chunk) if scale else None
+    return ReliabilitySensitivity(Path(result.path), limit, config, len(valid), int(np.count_nonzero(~valid)),
+                                  baseline, sens, change)

@@ -1,0 +1,106 @@
+"""The flap mechanism as a batched model of the standard-normal inputs u: one engine launch per call.
+
+u (n, d) are the random inputs of `input_space(config)` (x = mean + sigma u); the outputs are per-sample outputs
+of `montecarlo.OUTPUT_UNITS`. The two limit-state outputs (take-off deflection error, seizure torque) go through
+`engine.limit_state_chunk` (the fast path), anything else through the full-stroke `engine.run_chunk`. The take-off
+error is the sample's take-off deflection minus the nominal design's (`montecarlo.nominal_run`). Points whose
+status is not 0 come back as NaN and are counted per status code.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.stats import norm
+
+from flaptaichi.model.config import Config
+from flaptaichi.model.layout import HINGES, STATUS, O
+from flaptaichi.model.sampling import InputSpace, input_space, parameter_table
+from flaptaichi.run import engine, montecarlo
+from flaptaichi.sensitivity.design import Factor, SaltelliDesign, saltelli_design, single_factors
+
+TAKEOFF_ERROR = "takeoff_deflection_error_deg"
+#: output -> the limit-state selection of `engine.limit_state_chunk` that computes it
+LIMIT_OUTPUTS = {TAKEOFF_ERROR: "deflection_accuracy", "seizure_torque": "seizure"}
+#: outputs a Sobol' analysis may ask for (name -> unit)
+OUTPUTS = dict(montecarlo.OUTPUT_UNITS)
+
+
+def check_outputs(outputs: Sequence[str]) -> None:
+    """ValueError naming the allowed outputs when one is unknown (or none is given)."""
+    if not outputs:
+        raise ValueError(f"no output given; allowed {', '.join(OUTPUTS)}")
+    for name in outputs:
+        if name not in OUTPUTS:
+            raise ValueError(f"output {name!r}: allowed {', '.join(OUTPUTS)}")
+
+
+def standard_normal(points: np.ndarray) -> np.ndarray:
+    """u = Phi^-1(p) of unit points p in [0, 1) (p = 0, of probability 2^-53 per draw, maps to the smallest
+    positive double instead of -inf)."""
+    return norm.ppf(np.clip(points, np.finfo(float).tiny, None))
+
+
+def hinge_groups(names: Sequence[str]) -> list[Factor]:
+    """One group per hinge whose two clearance offsets (ex_h, ey_h) are both random inputs."""
+    groups = []
+    for hinge in HINGES:
+        pair = (f"ex_{hinge}", f"ey_{hinge}")
+        if all(p in names for p in pair):
+            groups.append(Factor(f"hinge_{hinge}", tuple(names.index(p) for p in pair)))
+    return groups
+
+
+@dataclass
+class FlapModel:
+    """Callable u (n, d) -> outputs (n, k); `status_counts` accumulates the status codes of every point."""
+
+    config: Config
+    outputs: tuple[str, ...]
+    space: InputSpace
+    settings: engine.RunSettings
+    nominal_takeoff_deg: float
+    status_counts: dict[str, int] = field(default_factory=lambda: {name: 0 for name in STATUS})
+
+    @property
+    def limit_selection(self) -> str | None:
+        """The `limit_state_chunk` selection if every output is a limit-state output, else None (full stroke)."""
+        if not set(self.outputs) <= set(LIMIT_OUTPUTS):
+            return None
+        selections = {LIMIT_OUTPUTS[name] for name in self.outputs}
+        return selections.pop() if len(selections) == 1 else "both"
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        params = parameter_table(self.config, self.space.to_inputs(u))
+        steps = self.config.time.steps
+        selection = self.limit_selection
+        if selection is not None:
+            chunk = engine.limit_state_chunk(params, self.settings, steps, selection)
+            values = {TAKEOFF_ERROR: chunk.takeoff_deflection_deg - self.nominal_takeoff_deg,
+                      "seizure_torque": chunk.seizure_torque}
+            status = chunk.status
+        else:
+            result = engine.run_chunk(params, self.settings, steps)
+            values = {name: result.outputs[:, O[name]] for name in self.outputs if name in O}
+            values[TAKEOFF_ERROR] = result.outputs[:, O["takeoff_deflection_deg"]] - self.nominal_takeoff_deg
+            status = result.status
+        y = np.stack([values[name] for name in self.outputs], axis=1)
+        y[status != STATUS["ok"]] = np.nan
+        for name, code in STATUS.items():
+            self.status_counts[name] += int(np.count_nonzero(status == code))
+        return y
+
+
+def flap_model(config: Config, outputs: Sequence[str]) -> FlapModel:
+    """The batched flap model of `config` for `outputs` (initialises Taichi if needed; runs the nominal once)."""
+    check_outputs(outputs)
+    nominal = montecarlo.nominal_run(config)
+    return FlapModel(config, tuple(outputs), input_space(config), nominal.settings, nominal.takeoff_deflection_deg)
+
+
+def flap_design(config: Config, n: int, seed: int, sequence: str = "random", groups: bool = True) -> SaltelliDesign:
+    """Saltelli design in u over the random inputs of `config`: one factor per input, plus the hinge groups."""
+    names = list(input_space(config).names)
+    factors = single_factors(names) + (hinge_groups(names) if groups else [])
+    return saltelli_design(n, len(names), factors, standard_normal, seed, sequence)

@@ -1,0 +1,175 @@
+"""Reliability sensitivities from the samples of a crude Monte Carlo run: zero extra model evaluations.
+
+For independent normal inputs x_i = mu_i + sigma_i u_i and the failure indicator I(x), the score-function
+(likelihood-ratio) estimators are
+
+    dPf/dmu_i    = E[I (x_i - mu_i) / sigma_i^2]                 = mean(I u_i) / sigma_i
+    dPf/dsigma_i = E[I ((x_i - mu_i)^2 / sigma_i^2 - 1) / sigma_i] = mean(I (u_i^2 - 1)) / sigma_i
+
+with standard errors std(I s)/sqrt(n) over the n samples that simulated; the elasticity e_i = sigma_i/Pf dPf/dsigma_i
+(the relative change of Pf per relative change of the tolerance) has a delta-method standard error.
+
+What-if: scaling tolerances sigma_i -> s_i sigma_i re-weights the same samples by w = prod f_new/f_old =
+prod_i exp(-u_i^2 (1/s_i^2 - 1) / 2) / s_i, Pf_new = mean(w I). The weights stay usable while the effective
+sample size ESS = (sum w)^2 / sum w^2 is at least ESS_THRESHOLD of n; otherwise (e.g. widening a tolerance a lot)
+a fresh crude run of the scaled configuration on the same standard normals (common random numbers) is made.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import norm
+
+from flaptaichi.model.config import Config
+from flaptaichi.model.layout import STATUS
+from flaptaichi.model.limit_states import limit_state
+from flaptaichi.model.sampling import parameter_table, sample_inputs
+from flaptaichi.reliability import crude
+from flaptaichi.reliability.intervals import estimate
+from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.run import engine, montecarlo
+
+#: re-weighting is used while ESS / n is at least this; below it a fresh common-random-number run is made
+ESS_THRESHOLD = 0.1
+REWEIGHTED = "re-weighted crude samples (likelihood ratio)"
+
+
+@dataclass(frozen=True)
+class ScoreSensitivities:
+    """dPf/dmu_i, dPf/dsigma_i (per unit of the input: 1/m, 1/deg, 1/N) and elasticities, with standard errors."""
+
+    limit_state: str
+    names: tuple[str, ...]
+    sigmas: np.ndarray
+    failure_probability: float
+    samples: int
+    d_mean: np.ndarray
+    d_mean_se: np.ndarray
+    d_sigma: np.ndarray
+    d_sigma_se: np.ndarray
+    elasticity: np.ndarray
+    elasticity_se: np.ndarray
+
+    def ranking(self) -> list[int]:
+        """Input positions by decreasing |elasticity| (how much a relative tolerance change moves Pf)."""
+        return sorted(range(len(self.names)), key=lambda i: -abs(np.nan_to_num(self.elasticity[i])))
+
+
+def _mean_se(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n = values.shape[0]
+    return values.mean(axis=0), values.std(axis=0, ddof=1) / np.sqrt(n)
+
+
+def score_sensitivities(u: np.ndarray, failed: np.ndarray, sigmas: np.ndarray, names: tuple[str, ...],
+                        limit: str = "") -> ScoreSensitivities:
+    """Score-function derivatives of Pf from standard normals u (n, d) and failure flags (n,) of valid samples."""
+    u = np.asarray(u, dtype=float)
+    ind = np.asarray(failed, dtype=float)[:, None]
+    n = u.shape[0]
+    if n < 2:
+        raise ValueError(f"{n} valid samples: the score-function estimator needs at least 2")
+    pf = float(ind.mean())
+    d_mean, d_mean_se = _mean_se(ind * u / sigmas)
+    width = ind * (u**2 - 1.0)
+    d_sigma, d_sigma_se = _mean_se(width / sigmas)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        elasticity = width.mean(axis=0) / pf
+        elasticity_se = (width - elasticity * ind).std(axis=0, ddof=1) / np.sqrt(n) / pf
+    return ScoreSensitivities(limit, tuple(names), np.asarray(sigmas, dtype=float), pf, n, d_mean, d_mean_se,
+                              d_sigma, d_sigma_se, elasticity, elasticity_se)
+
+
+def scale_vector(names: tuple[str, ...], scale: Mapping[str, float]) -> np.ndarray:
+    """Factors s_i on sigma for the random inputs `names` (1 where not named); ValueError for other names."""
+    for name in scale:
+        if name not in names:
+            raise ValueError(f"--scale {name}: not a random input; allowed {', '.join(names)}")
+        if not (np.isfinite(scale[name]) and scale[name] > 0):
+            raise ValueError(f"--scale {name}={scale[name]!r}: must be a number > 0")
+    return np.array([scale.get(name, 1.0) for name in names])
+
+
+def likelihood_ratio(u: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    """w = f_new / f_old per sample when sigma_i -> s_i sigma_i (u standardised with the old sigma)."""
+    log_w = -np.log(factors) - 0.5 * u**2 * (1.0 / factors**2 - 1.0)
+    return np.exp(log_w.sum(axis=1))
+
+
+def effective_sample_size(weights: np.ndarray) -> float:
+    """(sum w)^2 / sum w^2."""
+    return float(weights.sum() ** 2 / np.sum(weights**2))
+
+
+def reweighted(u: np.ndarray, failed: np.ndarray, factors: np.ndarray, limit: str,
+               confidence: float) -> ProbabilityResult:
+    """Pf of the scaled tolerances from the same samples (normal interval on mean(w I)); no model evaluation."""
+    weights = likelihood_ratio(u, factors)
+    terms = weights * np.asarray(failed, dtype=float)
+    n = len(terms)
+    pf, se = float(terms.mean()), float(terms.std(ddof=1) / np.sqrt(n))
+    ess = effective_sample_size(weights)
+    half = float(norm.ppf(0.5 + confidence / 2)) * se
+    converged = pf > 0.0
+    return ProbabilityResult(
+        limit_state=limit, method=REWEIGHTED, failure_probability=pf if converged else None,
+        pf_lower=max(0.0, pf - half), pf_upper=min(1.0, pf + half),
+        coefficient_of_variation=se / pf if converged else None, evaluations=0, confidence=confidence,
+        converged=converged, message="" if converged else "no failed sample keeps a weight",
+        diagnostics={"ess": ess, "ess_fraction": ess / n, "reused_samples": n, "standard_error": se})
+
+
+@dataclass(frozen=True)
+class CrnRun:
+    """Failure flags and validity (status 0) of samples 0..n-1 of a seed with scaled tolerances."""
+
+    failed: np.ndarray
+    valid: np.ndarray
+
+
+def crn_run(config: Config, seed: int, samples: int, limit: str, scale: Mapping[str, float] | None = None,
+            chunk: int = 4096) -> CrnRun:
+    """Crude run of the limit state on the standard normals of (seed, 0..samples-1) (common random numbers),
+    sigma scaled by `scale`, through `engine.limit_state_chunk` (one launch per chunk)."""
+    ls = limit_state(limit)
+    nominal = montecarlo.nominal_run(config)
+    failed, valid = np.zeros(samples, bool), np.zeros(samples, bool)
+    for start in range(0, samples, chunk):
+        count = min(chunk, samples - start)
+        params = parameter_table(config, sample_inputs(config, seed, start, count, sigma_scale=scale))
+        out = engine.limit_state_chunk(params, nominal.settings, config.time.steps, limit)
+        values = {"takeoff_deflection_error_deg": out.takeoff_deflection_deg - nominal.takeoff_deflection_deg,
+                  "seizure_torque": out.seizure_torque}
+        ok = out.status == STATUS["ok"]
+        failed[start:start + count] = ls.failed(values, config) & ok
+        valid[start:start + count] = ok
+    return CrnRun(failed, valid)
+
+
+def crn_result(run: CrnRun, limit: str, confidence: float) -> ProbabilityResult:
+    """The crude estimate (Clopper-Pearson) of a common-random-number run."""
+    est = estimate(run.failed, run.valid, confidence)
+    return crude.as_result(limit, est, evaluations=len(run.valid))
+
+
+@dataclass(frozen=True)
+class FiniteDifference:
+    """Central difference of Pf in sigma_i from two common-random-number runs at sigma_i (1 +- h)."""
+
+    name: str
+    derivative: float
+    standard_error: float
+    evaluations: int
+
+
+def finite_difference_sigma(config: Config, seed: int, samples: int, limit: str, name: str, sigma: float,
+                            h: float, chunk: int = 4096) -> FiniteDifference:
+    """(Pf(sigma (1 + h)) - Pf(sigma (1 - h))) / (2 h sigma) on paired samples, with the paired standard error."""
+    plus = crn_run(config, seed, samples, limit, {name: 1.0 + h}, chunk)
+    minus = crn_run(config, seed, samples, limit, {name: 1.0 - h}, chunk)
+    both = plus.valid & minus.valid
+    diff = plus.failed[both].astype(float) - minus.failed[both].astype(float)
+    step = 2.0 * h * sigma
+    return FiniteDifference(name, float(diff.mean() / step), float(diff.std(ddof=1) / np.sqrt(len(diff)) / step),
+                            2 * samples)

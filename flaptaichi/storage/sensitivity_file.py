@@ -1,0 +1,162 @@
+"""Sensitivity results on disk: the HDF5 file, its CSV tables beside it, and the reader.
+
+Sobol' file (format `flaptaichi-sensitivity`): root attributes (output, seed, sequence, base samples,
+evaluations, dropped rows, status counts, config, provenance); `/factor` (names, a dimension scale) and
+`/is_group`; per output `/indices/<output>/{first_order,first_order_low,first_order_high,total_order,
+total_order_low,total_order_high}` over the factors (attrs mean, variance, stable); `/convergence/base_samples`
+(a scale) and `/convergence/<output>/{first_order,total_order}` (base size x factor).
+Beside it `PATH.csv` (one row per random input: input,first_order,...,total_order_high) and `PATH.groups.csv`
+(one row per group: group,inputs,first_order,...). With several outputs the CSVs are `PATH.<output>.csv` and
+`PATH.<output>.groups.csv`.
+
+Reliability-sensitivity file (format `flaptaichi-reliability-sensitivity`): `/input` (a scale) and
+`/<limit>/{sigma,d_pf_d_mean,...}`; beside it `PATH.csv` with the same columns.
+"""
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from flaptaichi.storage.store import FORMAT_VERSION, StoreError, _dataset, open_h5, write_text
+
+FORMAT = "flaptaichi-sensitivity"
+RELIABILITY_FORMAT = "flaptaichi-reliability-sensitivity"
+COLUMNS = ("first_order", "first_order_low", "first_order_high", "total_order", "total_order_low",
+           "total_order_high")
+FIELDS = dict(zip(COLUMNS, ("first", "first_low", "first_high", "total", "total_low", "total_high"), strict=True))
+SCORE_COLUMNS = ("sigma", "d_pf_d_mean", "d_pf_d_mean_se", "d_pf_d_sigma", "d_pf_d_sigma_se", "elasticity",
+                 "elasticity_se")
+SCORE_FIELDS = dict(zip(SCORE_COLUMNS, ("sigmas", "d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity",
+                                        "elasticity_se"), strict=True))
+
+
+def check_out(path: Path, force: bool, option: str = "--out") -> None:
+    """Before any work: the result path is a file name, and an existing result is replaced only with force."""
+    if path.suffix != ".h5":
+        raise StoreError(f"{option} {str(path)!r}: must end in .h5 (the CSV and PNG are written beside it)")
+    if path.is_dir():
+        raise StoreError(f"{option} {str(path)!r}: is a directory; give a file name (e.g. {str(path / 'sens.h5')!r})")
+    if path.exists() and not force:
+        raise StoreError(f"{option} {str(path)!r}: a result already exists; use --force to overwrite it")
+
+
+def csv_paths(path: Path, outputs: tuple[str, ...]) -> dict[str, tuple[Path, Path]]:
+    """output -> (inputs CSV, groups CSV) beside the HDF5 file."""
+    stem = path.with_suffix("")
+    if len(outputs) == 1:
+        return {outputs[0]: (stem.with_suffix(".csv"), Path(f"{stem}.groups.csv"))}
+    return {name: (Path(f"{stem}.{name}.csv"), Path(f"{stem}.{name}.groups.csv")) for name in outputs}
+
+
+def _csv(header: list[str], rows: list[list[Any]]) -> str:
+    buffer = io.StringIO()
+    buffer.write(",".join(header) + "\n")
+    for row in rows:
+        buffer.write(",".join(v if isinstance(v, str) else repr(float(v)) for v in row) + "\n")
+    return buffer.getvalue()
+
+
+def sobol_csv(res: Any, output: int, groups: bool, members: dict[str, str] | None = None) -> str:
+    """The CSV of single inputs (groups=False) or of groups (groups=True, with their member inputs)."""
+    rows = []
+    for i, name in enumerate(res.factors):
+        if res.groups[i] != groups:
+            continue
+        values = [getattr(res, FIELDS[c])[i, output] for c in COLUMNS]
+        rows.append([name, *([(members or {}).get(name, "")] if groups else []), *values])
+    header = ["group", "inputs"] if groups else ["input"]
+    return _csv([*header, *COLUMNS], rows)
+
+
+def _write_h5(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with h5py.File(tmp, "w") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
+                members: dict[str, str] | None = None) -> list[Path]:
+    """The HDF5 file of a `sensitivity.sobol.SobolIndices` and its CSVs; returns the paths written. `members`:
+    group name -> its inputs, space-separated."""
+    path = Path(path)
+
+    def write(f: h5py.File) -> None:
+        factor = f.create_dataset("factor", data=np.array(res.factors, dtype=h5py.string_dtype()))
+        factor.make_scale("factor")
+        f.create_dataset("is_group", data=np.array(res.groups, dtype=np.int8)).dims[0].attach_scale(factor)
+        for k, output in enumerate(res.outputs):
+            g = f.create_group(f"indices/{output}")
+            g.attrs.update({"mean": res.mean[k], "variance": res.variance[k], "stable": bool(res.stable[k])})
+            for column in COLUMNS:
+                _dataset(g, column, getattr(res, FIELDS[column])[:, k], "1").dims[0].attach_scale(factor)
+        sizes = _dataset(f, "convergence/base_samples", res.convergence_samples)
+        sizes.make_scale("base_samples")
+        for k, output in enumerate(res.outputs):
+            for column, values in (("first_order", res.convergence_first), ("total_order", res.convergence_total)):
+                ds = _dataset(f, f"convergence/{output}/{column}", values[:, :, k], "1")
+                ds.dims[0].attach_scale(sizes)
+                ds.dims[1].attach_scale(factor)
+        f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "outputs": ",".join(res.outputs),
+                        "base_samples": res.base_samples, "valid_rows": res.valid_rows,
+                        "dropped_rows": res.dropped_rows, "evaluations": res.evaluations,
+                        "bootstrap": res.bootstrap, "confidence": res.confidence, **attrs})
+
+    _write_h5(path, write)
+    written = [path]
+    for k, (inputs_csv, groups_csv) in enumerate(csv_paths(path, res.outputs).values()):
+        written.append(write_text(inputs_csv, sobol_csv(res, k, groups=False)))
+        if any(res.groups):
+            written.append(write_text(groups_csv, sobol_csv(res, k, groups=True, members=members)))
+    return written
+
+
+def read_sobol(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A Sobol' file back: the fields of `sensitivity.sobol.SobolIndices` and the root attributes."""
+    with open_h5(path, FORMAT) as f:
+        try:
+            attrs = dict(f.attrs)
+            outputs = tuple(str(attrs["outputs"]).split(","))
+            arrays = {FIELDS[c]: np.stack([f[f"indices/{o}/{c}"][()] for o in outputs], axis=1) for c in COLUMNS}
+            conv = {key: np.stack([f[f"convergence/{o}/{c}"][()] for o in outputs], axis=2)
+                    for key, c in (("convergence_first", "first_order"), ("convergence_total", "total_order"))}
+            fields = dict(
+                factors=tuple(s.decode() if isinstance(s, bytes) else str(s) for s in f["factor"][()]),
+                groups=tuple(bool(v) for v in f["is_group"][()]), outputs=outputs, **arrays,
+                mean=np.array([f[f"indices/{o}"].attrs["mean"] for o in outputs]),
+                variance=np.array([f[f"indices/{o}"].attrs["variance"] for o in outputs]),
+                base_samples=int(attrs["base_samples"]), valid_rows=int(attrs["valid_rows"]),
+                evaluations=int(attrs["evaluations"]), bootstrap=int(attrs["bootstrap"]),
+                confidence=float(attrs["confidence"]), convergence_samples=f["convergence/base_samples"][()],
+                stable=np.array([bool(f[f"indices/{o}"].attrs["stable"]) for o in outputs]), **conv)
+        except KeyError as exc:
+            raise StoreError(f"file {str(path)!r}: incomplete flaptaichi sensitivity file ({exc})") from None
+    return fields, attrs
+
+
+def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, Any]) -> list[Path]:
+    """Score-function sensitivities (a `score.ScoreSensitivities`) as HDF5 and `PATH.csv`."""
+    path = Path(path)
+
+    def write(f: h5py.File) -> None:
+        names = f.create_dataset("input", data=np.array(sens.names, dtype=h5py.string_dtype()))
+        names.make_scale("input")
+        g = f.create_group(sens.limit_state)
+        for column in SCORE_COLUMNS:
+            _dataset(g, column, getattr(sens, SCORE_FIELDS[column])).dims[0].attach_scale(names)
+        g.attrs.update({"failure_probability": sens.failure_probability, "samples": sens.samples})
+        f.attrs.update({"format": RELIABILITY_FORMAT, "format_version": FORMAT_VERSION, **attrs})
+
+    _write_h5(path, write)
+    rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS)] for i, name in enumerate(sens.names)]
+    return [path, write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS], rows))]
