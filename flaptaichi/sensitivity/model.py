@@ -8,7 +8,7 @@ status is not 0 come back as NaN and are counted per status code.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,6 +19,7 @@ from flaptaichi.model.layout import HINGES, STATUS, O
 from flaptaichi.model.sampling import InputSpace, input_space, parameter_table
 from flaptaichi.run import engine, montecarlo
 from flaptaichi.sensitivity.design import Factor, SaltelliDesign, saltelli_design, single_factors
+from flaptaichi.sensitivity.sobol import SobolIndices, sobol_indices
 
 TAKEOFF_ERROR = "takeoff_deflection_error_deg"
 #: output -> the limit-state selection of `engine.limit_state_chunk` that computes it
@@ -104,3 +105,27 @@ def flap_design(config: Config, n: int, seed: int, sequence: str = "random", gro
     names = list(input_space(config).names)
     factors = single_factors(names) + (hinge_groups(names) if groups else [])
     return saltelli_design(n, len(names), factors, standard_normal, seed, sequence)
+
+
+def design_blocks(config: Config, groups: bool = True) -> int:
+    """Blocks of the flap design (A, B, one per input and per hinge group): evaluations per base sample."""
+    names = list(input_space(config).names)
+    return 2 + len(names) + (len(hinge_groups(names)) if groups else 0)
+
+
+def flap_sobol(config: Config, outputs: Sequence[str], n: int, seed: int, *, sequence: str = "random",
+               resamples: int = 500, chunk: int = 256, groups: bool = True,
+               progress: Callable[[int], None] | None = None) -> tuple[SobolIndices, FlapModel]:
+    """Sobol' indices of `outputs` of the flap mechanism (N base samples, intervals at the config's confidence),
+    and the model (its status counts)."""
+    model = flap_model(config, outputs)
+    design = flap_design(config, n, seed, sequence, groups)
+    res = sobol_indices(design, model, model.outputs, seed, chunk=chunk, resamples=resamples,
+                        confidence=config.limits.confidence, progress=progress)
+    return res, model
+
+
+def group_members(config: Config) -> dict[str, str]:
+    """Hinge group name -> its inputs, space-separated (for the groups CSV)."""
+    names = list(input_space(config).names)
+    return {g.name: " ".join(names[c] for c in g.columns) for g in hinge_groups(names)}

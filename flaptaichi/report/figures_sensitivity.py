@@ -1,0 +1,44 @@
+"""Sensitivity figures: first-order and total Sobol' indices as ranked bars with their bootstrap intervals."""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from flaptaichi.report.figures import new_figure
+
+FIRST_COLOUR, TOTAL_COLOUR = "tab:blue", "tab:orange"
+BAR_HEIGHT = 0.38
+
+
+def _error(value: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Asymmetric error bars (2, m) of a percentile interval (clipped at 0: an interval may not hold its index)."""
+    return np.clip(np.vstack([value - low, high - value]), 0.0, None)
+
+
+def fig_sobol_indices(res: Any, output: int = 0, title: str = "") -> Figure:
+    """Horizontal bars of S_i and ST_i of one output, inputs (and groups, hatched) ranked by ST_i, with the
+    intervals; `res` is a `sensitivity.sobol.SobolIndices`."""
+    order = res.ranking(output)
+    m = len(order)
+    fig = new_figure(7.5, 1.2 + 0.28 * m)
+    ax = fig.add_subplot()
+    y = np.arange(m)[::-1]
+    for shift, key, colour, label in ((BAR_HEIGHT / 2, "first", FIRST_COLOUR, "first order $S_i$"),
+                                      (-BAR_HEIGHT / 2, "total", TOTAL_COLOUR, "total $S_{Ti}$")):
+        value = getattr(res, key)[order, output]
+        low, high = getattr(res, f"{key}_low")[order, output], getattr(res, f"{key}_high")[order, output]
+        bars = ax.barh(y + shift, value, height=BAR_HEIGHT, color=colour, label=label,
+                       xerr=_error(value, low, high), error_kw={"elinewidth": 0.8, "capsize": 2})
+        for bar, i in zip(bars, order, strict=True):
+            if res.groups[i]:
+                bar.set_hatch("//")
+    ax.set_yticks(y, [res.factors[i] + (" (group)" if res.groups[i] else "") for i in order])
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    ax.set_xlabel(f"Sobol' index ({100 * res.confidence:g} % bootstrap intervals, {res.bootstrap} resamples)")
+    ax.set_title(title or f"{res.outputs[output]}: N = {res.base_samples:,} base samples, "
+                 f"{res.evaluations:,} model evaluations", fontsize=10)
+    ax.legend(loc="lower right")
+    ax.grid(axis="x", alpha=0.3)
+    return fig

@@ -1,0 +1,43 @@
+"""Markdown tables of sensitivity results (for the report's "Sensitivity" section and the README)."""
+from __future__ import annotations
+
+from typing import Any
+
+
+def _interval(value: float, low: float, high: float) -> str:
+    return f"{value:.3f} [{low:.3f}, {high:.3f}]"
+
+
+def sobol_table(res: Any, output: int = 0, top: int | None = None) -> str:
+    """Inputs and groups of a `sensitivity.sobol.SobolIndices` ranked by total index: S_i and S_Ti with their
+    bootstrap intervals, and a line with N, evaluations, dropped rows and the convergence check."""
+    order = res.ranking(output)[:top]
+    pct = f"{100 * res.confidence:g} %"
+    lines = [f"| rank | input | first order S_i [{pct}] | total S_Ti [{pct}] |", "|---|---|---|---|"]
+    for rank, i in enumerate(order, start=1):
+        name = f"{res.factors[i]} (group)" if res.groups[i] else res.factors[i]
+        first = _interval(res.first[i, output], res.first_low[i, output], res.first_high[i, output])
+        total = _interval(res.total[i, output], res.total_low[i, output], res.total_high[i, output])
+        lines.append(f"| {rank} | {name} | {first} | {total} |")
+    stable = "stable" if res.stable[output] else "NOT stable (an index moved by more than 2 half-widths from N/2 to N)"
+    lines.append("")
+    lines.append(f"{res.outputs[output]}: N = {res.base_samples:,} base samples, {res.evaluations:,} model "
+                 f"evaluations, {res.dropped_rows} base rows dropped (a block did not simulate), "
+                 f"{res.bootstrap} bootstrap resamples; convergence check: {stable}.")
+    return "\n".join(lines) + "\n"
+
+
+def score_table(sens: Any, top: int | None = None) -> str:
+    """Score-function dPf/dmu_i, dPf/dsigma_i and elasticities (with standard errors) of a
+    `sensitivity.score.ScoreSensitivities`, ranked by |elasticity|."""
+    lines = ["| input | σ_i | σ_i ∂Pf/∂μ_i ± s.e. | ∂Pf/∂σ_i ± s.e. | elasticity (σ_i/Pf) ∂Pf/∂σ_i ± s.e. |",
+             "|---|---|---|---|---|"]
+    for i in sens.ranking()[:top]:
+        s = sens.sigmas[i]
+        lines.append(f"| {sens.names[i]} | {s:.4g} | {s * sens.d_mean[i]:+.4f} ± {s * sens.d_mean_se[i]:.4f} "
+                     f"| {sens.d_sigma[i]:+.4g} ± {sens.d_sigma_se[i]:.2g} "
+                     f"| {sens.elasticity[i]:+.3f} ± {sens.elasticity_se[i]:.3f} |")
+    lines.append("")
+    lines.append(f"{sens.limit_state}: Pf = {sens.failure_probability:.4g} from {sens.samples:,} samples "
+                 "(score-function estimator, no extra model evaluation).")
+    return "\n".join(lines) + "\n"
