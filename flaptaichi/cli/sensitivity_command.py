@@ -217,8 +217,8 @@ def reliability_lines(study) -> list[str]:
         scaled = ", ".join(f"{k} x {v:g}" for k, v in w.scale.items())
         lines.append(f"what-if sigma {scaled}: {w.result.summary()}")
         lines.append(f"  method: {w.method} (ESS/N of the re-weighting = {w.ess_fraction:.3f}; re-weighting is "
-                     f"used when >= {_threshold()}); change of Pf on paired samples: {w.change:+.4g} ± "
-                     f"{w.change_se:.2g} (s.e.)")
+                     f"used when >= {_threshold()} and every factor < sqrt(2)); change of Pf on paired samples: "
+                     f"{w.change:+.4g} ± {w.change_se:.2g} (s.e.)")
     return lines
 
 

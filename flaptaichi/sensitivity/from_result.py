@@ -2,9 +2,9 @@
 
 The samples' standard normals are recovered from the stored inputs (u = (x - mean) / sigma with the file's
 configuration); only samples with status 0 count, as in the file's crude estimate. The what-if of scaled
-tolerances re-weights those samples when ESS / n >= score.ESS_THRESHOLD, and otherwise runs the scaled
-configuration on the same (seed, sample) standard normals as the file (common random numbers), so the change
-of Pf is estimated on paired samples either way.
+tolerances re-weights those samples when the weights are usable (`score.reweighting_usable`), and otherwise
+runs the scaled configuration on the same (seed, sample) standard normals as the file (common random numbers),
+so the change of Pf is estimated on paired samples either way.
 """
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ def what_if(result: MCResult, config: Config, limit: str, scale: Mapping[str, fl
     confidence = config.limits.confidence
     reused = score.reweighted(u, failed, factors, limit, confidence)
     fraction = reused.diagnostics["ess_fraction"]
-    if fraction >= score.ESS_THRESHOLD:
+    if score.reweighting_usable(factors, fraction):
         weights = score.likelihood_ratio(u, factors)
         change, se = _paired(weights * failed, failed)
         return WhatIf(dict(scale), reused, score.REWEIGHTED, fraction, change, se)

@@ -11,8 +11,9 @@ with standard errors std(I s)/sqrt(n) over the n samples that simulated; the ela
 
 What-if: scaling tolerances sigma_i -> s_i sigma_i re-weights the same samples by w = prod f_new/f_old =
 prod_i exp(-u_i^2 (1/s_i^2 - 1) / 2) / s_i, Pf_new = mean(w I). The weights stay usable while the effective
-sample size ESS = (sum w)^2 / sum w^2 is at least ESS_THRESHOLD of n; otherwise (e.g. widening a tolerance a lot)
-a fresh crude run of the scaled configuration on the same standard normals (common random numbers) is made.
+sample size ESS = (sum w)^2 / sum w^2 is at least ESS_THRESHOLD of n and every s_i < sqrt(2) (beyond it E[w^2] =
+prod 1/(s_i sqrt(2 - s_i^2)) is infinite, so the sample ESS of a finite run cannot be trusted); otherwise a fresh
+crude run of the scaled configuration on the same standard normals (common random numbers) is made.
 """
 from __future__ import annotations
 
@@ -33,6 +34,8 @@ from flaptaichi.run import engine, montecarlo
 
 #: re-weighting is used while ESS / n is at least this; below it a fresh common-random-number run is made
 ESS_THRESHOLD = 0.1
+#: a sigma factor at or above sqrt(2) gives weights of infinite variance
+MAX_REWEIGHT_FACTOR = float(np.sqrt(2.0))
 REWEIGHTED = "re-weighted crude samples (likelihood ratio)"
 
 
@@ -95,6 +98,11 @@ def likelihood_ratio(u: np.ndarray, factors: np.ndarray) -> np.ndarray:
     """w = f_new / f_old per sample when sigma_i -> s_i sigma_i (u standardised with the old sigma)."""
     log_w = -np.log(factors) - 0.5 * u**2 * (1.0 / factors**2 - 1.0)
     return np.exp(log_w.sum(axis=1))
+
+
+def reweighting_usable(factors: np.ndarray, ess_fraction: float) -> bool:
+    """Finite weight variance (every factor < sqrt(2)) and ESS / n >= ESS_THRESHOLD."""
+    return bool(np.all(factors < MAX_REWEIGHT_FACTOR)) and ess_fraction >= ESS_THRESHOLD
 
 
 def effective_sample_size(weights: np.ndarray) -> float:

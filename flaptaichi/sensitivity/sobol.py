@@ -17,6 +17,7 @@ intervals); the convergence check repeats the estimate on the first N/8, N/4, N/
 """
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -147,7 +148,9 @@ def analyse(y: np.ndarray, factors: Sequence[str], groups: Sequence[bool], outpu
     first, total, variance = indices(good)
     boot_first, boot_total = bootstrap(good, resamples, seed)
     tail = 100 * (1 - confidence) / 2
-    low_high = [np.nanpercentile(b, [tail, 100 - tail], axis=0) for b in (boot_first, boot_total)]
+    with warnings.catch_warnings():  # an output of zero variance has only NaN replicates
+        warnings.simplefilter("ignore", RuntimeWarning)
+        low_high = [np.nanpercentile(b, [tail, 100 - tail], axis=0) for b in (boot_first, boot_total)]
     sizes, conv_first, conv_total = convergence(y, ok)
     half = [(hi - lo) / 2 for lo, hi in low_high]
     moved = [np.abs(c[-1] - c[-2]) if len(c) > 1 else np.zeros_like(c[-1]) for c in (conv_first, conv_total)]
