@@ -159,25 +159,3 @@ def crn_result(run: CrnRun, limit: str, confidence: float) -> ProbabilityResult:
     """The crude estimate (Clopper-Pearson) of a common-random-number run."""
     est = estimate(run.failed, run.valid, confidence)
     return crude.as_result(limit, est, evaluations=len(run.valid))
-
-
-@dataclass(frozen=True)
-class FiniteDifference:
-    """Central difference of Pf in sigma_i from two common-random-number runs at sigma_i (1 +- h)."""
-
-    name: str
-    derivative: float
-    standard_error: float
-    evaluations: int
-
-
-def finite_difference_sigma(config: Config, seed: int, samples: int, limit: str, name: str, sigma: float,
-                            h: float, chunk: int = 4096) -> FiniteDifference:
-    """(Pf(sigma (1 + h)) - Pf(sigma (1 - h))) / (2 h sigma) on paired samples, with the paired standard error."""
-    plus = crn_run(config, seed, samples, limit, {name: 1.0 + h}, chunk)
-    minus = crn_run(config, seed, samples, limit, {name: 1.0 - h}, chunk)
-    both = plus.valid & minus.valid
-    diff = plus.failed[both].astype(float) - minus.failed[both].astype(float)
-    step = 2.0 * h * sigma
-    return FiniteDifference(name, float(diff.mean() / step), float(diff.std(ddof=1) / np.sqrt(len(diff)) / step),
-                            2 * samples)
