@@ -5,9 +5,12 @@
    only the new rows are evaluated) until every index >= 0.05 has a bootstrap half-width <= 0.02, or N reaches
    --max-samples. Prints N, the evaluations, the wall time and the rate.
 2. Score-function dPf/dsigma_i from one crude run against central finite differences of Pf (two
-   common-random-number runs at sigma_i (1 +- h)) for the three inputs of largest |elasticity| of each limit state.
+   common-random-number runs at sigma_i (1 +- h)) for the three most important inputs of each limit state: those of
+   largest Sobol' total index in part 1, an independent design (ranking by the compared estimates themselves
+   would pick the ones that came out high). The crude runs use --score-seed, a stream independent of --seed.
 
     python bench/sensitivity.py [--wear 0.012] [--mu 0.19] [--max-samples 16384] [--score-samples 20000] [--h 0.1]
+                               [--seed 0] [--score-seed 1] [--skip-score]
 """
 from __future__ import annotations
 
@@ -41,7 +44,8 @@ def target_met(res) -> tuple[bool, float]:
     return worst <= MAX_HALF_WIDTH, worst
 
 
-def sobol_target(config, max_samples: int, seed: int) -> None:
+def sobol_target(config, max_samples: int, seed: int) -> dict[str, list[str]]:
+    """Run the Sobol' target; the three inputs of largest total index of each limit state's output."""
     model = flap.flap_model(config, OUTPUTS)
     design = flap.flap_design(config, max_samples, seed, groups=False)
     names = [f.name for f in design.factors]
@@ -69,6 +73,7 @@ def sobol_target(config, max_samples: int, seed: int) -> None:
         for i in res.ranking(k)[:6]:
             print(f"    {names[i]:<10} S = {res.first[i, k]:6.3f} ± {hw_first[i, k]:.3f}   "
                   f"S_T = {res.total[i, k]:6.3f} ± {hw_total[i, k]:.3f}")
+    return {limit: [names[i] for i in res.ranking(k)[:3]] for k, limit in enumerate(LIMITS)}
 
 
 def paired_comparison(config, seed: int, samples: int, limit: str, base: score.CrnRun, u: np.ndarray, name: str,
@@ -91,7 +96,9 @@ def paired_comparison(config, seed: int, samples: int, limit: str, base: score.C
     return out
 
 
-def score_target(config, samples: int, seed: int, h: float) -> None:
+def score_target(config, samples: int, seed: int, h: float, top: dict[str, list[str]]) -> None:
+    """Score function vs finite differences for the inputs `top[limit]` (chosen on the independent Sobol' design,
+    so that the choice does not favour estimates that came out high on these samples)."""
     space = input_space(config)
     u = space.standard_normals(seed, 0, samples)
     for limit in LIMITS:
@@ -103,13 +110,15 @@ def score_target(config, samples: int, seed: int, h: float) -> None:
         if sens.failure_probability in (0.0, 1.0):
             print("  no failure (or no success): no derivative to compare")
             continue
-        for i in sens.ranking()[:3]:
+        for name in top[limit]:
+            i = space.names.index(name)
             c = paired_comparison(config, seed, samples, limit, run, u[:, i], space.names[i], space.sigmas[i], h)
             z = c["diff"] / c["diff_se"]
             print(f"  {space.names[i]:<10} score {c['score']:+10.4g} ± {c['score_se']:.3g}   finite difference "
                   f"{c['fd']:+10.4g} ± {c['fd_se']:.3g}   paired difference {c['diff']:+.3g} ± {c['diff_se']:.3g} "
                   f"= {z:+.2f} s.e. ({'agree' if abs(z) <= 2 else 'DISAGREE'} at 2 s.e.)")
-        print(f"  {7 * samples:,} model evaluations for this limit state ({time.perf_counter() - t0:.1f} s)")
+        evaluations = (1 + 2 * len(top[limit])) * samples
+        print(f"  {evaluations:,} model evaluations for this limit state ({time.perf_counter() - t0:.1f} s)")
 
 
 def main() -> None:
@@ -120,17 +129,16 @@ def main() -> None:
     ap.add_argument("--max-samples", type=int, default=16384)
     ap.add_argument("--score-samples", type=int, default=20000)
     ap.add_argument("--h", type=float, default=0.1)
+    ap.add_argument("--score-seed", type=int, default=1)
     ap.add_argument("--skip-score", action="store_true")
-    ap.add_argument("--skip-sobol", action="store_true")
     args = ap.parse_args()
     config = load_config().with_values(wear=args.wear, mu=args.mu)
     engine.init_taichi("cpu")
     print(f"wear = {args.wear} m, mu = {args.mu}, {config.time.steps} steps; engine.limit_state_chunk "
           "(the stand-in over the full-stroke kernel until the limit-state kernel lands)")
-    if not args.skip_sobol:
-        sobol_target(config, args.max_samples, args.seed)
+    top = sobol_target(config, args.max_samples, args.seed)
     if not args.skip_score:
-        score_target(config, args.score_samples, args.seed, args.h)
+        score_target(config, args.score_samples, args.score_seed, args.h, top)
 
 
 if __name__ == "__main__":
