@@ -27,19 +27,13 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi.model import paper
 from flaptaichi.model.config import Config
-from flaptaichi.reliability.crude import reliabilities
-from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.intervals import ReliabilityEstimate, estimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
 from flaptaichi.storage import provenance, store
 from flaptaichi.studies.convergence import result_config
-
-#: The paper's Table 2: reliability of flap deflection accuracy (μ = 0.05, [Δθ] = 1.5°, m = 1e5) by wear Δ (m).
-PAPER_TABLE2: dict[float, float] = {0.000: 0.99995, 0.004: 0.99915, 0.008: 0.98090, 0.012: 0.84414,
-                                    0.016: 0.48511, 0.020: 0.14292}
-#: The paper's Table 3: reliability against seizure (Δ = 0.012, [T] = 9 N m, m = 1e5) by friction coefficient μ.
-PAPER_TABLE3: dict[float, float] = {0.14: 1.0, 0.16: 0.99456, 0.18: 0.81690, 0.20: 0.25962, 0.22: 0.01658,
-                                    0.24: 0.00014, 0.26: 0.0}
 
 PARAMETERS: dict[str, dict[str, str]] = {
     "wear": {"limit_state": "deflection_accuracy", "variable": "takeoff_deflection_error_deg", "unit": "deg",
@@ -49,21 +43,17 @@ PARAMETERS: dict[str, dict[str, str]] = {
 CSV_COLUMNS = ("value", "reliability", "ci_low", "ci_high", "failures", "samples", "paper")
 
 
-def lookup(table: dict[float, float], value: float) -> float | None:
-    """table[value] for a float key within 1e-9 of value, else None."""
-    for key, r in table.items():
-        if abs(key - value) < 1e-9:
-            return r
-    return None
-
-
 def paper_value(parameter: str, value: float, config: Config) -> float | None:
     """The paper's reliability for this point, or None where the paper gives none for this setting."""
     if parameter == "wear":
-        same = abs(config.friction.mu - 0.05) < 1e-12 and abs(config.limits.deflection_error_deg - 1.5) < 1e-12
-        return lookup(PAPER_TABLE2, value) if same else None
-    same = abs(config.wear.delta - 0.012) < 1e-12 and abs(config.limits.seizure_torque - 9.0) < 1e-12
-    return lookup(PAPER_TABLE3, value) if same else None
+        conditions = paper.TABLE2_CONDITIONS
+        same = (abs(config.friction.mu - conditions["mu"]) < 1e-12
+                and abs(config.limits.deflection_error_deg - conditions["deflection_error_deg"]) < 1e-12)
+        return paper.lookup(paper.TABLE2, value) if same else None
+    conditions = paper.TABLE3_CONDITIONS
+    same = (abs(config.wear.delta - conditions["wear"]) < 1e-12
+            and abs(config.limits.seizure_torque - conditions["seizure_torque"]) < 1e-12)
+    return paper.lookup(paper.TABLE3, value) if same else None
 
 
 def point_config(parameter: str, value: float, config: Config) -> Config:
@@ -128,6 +118,10 @@ class SweepTable:
     attrs: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
 
+    def to_xarray(self) -> Any:
+        """The sweep file as an xarray DataTree (the table over `value`, each point's groups below `points/`)."""
+        return store.open_datatree(self.path)
+
     @property
     def rows(self) -> list[dict[str, Any]]:
         return [p.row() for p in self.points]
@@ -177,7 +171,7 @@ def _complete(path: Path, spec: RunSpec) -> bool:
     except store.StoreError:
         return False  # unreadable: recomputed (it is overwritten below)
     want = {"config_sha256": config_digest(spec.config), "samples": spec.samples, "seed": spec.seed,
-            "steps": spec.steps}
+            "steps": spec.steps, "only": spec.only}
     for key, value in want.items():
         if attrs.get(key) != value:
             raise RunError(f"sweep point {str(path)!r}: {key} = {attrs.get(key)!r} differs from this sweep's "
@@ -188,11 +182,12 @@ def _complete(path: Path, spec: RunSpec) -> bool:
 def run_sweep(parameter: str, values: list[float], config: Config, samples: int, seed: int = 0,
               out: str | Path | None = None, *, chunk: int = 4096, threads: int | None = None, arch: str = "cpu",
               family: int = 0, force: bool = False, progress: Callable[[int], None] | None = None,
-              source: ChunkSource = in_process, command: str = "") -> SweepTable:
+              source: ChunkSource = in_process, command: str = "", only: str = "all") -> SweepTable:
     """Run one MC per value (same seed) and write the sweep file `out` with its .csv and .md tables.
 
     `config` holds the fixed settings (μ for a wear sweep, Δ for a friction sweep, steps); `source` is passed
     to every run_mc (a scheduler's ChunkSource). Resumable point by point unless `force` (which recomputes all).
+    only = "limit-states" evaluates the sweep's limit state alone (no stroke curves; per-sample outputs kept).
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter {parameter!r}: allowed {', '.join(PARAMETERS)}")
@@ -212,7 +207,9 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
     groups: list[tuple[str, Path, dict[str, Any]]] = []
     for i, value in enumerate(values):
         cfg = point_config(parameter, value, config)
-        spec = RunSpec(cfg, samples=samples, seed=seed, chunk=chunk, family=family, arch=arch, threads=threads)
+        spec = RunSpec(cfg, samples=samples, seed=seed, chunk=chunk, family=family if only == "all" else 0,
+                       arch=arch, threads=threads, only=only, limit="both" if only == "all" else limit_state,
+                       store="all" if only == "all" else "outputs")
         path = point_file(out, parameter, value)
         if _complete(path, spec):
             if progress:
@@ -236,11 +233,15 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
             "variable_mean": point.mean, "variable_std": point.std, "point_file": str(path)}))
     attrs = {"parameter": parameter, "limit_state": limit_state, "variable": PARAMETERS[parameter]["variable"],
              "values": np.asarray(values, dtype=float), "samples": samples, "seed": seed, "chunk": chunk,
-             "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta,
+             "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta, "only": only,
              "base_config_toml": config.toml_text, "base_config_sha256": config_digest(config),
              "command": command or " ".join(sys.argv),
              "created": provenance.created()}
-    store.write_sweep(out, attrs, groups)
+    columns = {"value": np.asarray(values, dtype=float),
+               **{key: np.array([getattr(p, key) for p in points]) for key in ("reliability", "ci_low", "ci_high")},
+               "failures": np.array([p.estimate.failures for p in points]),
+               "samples": np.array([p.estimate.samples for p in points])}
+    store.write_sweep(out, attrs, groups, columns)
     table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                        PARAMETERS[parameter]["unit"], attrs, out)
     store.write_text(out.with_suffix(".csv"), table.csv_text())
@@ -250,7 +251,10 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
 
 def point_estimate(result: store.MCResult, limit_state: str) -> ReliabilityEstimate:
     """The limit state's reliability estimate over the valid samples of one point's MC result."""
-    return reliabilities(result.outputs, result.status, result_config(result))[limit_state]
+    config = result_config(result)
+    valid = result.status == 0
+    return estimate(LIMIT_STATES[limit_state].failed(result.outputs, config) & valid, valid,
+                    config.limits.confidence)
 
 
 def read_sweep(path: str | Path) -> SweepTable:
