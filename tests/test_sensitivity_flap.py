@@ -48,12 +48,13 @@ def test_same_seed_same_indices_whatever_chunk_and_threads(taichi_cpu, worn):
 
 
 def test_full_stroke_outputs_agree_with_the_limit_state_path(taichi_cpu, worn):
-    """Peak forces go through run_chunk; the take-off error computed there is the same as the fast path's."""
+    """Peak forces go through run_chunk; the take-off error computed there is the fast path's (to the 1e-9 deg
+    that engine.limit_state_chunk promises)."""
     u = flap.flap_design(worn, 16, seed=2).a
     full = flap.flap_model(worn, ["peak_hinge_C_force", "takeoff_deflection_error_deg"])
     fast = flap.flap_model(worn, ["takeoff_deflection_error_deg"])
     assert full.limit_selection is None and fast.limit_selection == "deflection_accuracy"
-    np.testing.assert_array_equal(full(u)[:, 1], fast(u)[:, 0])
+    np.testing.assert_allclose(full(u)[:, 1], fast(u)[:, 0], rtol=0, atol=1e-9)
     assert np.all(full(u)[:, 0] > 0)
 
 
