@@ -44,9 +44,12 @@ KERNEL = "tests/test_kernel.py"
 
 MUTANTS: tuple[Mutant, ...] = (
     # ---- issue 17's six bugs the suite did not see
-    Mutant("fn_negative_resolve_disabled", "kernels/simulate.py",
-           'if x[X["FN"]] >= 0.0 or sgn < 0.0:', 'if True:',
+    Mutant("fn_negative_resolve_disabled", "kernels/dynamics.py",
+           'if core[FN_CORE] >= 0.0 or sgn < 0.0:', 'if True:',
            (KB, "-k", "negative_track_force")),
+    Mutant("fn_negative_resolve_disabled_in_limit_states", "kernels/dynamics.py",
+           "if fn >= 0.0 or sgn < 0.0:", "if True:",
+           (KB, "-k", "limit_state_kernel_resolves_negative")),
     Mutant("singular_pivot_accepted", "kernels/linalg.py",
            "if big <= pivot_tol:", "if big < 0.0:",
            (KB, "-k", "singular")),

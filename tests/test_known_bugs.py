@@ -48,6 +48,19 @@ def test_negative_track_force_is_resolved_with_friction_reversed(taichi_cpu, con
     np.testing.assert_allclose(run.trace_x[0, :, X["M"]], ref["x"][0, :, X["M"]], rtol=0, atol=1e-8)
 
 
+def test_limit_state_kernel_resolves_negative_track_force_too(taichi_cpu, config):
+    """The limit-state kernel's own FN < 0 re-solve (drive_torque on the friction line): its T equals the full
+    kernel's on the upward-gravity case above, where FN < 0 at every instant."""
+    cfg = config.with_values(mu=0.19, steps=STEPS)
+    params = sampling.parameter_table(cfg, sampling.nominal_inputs(cfg))
+    params[:, P["g"]] = UPWARD_GRAVITY
+    settings = engine.run_settings(cfg)
+    full = engine.run_chunk(params, settings, STEPS)
+    fast = engine.limit_state_chunk(params, settings, STEPS, "seizure")
+    assert fast.status[0] == STATUS["ok"]
+    assert fast.seizure_torque[0] == pytest.approx(full.outputs[0, O["seizure_torque"]], abs=1e-8)
+
+
 def test_a_singular_pivot_gives_status_singular_system(taichi_cpu, config):
     """Every pivot of the 28x28 elimination is below pivot_tol = 1e300: the sample is flagged, not passed."""
     numerics = dataclasses.replace(config.numerics, pivot_tol=1e300)
