@@ -4,11 +4,14 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
+import h5py
 import pytest
 
 from cli_helpers import cli
 from flaptaichi.report import markdown as report
 from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.sensitivity.model import flap_sobol
+from flaptaichi.storage import sensitivity_file
 from flaptaichi.studies import sweeps
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -43,9 +46,19 @@ def sweep_files(tmp_path_factory, taichi_cpu, small_config):
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory, mc_file, sweep_files):
+def sobol_file(tmp_path_factory, taichi_cpu, small_config):
+    """A small Sobol' file of the seizure torque at 12 mm of wear (16 base samples: a report input, not a study)."""
+    cfg = small_config.with_values(wear=0.012)
+    res, _model = flap_sobol(cfg, ["seizure_torque"], 16, seed=3, resamples=50)
+    path = tmp_path_factory.mktemp("sobol") / "sobol.h5"
+    sensitivity_file.write_sobol(path, res, {"seed": 3})
+    return path, res
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory, mc_file, sweep_files, sobol_file):
     out = tmp_path_factory.mktemp("out") / "report"
-    return report.write_report(mc_file, list(sweep_files), out)
+    return report.write_report(mc_file, [*sweep_files, sobol_file[0]], out)
 
 
 def test_every_figure_is_a_sensible_png(written):
@@ -61,9 +74,10 @@ def test_every_figure_is_a_sensible_png(written):
 def test_report_holds_the_tables_and_embeds_every_png(written, mc_file):
     text = written.read_text()
     for heading in ("## Run summary", "## Reliability", "## Convergence (Fig. 4)", "## Error curves (Fig. 5)",
-                    "## Forces and torque (Figs. 6–8)", "## Wear projection (Fig. 9)", "## Table 2", "## Table 3"):
+                    "## Forces and torque (Figs. 6–8)", "## Wear projection (Fig. 9)", "## Table 2", "## Table 3",
+                    "## Sensitivity", "### seizure_torque"):
         assert heading in text, heading
-    for name in (*FIGURES, "table2_wear_sweep", "fig10_friction_sweep"):
+    for name in (*FIGURES, "table2_wear_sweep", "fig10_friction_sweep", "sensitivity_1_seizure_torque"):
         assert f"]({name}.png)" in text, name
     assert "| deflection_accuracy |" in text and "| seizure |" in text
     assert "stable from n" in text and "reference (docs/model.md)" in text and "paper R" in text
@@ -75,6 +89,19 @@ def test_report_holds_the_tables_and_embeds_every_png(written, mc_file):
         if rows:
             cells = {len(line.replace("\\|", "").split("|")) for line in rows}
             assert len(cells) == 1, block
+
+
+def test_sensitivity_section_ranks_the_file_s_indices(written, sobol_file):
+    """The report's Sensitivity table lists the file's inputs in the order of their total index, with the values
+    the file holds (read back, not recomputed)."""
+    _path, res = sobol_file
+    section = written.read_text().split("### seizure_torque", 1)[1].split("\n## ", 1)[0]
+    rows = [line.split("|") for line in section.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert len(rows) == min(report.SENSITIVITY_TOP, len(res.factors))
+    order = res.ranking(0)
+    for row, i in zip(rows, order, strict=False):
+        assert row[2].strip().removesuffix(" (group)") == res.factors[i]
+        assert row[4].strip().startswith(f"{res.total[i, 0]:.3f} [")
 
 
 def test_plots_leave_no_pyplot_figures(written):
@@ -92,14 +119,18 @@ def test_cli_report_without_sweeps(tmp_path, mc_file):
     assert "## Wear projection (Fig. 9)" in text and "## Table 2" not in text
 
 
-@pytest.mark.parametrize("case", ["missing", "not_hdf5", "mc_as_sweep"])
+@pytest.mark.parametrize("case", ["missing", "not_hdf5", "mc_as_sweep", "foreign_hdf5"])
 def test_cli_report_bad_input(tmp_path, mc_file, case):
     text_file = tmp_path / "notes.h5"
     text_file.write_text("not an HDF5 file\n")
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["x"] = [1.0]
     args = {
         "missing": [str(tmp_path / "nope.h5")],
         "not_hdf5": [str(text_file)],
         "mc_as_sweep": [str(mc_file), str(mc_file)],
+        "foreign_hdf5": [str(mc_file), str(foreign)],
     }[case]
     out = tmp_path / "out"
     result = cli("report", *args, "--out", str(out))

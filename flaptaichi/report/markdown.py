@@ -1,8 +1,9 @@
 """`flaptaichi report`: the paper's figures 4-10 and a Markdown report from a Monte Carlo result and its sweeps.
 
-`write_report(mc_file, sweep_files, out_dir)` reads the files through flaptaichi.store (read_mc) and
-flaptaichi.sweeps (read_sweep), runs the studies (convergence, error curves, force families, wear projection),
-draws each figure with flaptaichi.plots and writes `report.md` beside the PNGs. Every comparison value below is
+`write_report(mc_file, extra_files, out_dir)` reads the Monte Carlo result (storage.store.read_mc) and any further
+result files, each recognised by its `format` attribute (EXTRA_FORMATS: sweeps, Sobol' sensitivity files), runs the
+studies (convergence, error curves, force families, wear projection), draws each figure with flaptaichi.report
+and writes `report.md` beside the PNGs. Every comparison value below is
 quoted from the paper or from docs/model.md's prototype ("reference") for the reader; none enters a computation.
 """
 from __future__ import annotations
@@ -20,8 +21,14 @@ from flaptaichi.model.config import Limits
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.report import figures as plots
-from flaptaichi.storage import store
+from flaptaichi.report.figures_sensitivity import fig_sobol_indices
+from flaptaichi.report.markdown_sensitivity import sobol_table
+from flaptaichi.sensitivity.sobol import SobolIndices
+from flaptaichi.storage import sensitivity_file, store
 from flaptaichi.studies import convergence, curves, sweeps, wear
+
+EXTRA_FORMATS = (store.SWEEP_FORMAT, sensitivity_file.FORMAT)  # result files the report takes after the MC one
+SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
 
 
 @dataclass
@@ -242,13 +249,25 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
     return wear.projection_for(channels, config, hinge_wear, track_wear)
 
 
-def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
+def _read_extra(path: str | Path) -> tuple[str, Any]:
+    """(format, contents) of a further result file of the report: a SweepTable or a SobolIndices."""
+    kind = store.file_format(path)
+    if kind == store.SWEEP_FORMAT:
+        return kind, sweeps.read_sweep(path)
+    if kind == sensitivity_file.FORMAT:
+        return kind, SobolIndices(**sensitivity_file.read_sobol(path)[0])
+    raise store.StoreError(f"file {str(path)!r}: a {kind!r} file; the report takes {', '.join(EXTRA_FORMATS)} "
+                           "files after the Monte Carlo result")
+
+
+def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
                  hinge_wear: float | None = None, track_wear: float | None = None) -> Path:
-    """Write the figures (PNG) and `report.md` for one Monte Carlo result and any sweep files; return report.md."""
+    """Write the figures (PNG) and `report.md` for one Monte Carlo result and any further result files (sweeps,
+    Sobol' sensitivity files; EXTRA_FORMATS); return report.md."""
     result = store.read_mc(mc_file)
-    tables: list[Any] = []
-    if sweep_files:
-        tables = [sweeps.read_sweep(path) for path in sweep_files]  # every input is checked before writing
+    extras = [_read_extra(path) for path in extra_files]  # every input is checked before writing
+    tables = [content for kind, content in extras if kind == store.SWEEP_FORMAT]
+    sobol = [content for kind, content in extras if kind == sensitivity_file.FORMAT]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rel = reliabilities(result)
@@ -286,10 +305,20 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
                  plots.fig10_friction_sweep(table, limits.seizure_torque,
                                             ref if all(v is not None for v in ref) else None))
         sections += _sweep_section(table)
+    if sobol:
+        sections += ["## Sensitivity", "",
+                     "Sobol' indices of per-sample outputs (`flaptaichi sensitivity`): first order S_i (the share of "
+                     "the output's variance an input explains alone) and total S_Ti (with all its interactions), "
+                     "ranked by S_Ti, with bootstrap intervals.", ""]
+    for j, res in enumerate(sobol):
+        for k, output in enumerate(res.outputs):
+            emit(f"sensitivity_{j + 1}_{output}", f"Sensitivity — Sobol' indices of {output}",
+                 fig_sobol_indices(res, k))
+            sections += [f"### {output}", "", sobol_table(res, k, top=SENSITIVITY_TOP)]
 
     lines = ["# flaptaichi report", "",
-             f"Monte Carlo result `{result.path}`" + (f" and {len(tables)} sweep file(s): " +
-                                                       ", ".join(f"`{p}`" for p in sweep_files) if tables else "") +
+             f"Monte Carlo result `{result.path}`" + (f" and {len(extras)} further file(s): " +
+                                                       ", ".join(f"`{p}`" for p in extra_files) if extras else "") +
              ". Paper: *Analysis of Flap Mechanism Reliability*; model conventions: docs/model.md.", ""]
     lines += _summary_section(result, rel)
     lines += _convergence_section(study)

@@ -505,3 +505,21 @@ def read_sweep_file(path: str | Path) -> tuple[dict[str, Any], list[SweepPointDa
             return dict(f.attrs), points
         except KeyError as exc:
             raise StoreError(f"file {str(path)!r}: incomplete flaptaichi sweep ({exc})") from None
+
+
+def file_format(path: str | Path) -> str:
+    """The `format` attribute of a flaptaichi HDF5 file (e.g. FORMAT, SWEEP_FORMAT), with a clear StoreError if
+    the file is missing, unreadable or not written by flaptaichi."""
+    path = Path(path)
+    if not path.is_file():
+        raise StoreError(f"file {str(path)!r}: " + ("is a directory, not an HDF5 result" if path.is_dir()
+                                                     else "does not exist"))
+    try:
+        with h5py.File(path, "r") as f:
+            found = f.attrs.get("format")
+    except OSError:
+        raise StoreError(f"file {str(path)!r}: not a readable HDF5 file "
+                         "(corrupt, truncated or another format)") from None
+    if not found:
+        raise StoreError(f"file {str(path)!r}: not written by flaptaichi (no 'format' attribute)")
+    return str(found)
