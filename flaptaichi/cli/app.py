@@ -313,18 +313,18 @@ _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2:
 @user_errors
 def report(
     file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
-    sweeps: Optional[list[Path]] = typer.Argument(None, help="Sweep files (flaptaichi sweep) and life files "
-                                                  "(flaptaichi life), any number."),
+    sweeps: Optional[list[Path]] = typer.Argument(
+        None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity), "
+        "life files (flaptaichi life)."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
-    """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result and sweeps."""
+    """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result, its sweeps
+    and sensitivity files."""
     from flaptaichi.report.markdown import write_report
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
-
-
-# ------------------------------------------------------------------------------------------------ wear life
 from flaptaichi.cli import life as _life  # noqa: E402  (registers `flaptaichi life`)
+from flaptaichi.cli import sensitivity_command  # noqa: E402,F401  (registers the command)
 
 _life.register(app, user_errors, _config, fail)
