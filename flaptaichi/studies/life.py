@@ -138,18 +138,18 @@ class StrokeSettings:
     coarser crank steps), and the time steps of each."""
 
     extension: engine.RunSettings
-    retraction: engine.RunSettings
     rate_extension: engine.RunSettings
+    rate_retraction: engine.RunSettings
     rate_steps: int
     limit_steps: int
 
     @classmethod
     def of(cls, config: Config) -> StrokeSettings:
-        """The configured strokes; the retraction's and the rate passes' assembly in rate_assembly_increment_deg
-        steps (the limit states keep motion.assembly_increment_deg)."""
+        """The configured extension for the limit states (motion.assembly_increment_deg), and both strokes for the
+        rate passes, assembled in wear_life.rate_assembly_increment_deg steps."""
         extension = engine.run_settings(config)
         retraction = engine.run_settings(config.with_values(stroke=STROKES[1]))
-        return cls(extension, _coarse(retraction, config), _coarse(extension, config), config.wear_life.rate_steps,
+        return cls(extension, _coarse(extension, config), _coarse(retraction, config), config.wear_life.rate_steps,
                    config.time.steps)
 
 
@@ -170,7 +170,7 @@ def wear_rates(params: np.ndarray, coefficients: np.ndarray, config: Config,
     hinge_factor = coefficients[:, :N_HINGES] / (2.0 * np.array([life.bushing_length[h] for h in HINGES]))
     track_factor = coefficients[:, N_HINGES] / life.track_contact_area
     runs = 0
-    for stroke, settings in ((STROKES[0], strokes.rate_extension), (STROKES[1], strokes.retraction)):
+    for stroke, settings in ((STROKES[0], strokes.rate_extension), (STROKES[1], strokes.rate_retraction)):
         count = life.strokes_per_flight[stroke]
         if count == 0:
             continue
