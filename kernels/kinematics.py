@@ -27,6 +27,15 @@ def stroke_start(st):
 
 
 @ti.func
+def drive_sign(st):
+    """+1 for extension, -1 for retraction: the sign of the drive torque in the stroke's driving direction."""
+    sign = 1.0
+    if st[SET["stroke_direction"]] < 0.0:
+        sign = -1.0
+    return sign
+
+
+@ti.func
 def motion(st, t: ti.f64):
     """Cycloidal crank law of the stroke: angle (rad), rate (rad/s), acceleration (rad/s^2) at time t (s)."""
     period = st[SET["stroke_time"]]

@@ -29,6 +29,7 @@ from .kinematics import (
     assemble,
     branch_seed,
     continuation,
+    drive_sign,
     kinematic_acceleration,
     locate,
     motion,
@@ -154,7 +155,7 @@ def evaluation_points(p, st, k: ti.i32, t: ti.f64, h: ti.f64, th1: ti.f64, q, qd
                 if point == 0:
                     x_grid = xe
                 else:
-                    run.seizure = ti.max(run.seizure, st[SET["stroke_direction"]] * xe[X["M"]])
+                    run.seizure = ti.max(run.seizure, drive_sign(st) * xe[X["M"]])
                     run.in_window = 1
     return x_grid, code
 
@@ -195,7 +196,7 @@ def accumulate(st, v, x_grid, w1: ti.f64, qd, weight: ti.f64, delta: ti.f64, run
     run.peak_alpha = ti.max(run.peak_alpha, ti.abs(v[C["flap_alpha"]]))
     run.max_res = ti.max(run.max_res, v[C["loop_residual"]])
     if st[SET["window_lo"]] <= delta and delta <= st[SET["window_hi"]]:
-        run.seizure = ti.max(run.seizure, st[SET["stroke_direction"]] * x_grid[X["M"]])
+        run.seizure = ti.max(run.seizure, drive_sign(st) * x_grid[X["M"]])
         run.in_window = 1
     rates = ti.Vector([w1, qd[0], qd[1], qd[2]])
     for h in ti.static(range(N_HINGES)):

@@ -38,7 +38,7 @@ def nominal_settings() -> np.ndarray:
         "th1_branch": np.radians(-120.0), "th2_branch": np.radians(33.0), "th3_branch": np.radians(19.0),
         "th5_branch": np.radians(20.0), "s_branch": 1.41, "assembly_increment": np.radians(1.0),
         "newton_tol": 1e-12, "newton_max_iter": 30, "velocity_deadband": 1e-9, "pivot_tol": 1e-12,
-        "project": 1.0,
+        "project": 1.0, "stroke_direction": 1.0,
     }
     for name, value in values.items():
         s[SET[name]] = value

@@ -124,7 +124,7 @@ SETTING_NAMES: tuple[str, ...] = (
     "pivot_tol",            # |pivot| below this: singular system
     "project",              # 1: project onto the position/velocity constraints after each step; 0: free integration
     "integrator",           # 0: classical RK4; 1: Taylor step from the solved accelerations (global order 1)
-    "stroke_direction",     # +1: extension (retracted to full); -1: retraction (full back to retracted)
+    "stroke_direction",     # -1: retraction (full back to retracted); any other value: extension
 )
 STROKES = ("extension", "retraction")   # stroke_direction +1, -1
 INTEGRATORS = ("rk4", "taylor")

@@ -519,7 +519,7 @@ def simulate(params: Array, settings: Array, n_steps: int) -> dict[str, Array]:
     # seizure: max M over steps in the window and at the exact window-edge crossings
     lo, hi = settings[SET["window_lo"]], settings[SET["window_hi"]]
     M = xs[..., X["M"]]
-    drive = settings[SET["stroke_direction"]]  # T: the torque in the stroke's driving direction
+    drive = -1.0 if settings[SET["stroke_direction"]] < 0.0 else 1.0  # T: the torque in the driving direction
     seize = np.max(np.where((delta >= lo) & (delta <= hi), drive * M, -np.inf), axis=1)
     for edge in (lo, hi):
         idx, m_edge = _edge_torque(params, settings, time, delta, states, th3_0, edge)
