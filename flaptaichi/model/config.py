@@ -111,7 +111,14 @@ class Numerics:
 
 @dataclass(frozen=True)
 class Friction:
+    """Track friction: mu is the mean; with mu_cov > 0 each sample draws mu ~ N(mu, (mu_cov mu)^2)."""
+
     mu: float
+    mu_cov: float = 0.0
+
+    @property
+    def sigma(self) -> float:
+        return self.mu_cov * self.mu
 
 
 @dataclass(frozen=True)
@@ -223,7 +230,7 @@ SCHEMA: dict[str, Any] = {
         "project": (bool, _any),
         "integrator": (str, lambda v: None if v in INTEGRATORS else f"must be one of {', '.join(INTEGRATORS)}"),
     },
-    "friction": {"mu": (float, _within(constraints.MU))},
+    "friction": {"mu": (float, _within(constraints.MU)), "mu_cov": (float, _in_range(0.0, 0.2))},
     "wear": {"delta": (float, _within(constraints.WEAR))},
     "limits": {
         "deflection_error_deg": (float, _positive),

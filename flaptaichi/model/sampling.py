@@ -3,6 +3,9 @@
 Sample i's inputs depend on (seed, i) alone: samples are drawn in fixed blocks of BLOCK rows from a counter-based
 Philox generator keyed by the seed, with the block number in the counter. A chunk of any size or offset slices the
 blocks it overlaps, so chunking, threads, resume and a cluster never change a number.
+
+A random friction coefficient (`friction.mu_cov` > 0) is one more input, "mu", drawn from a second Philox stream
+(key (seed, 1)), so turning it on leaves every other input's draws unchanged.
 """
 from __future__ import annotations
 
@@ -21,7 +24,15 @@ INPUT_NAMES: tuple[str, ...] = (
     "l1", "l2", "l3", "l4", "l5", "w1", "w2", "w3", "alpha_deg", "aero_load",
     *(f"e{axis}_{h}" for h in HINGES for axis in "xy"),
 )
-INPUT_UNITS = {**{n: "m" for n in INPUT_NAMES}, "alpha_deg": "deg", "aero_load": "N"}
+INPUT_UNITS = {**{n: "m" for n in INPUT_NAMES}, "alpha_deg": "deg", "aero_load": "N", "mu": "1"}
+#: The input added when friction.mu_cov > 0 (drawn from stream 1 of the seed).
+MU_INPUT = "mu"
+_MU_STREAM = 1 << 64  # Philox key (seed, 1): the second 64-bit word of the key selects the stream
+
+
+def input_names(config: Config) -> tuple[str, ...]:
+    """The sampled inputs of this configuration: INPUT_NAMES, then "mu" when friction.mu_cov > 0."""
+    return INPUT_NAMES + ((MU_INPUT,) if config.friction.mu_cov > 0.0 else ())
 
 
 def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
@@ -34,6 +45,9 @@ def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
     for name in INPUT_NAMES[10:]:
         means.append(0.0)
         sigmas.append(config.clearance.sigma if name[3:] in config.clearance.hinges else 0.0)
+    if MU_INPUT in input_names(config):
+        means.append(config.friction.mu)
+        sigmas.append(config.friction.sigma)
     return np.array(means), np.array(sigmas)
 
 
@@ -62,9 +76,10 @@ class InputSpace:
         if u.shape[1] != self.dimension:
             raise ValueError(f"u: {u.shape[1]} columns, expected {self.dimension} (the random inputs)")
         values = np.repeat(self.all_means[None, :], u.shape[0], axis=0)
-        index = [INPUT_NAMES.index(name) for name in self.names]
+        names = input_names(self.config)
+        index = [names.index(name) for name in self.names]
         values[:, index] = self.means + self.sigmas * u
-        return {name: values[:, j].copy() for j, name in enumerate(INPUT_NAMES)}
+        return {name: values[:, j].copy() for j, name in enumerate(names)}
 
     def to_u(self, inputs: dict[str, np.ndarray]) -> np.ndarray:
         """Standard-normal coordinates (n, dimension) of physical inputs."""
@@ -73,43 +88,51 @@ class InputSpace:
 
     def standard_normals(self, seed: int, start: int, count: int) -> np.ndarray:
         """u of Monte Carlo samples start .. start + count - 1 (the same draws as `sample_inputs`)."""
-        index = [INPUT_NAMES.index(name) for name in self.names]
-        return _standard_normals(seed, start, count)[:, index]
+        names = input_names(self.config)
+        index = [names.index(name) for name in self.names]
+        return _standard_normals(seed, start, count, len(names) - len(INPUT_NAMES))[:, index]
 
 
 def input_space(config: Config) -> InputSpace:
     """The u <-> x map of this configuration (wear shifts the mean of w3)."""
     means, sigmas = _means_sigmas(config)
     random = sigmas > 0.0
-    names = tuple(name for name, r in zip(INPUT_NAMES, random, strict=True) if r)
+    names = tuple(name for name, r in zip(input_names(config), random, strict=True) if r)
     return InputSpace(config, names, means[random], sigmas[random], means)
 
 
-def _standard_normals(seed: int, start: int, count: int) -> np.ndarray:
-    """(count, n_inputs) standard normals of samples start .. start + count - 1."""
+def _stream(key: int, width: int, start: int, count: int) -> np.ndarray:
+    """(count, width) standard normals of samples start .. start + count - 1 from the Philox key `key`."""
     first, last = start // BLOCK, (start + count - 1) // BLOCK
     blocks = []
     for block in range(first, last + 1):
-        gen = np.random.Generator(np.random.Philox(key=seed, counter=[0, 0, 0, block]))
-        blocks.append(gen.standard_normal((BLOCK, len(INPUT_NAMES))))
+        gen = np.random.Generator(np.random.Philox(key=key, counter=[0, 0, 0, block]))
+        blocks.append(gen.standard_normal((BLOCK, width)))
     z = np.concatenate(blocks)
     offset = start - first * BLOCK
     return z[offset:offset + count]
 
 
+def _standard_normals(seed: int, start: int, count: int, extra: int = 0) -> np.ndarray:
+    """(count, n_inputs + extra) standard normals: INPUT_NAMES' from stream 0, `extra` more from stream 1."""
+    z = _stream(seed, len(INPUT_NAMES), start, count)
+    return np.concatenate([z, _stream(seed | _MU_STREAM, extra, start, count)], axis=1) if extra else z
+
+
 def sample_inputs(config: Config, seed: int, start: int, count: int) -> dict[str, np.ndarray]:
-    """Inputs of samples start .. start + count - 1: name -> (count,) array (m, deg, N)."""
+    """Inputs of samples start .. start + count - 1: name -> (count,) array (m, deg, N; input_names order)."""
     if seed < 0 or start < 0 or count < 1:
         raise ValueError(f"sample range: seed={seed}, start={start}, count={count}: need seed, start >= 0, count >= 1")
     means, sigmas = _means_sigmas(config)
-    values = means + sigmas * _standard_normals(seed, start, count)
-    return {name: values[:, j].copy() for j, name in enumerate(INPUT_NAMES)}
+    names = input_names(config)
+    values = means + sigmas * _standard_normals(seed, start, count, len(names) - len(INPUT_NAMES))
+    return {name: values[:, j].copy() for j, name in enumerate(names)}
 
 
 def nominal_inputs(config: Config) -> dict[str, np.ndarray]:
     """The nominal mechanism (no scatter, wear applied) as a one-sample input set."""
     means, _ = _means_sigmas(config)
-    return {name: np.array([means[j]]) for j, name in enumerate(INPUT_NAMES)}
+    return {name: np.array([means[j]]) for j, name in enumerate(input_names(config))}
 
 
 def parameter_table(config: Config, inputs: dict[str, np.ndarray]) -> np.ndarray:
@@ -133,5 +156,5 @@ def parameter_table(config: Config, inputs: dict[str, np.ndarray]) -> np.ndarray
     table[:, P["theta_c"]] = math.radians(mech.theta_c_deg)
     table[:, P["theta_k"]] = math.radians(mech.theta_k_deg)
     table[:, P["g"]] = mech.gravity
-    table[:, P["mu"]] = config.friction.mu
+    table[:, P["mu"]] = inputs[MU_INPUT] if MU_INPUT in inputs else config.friction.mu
     return table
