@@ -1,24 +1,15 @@
-"""The flap mechanism's kinematics and 28-row dynamic system (docs/model.md, "Dynamic system") as Taichi functions.
+"""Geometry and loop equations of the flap mechanism (docs/model.md, "Bodies and loops"), as Taichi functions.
 
 `p` is one sample's parameter row (flaptaichi.layout.P), a local ti.Vector; angles in rad, SI units.
 Position unknowns q = (th2, th3, th5, s); their rates qd; the crank (th1, w1, a1) is prescribed.
 """
 import taichi as ti
 
-from flaptaichi.model.layout import N_UNKNOWNS, UNKNOWNS, P, X
+from flaptaichi.model.layout import P
 
-NU = N_UNKNOWNS
+from .linalg import solve_dense
 
-# Elimination order (a permutation of the rows and unknowns of docs/model.md): the six kinematic rows and accelerations,
-# then the eight centroid accelerations, then the fourteen force rows. In this order the system is block lower
-# triangular: BLOCKS lists the diagonal blocks; nothing above them is ever written or read.
-_COL_ORDER = ("alpha2", "alpha3", "alpha4", "alpha5", "xc_dd", "yc_dd", "a1x", "a1y", "a2x", "a2y", "a3x", "a3y",
-              "a5x", "a5y", "F01x", "F01y", "F12x", "F12y", "F23x", "F23y", "F34x", "F34y", "F35x", "F35y",
-              "F05x", "F05y", "FN", "M")
-_ROW_ORDER = (14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 0, 1, 3, 4, 6, 7, 9, 10, 11, 12, 13, 8, 5, 2)
-CP = [_COL_ORDER.index(name) for name in UNKNOWNS]   # docs/model.md unknown index -> elimination column
-RP = [_ROW_ORDER.index(r) for r in range(NU)]          # docs/model.md row index -> elimination row
-BLOCKS = ((0, 6), (6, 14), (14, NU))
+CANCELLATION = 1e-8  # relative size of solve_loop_system's 2x2 determinant below which it takes partial pivoting
 
 
 @ti.func
@@ -81,6 +72,41 @@ def loop_jacobian(p, q):
 
 
 @ti.func
+def solve_loop_system(J: ti.template(), x: ti.template(), pivot_tol: ti.f64):
+    """Solve J x = b in place for a loop Jacobian (pattern of loop_jacobian); returns ok as linalg.solve_dense.
+
+    Straight-line elimination in a fixed order: th2 leaves loop 1's rows and th5 loop 2's by the perpendicular of
+    their columns, a 2x2 system gives (th3, s), then th2 and th5 from each loop's better-conditioned row. Where
+    the 2x2 determinant cancels to below CANCELLATION of its terms (or the column is shorter than pivot_tol), the
+    order is abandoned for partial pivoting (linalg.solve_dense).
+    """
+    b0, b1, b2, b3 = x[0], x[1], x[2], x[3]
+    m11 = J[1, 0] * J[0, 1] - J[0, 0] * J[1, 1]  # loop 1 without th2: m11 th3 + m12 s = r1
+    m12 = J[1, 0] * J[0, 3] - J[0, 0] * J[1, 3]
+    r1 = J[1, 0] * b0 - J[0, 0] * b1
+    m21 = J[3, 2] * J[2, 1] - J[2, 2] * J[3, 1]  # loop 2 without th5
+    m22 = J[3, 2] * J[2, 3] - J[2, 2] * J[3, 3]
+    r2 = J[3, 2] * b2 - J[2, 2] * b3
+    det = m11 * m22 - m12 * m21
+    big1 = ti.max(ti.abs(J[0, 0]), ti.abs(J[1, 0]))
+    big2 = ti.max(ti.abs(J[2, 2]), ti.abs(J[3, 2]))
+    ok = 1
+    if ti.abs(det) > CANCELLATION * (ti.abs(m11 * m22) + ti.abs(m12 * m21)) and ti.min(big1, big2) > pivot_tol:
+        th3 = (r1 * m22 - m12 * r2) / det
+        s = (m11 * r2 - r1 * m21) / det
+        th2 = (b0 - J[0, 1] * th3 - J[0, 3] * s) / J[0, 0]
+        if ti.abs(J[1, 0]) > ti.abs(J[0, 0]):
+            th2 = (b1 - J[1, 1] * th3 - J[1, 3] * s) / J[1, 0]
+        th5 = (b2 - J[2, 1] * th3 - J[2, 3] * s) / J[2, 2]
+        if ti.abs(J[3, 2]) > ti.abs(J[2, 2]):
+            th5 = (b3 - J[3, 1] * th3 - J[3, 3] * s) / J[3, 2]
+        x[0], x[1], x[2], x[3] = th2, th3, th5, s
+    else:
+        ok = solve_dense(J, x, pivot_tol)
+    return ok
+
+
+@ti.func
 def max_abs4(v):
     return ti.max(ti.max(ti.abs(v[0]), ti.abs(v[1])), ti.max(ti.abs(v[2]), ti.abs(v[3])))
 
@@ -103,148 +129,11 @@ def acceleration_rhs(p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd):
 
 
 @ti.func
-def build_system(A: ti.template(), b: ti.template(), p, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd,
-                 sgn_fn: ti.f64, deadband: ti.f64):
-    """Fill A, b (local 28x28 matrix and vector) with the system of docs/model.md ("Rows") at one state.
-
-    Row r and unknown j of docs/model.md are stored at RP[r] and CP[j] (the elimination order, see BLOCKS).
-
-    Unknowns in layout.UNKNOWNS order. sgn_fn is the assumed sign of FN; friction opposes the carriage velocity
-    s_dot (zero inside the deadband).
-    """
-    for r in range(NU):  # zero the block lower triangle (the part the solver reads)
-        b[r] = 0.0
-        for c in range(6 if r < 6 else (14 if r < 14 else NU)):
-            A[r, c] = 0.0
-    m1, m2, m3, m4, m5 = p[P["m1"]], p[P["m2"]], p[P["m3"]], p[P["m4"]], p[P["m5"]]
-    g = p[P["g"]]
-    l1, l2, l3, l4, l5 = p[P["l1"]], p[P["l2"]], p[P["l3"]], p[P["l4"]], p[P["l5"]]
-    rc1, rc2, rc3, rc5 = p[P["rc1"]], p[P["rc2"]], p[P["rc3"]], p[P["rc5"]]
-    th2, th3, th5 = q[0], q[1], q[2]
-    w2, w3, w5 = qd[0], qd[1], qd[2]
-    th4 = th3 + p[P["theta_c"]]
-    phi = p[P["theta_k"]] + th4 - ti.math.pi
-    e1, e2, e3, e4, e5, ek = e(th1), e(th2), e(th3), e(th4), e(th5), e(phi)
-    n1, n2, n3, n4, n5, nk = en(th1), en(th2), en(th3), en(th4), en(th5), en(phi)
-    alpha = p[P["alpha"]]
-    u = track_dir(p)
-    nrm = ti.Vector([ti.sin(alpha), ti.cos(alpha)])
+def slip_sign(s_dot: ti.f64, deadband: ti.f64):
+    """Sign of the carriage velocity s_dot (m/s): the direction kinetic friction opposes; 0 inside the deadband."""
     sigma = 0.0
-    if qd[3] > deadband:
+    if s_dot > deadband:
         sigma = 1.0
-    elif qd[3] < -deadband:
+    elif s_dot < -deadband:
         sigma = -1.0
-    mu = p[P["mu"]]
-    f_aero = p[P["F"]] * ek
-
-    # Crank: F01 - F12 - m1 a1 = (0, m1 g); moments about G1.
-    A[RP[0], CP[X["F01x"]]] = 1.0
-    A[RP[0], CP[X["F12x"]]] = -1.0
-    A[RP[0], CP[X["a1x"]]] = -m1
-    A[RP[1], CP[X["F01y"]]] = 1.0
-    A[RP[1], CP[X["F12y"]]] = -1.0
-    A[RP[1], CP[X["a1y"]]] = -m1
-    b[RP[1]] = m1 * g
-    r_o = -rc1 * e1
-    r_a = (l1 - rc1) * e1
-    A[RP[2], CP[X["F01x"]]] = -r_o[1]
-    A[RP[2], CP[X["F01y"]]] = r_o[0]
-    A[RP[2], CP[X["F12x"]]] = r_a[1]
-    A[RP[2], CP[X["F12y"]]] = -r_a[0]
-    A[RP[2], CP[X["M"]]] = 1.0
-    b[RP[2]] = p[P["I1"]] * a1
-    # Link 2: F12 - F23 - m2 a2 = (0, m2 g); moments about G2.
-    A[RP[3], CP[X["F12x"]]] = 1.0
-    A[RP[3], CP[X["F23x"]]] = -1.0
-    A[RP[3], CP[X["a2x"]]] = -m2
-    A[RP[4], CP[X["F12y"]]] = 1.0
-    A[RP[4], CP[X["F23y"]]] = -1.0
-    A[RP[4], CP[X["a2y"]]] = -m2
-    b[RP[4]] = m2 * g
-    r_a2 = -rc2 * e2
-    r_b = (l2 - rc2) * e2
-    A[RP[5], CP[X["F12x"]]] = -r_a2[1]
-    A[RP[5], CP[X["F12y"]]] = r_a2[0]
-    A[RP[5], CP[X["F23x"]]] = r_b[1]
-    A[RP[5], CP[X["F23y"]]] = -r_b[0]
-    A[RP[5], CP[X["alpha2"]]] = -p[P["I2"]]
-    # Flap: F23 + F34 + F35 - m3 a3 = -F_aero + (0, m3 g); moments about K.
-    A[RP[6], CP[X["F23x"]]] = 1.0
-    A[RP[6], CP[X["F34x"]]] = 1.0
-    A[RP[6], CP[X["F35x"]]] = 1.0
-    A[RP[6], CP[X["a3x"]]] = -m3
-    b[RP[6]] = -f_aero[0]
-    A[RP[7], CP[X["F23y"]]] = 1.0
-    A[RP[7], CP[X["F34y"]]] = 1.0
-    A[RP[7], CP[X["F35y"]]] = 1.0
-    A[RP[7], CP[X["a3y"]]] = -m3
-    b[RP[7]] = -f_aero[1] + m3 * g
-    r_bk = -l3 * e3 - rc3 * ek
-    r_ck = -rc3 * ek
-    r_dk = -l4 * e4 - rc3 * ek
-    A[RP[8], CP[X["F23x"]]] = -r_bk[1]
-    A[RP[8], CP[X["F23y"]]] = r_bk[0]
-    A[RP[8], CP[X["F34x"]]] = -r_ck[1]
-    A[RP[8], CP[X["F34y"]]] = r_ck[0]
-    A[RP[8], CP[X["F35x"]]] = -r_dk[1]
-    A[RP[8], CP[X["F35y"]]] = r_dk[0]
-    A[RP[8], CP[X["alpha3"]]] = -p[P["I3"]]
-    # Carriage: -F34 + FN [n - sigma mu sgn(FN) u] - m4 (xc'', yc'') = (0, m4 g).
-    dirn = nrm - sigma * mu * sgn_fn * u
-    A[RP[9], CP[X["F34x"]]] = -1.0
-    A[RP[9], CP[X["FN"]]] = dirn[0]
-    A[RP[9], CP[X["xc_dd"]]] = -m4
-    A[RP[10], CP[X["F34y"]]] = -1.0
-    A[RP[10], CP[X["FN"]]] = dirn[1]
-    A[RP[10], CP[X["yc_dd"]]] = -m4
-    b[RP[10]] = m4 * g
-    # Link 5: F05 - F35 - m5 a5 = (0, m5 g); moments about G5.
-    A[RP[11], CP[X["F05x"]]] = 1.0
-    A[RP[11], CP[X["F35x"]]] = -1.0
-    A[RP[11], CP[X["a5x"]]] = -m5
-    A[RP[12], CP[X["F05y"]]] = 1.0
-    A[RP[12], CP[X["F35y"]]] = -1.0
-    A[RP[12], CP[X["a5y"]]] = -m5
-    b[RP[12]] = m5 * g
-    r_e = -rc5 * e5
-    r_d = (l5 - rc5) * e5
-    A[RP[13], CP[X["F05x"]]] = -r_e[1]
-    A[RP[13], CP[X["F05y"]]] = r_e[0]
-    A[RP[13], CP[X["F35x"]]] = r_d[1]
-    A[RP[13], CP[X["F35y"]]] = -r_d[0]
-    A[RP[13], CP[X["alpha5"]]] = -p[P["I5"]]
-    # Loop 1 and loop 2, second derivatives.
-    rhs1 = -l1 * a1 * n1 + l1 * w1 * w1 * e1 + l2 * w2 * w2 * e2 + l3 * w3 * w3 * e3
-    rhs2 = l5 * w5 * w5 * e5 + l4 * w3 * w3 * e4
-    for k in ti.static(range(2)):
-        A[RP[14 + k], CP[X["alpha2"]]] = l2 * n2[k]
-        A[RP[14 + k], CP[X["alpha3"]]] = l3 * n3[k]
-        A[RP[14 + k], CP[X["xc_dd"] + k]] = -1.0
-        b[RP[14 + k]] = rhs1[k]
-        A[RP[16 + k], CP[X["alpha5"]]] = l5 * n5[k]
-        A[RP[16 + k], CP[X["alpha4"]]] = l4 * n4[k]
-        A[RP[16 + k], CP[X["xc_dd"] + k]] = -1.0
-        b[RP[16 + k]] = rhs2[k]
-    # Rigid flap and straight track.
-    A[RP[18], CP[X["alpha3"]]] = 1.0
-    A[RP[18], CP[X["alpha4"]]] = -1.0
-    A[RP[19], CP[X["xc_dd"]]] = ti.tan(alpha)
-    A[RP[19], CP[X["yc_dd"]]] = 1.0
-    # Centroid accelerations.
-    c1 = rc1 * (a1 * n1 - w1 * w1 * e1)
-    c2 = l1 * (a1 * n1 - w1 * w1 * e1) - rc2 * w2 * w2 * e2
-    c3 = -rc3 * w3 * w3 * ek
-    c5 = -rc5 * w5 * w5 * e5
-    for k in ti.static(range(2)):
-        A[RP[20 + k], CP[X["a1x"] + k]] = 1.0
-        b[RP[20 + k]] = c1[k]
-        A[RP[22 + k], CP[X["a2x"] + k]] = 1.0
-        A[RP[22 + k], CP[X["alpha2"]]] = -rc2 * n2[k]
-        b[RP[22 + k]] = c2[k]
-        A[RP[24 + k], CP[X["a3x"] + k]] = 1.0
-        A[RP[24 + k], CP[X["xc_dd"] + k]] = -1.0
-        A[RP[24 + k], CP[X["alpha3"]]] = -rc3 * nk[k]
-        b[RP[24 + k]] = c3[k]
-        A[RP[26 + k], CP[X["a5x"] + k]] = 1.0
-        A[RP[26 + k], CP[X["alpha5"]]] = -rc5 * n5[k]
-        b[RP[26 + k]] = c5[k]
+    return sigma
