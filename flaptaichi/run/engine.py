@@ -221,11 +221,14 @@ def limit_state_chunk(params: np.ndarray, settings: RunSettings, steps: int, lim
 
 def seizure_torque_multi_mu(params: np.ndarray, settings: RunSettings, steps: int,
                             mus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Seizure torque T (N m) of every row of params at each friction coefficient of mus: (n, len(mus)) torques
-    and (n, len(mus)) int8 status. The kinematics are solved once per instant and shared by all mus; bit for bit
-    the `limit_state_chunk` results with params[:, P["mu"]] = mu."""
-    mus = np.asarray(mus, dtype=np.float64).reshape(-1)
-    table = np.broadcast_to(mus, (params.shape[0], mus.size))
+    """Seizure torque T (N m) of every row of params at each friction coefficient of mus: (n, m) torques and
+    (n, m) int8 status. mus is (m,), the same for every row, or (n, m), a row's own coefficients (a random mu).
+    The kinematics are solved once per instant and shared by all mus; bit for bit the `limit_state_chunk`
+    results with params[:, P["mu"]] = mu."""
+    mus = np.asarray(mus, dtype=np.float64)
+    if mus.ndim == 2 and mus.shape[0] != params.shape[0]:
+        raise ValueError(f"mus: {mus.shape[0]} rows for {params.shape[0]} samples")
+    table = np.broadcast_to(mus.reshape(-1), (params.shape[0], mus.size)) if mus.ndim < 2 else mus
     _deflection, torque, status = _limit_states(params, settings, steps, table, False, True)
     return torque, status
 

@@ -1,0 +1,176 @@
+"""The fit: weighted least squares of the targets in probit space, bounded, with common random numbers.
+
+Residual of a reliability target: (Φ⁻¹(R̃_model) − Φ⁻¹(R̃_target)) / se, with the continuity correction
+R̃ = (R n + ½) / (n + 1), n the model's samples per point, for both (so R = 0 or 1 stays finite and a model that
+matches the target exactly has zero residual), and se the binomial standard error of both estimates,
+sqrt(R̃(1 − R̃)(1/m + 1/n)) / φ(Φ⁻¹(R̃)) at the target's R̃ (m: the target's samples). A mean or std target:
+(model − target) / se with se = s sqrt(1/m + 1/n) or s sqrt(1/(2(m − 1)) + 1/(2(n − 1))), s the model's std at
+the start. The weights are fixed at the start, so the objective is a plain weighted sum of squares.
+
+Optimiser: `scipy.optimize.least_squares`, method "trf" (trust-region reflective): it takes bounds, works on the
+residual vector (so its Gauss-Newton step suits a sum of squares), and needs only the residuals; its finite
+differences are meaningful because the model's reliabilities are smoothed (predict.py) and every evaluation uses
+the same seed. The parameters are scaled to [0, 1] over their bounds. Standard errors come from a central-
+difference Jacobian at the solution, cov = (JᵀJ)⁻¹; a parameter whose standard error exceeds its range (or
+whose column lies in the Jacobian's null space) is reported as not identifiable from the targets.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.special import ndtri
+
+from flaptaichi.calibration.parameters import Parameter, apply
+from flaptaichi.calibration.predict import Prediction, predict
+from flaptaichi.calibration.targets import TargetPoint
+from flaptaichi.model.config import Config
+
+DIFF_STEP = 0.01          # finite-difference step, as a fraction of each parameter's range
+SINGULAR = 1e-10          # singular value (relative to the largest) below which J is singular
+CORRELATED = 0.99         # |correlation| of two estimates reported as a warning
+AT_BOUND = 1e-3           # within this fraction of the range of a bound: the fit stopped there
+
+
+def _probit(r: float, n: int) -> float:
+    return float(ndtri((r * n + 0.5) / (n + 1)))
+
+
+def _weight(point: TargetPoint, start: Prediction, i: int, n: int) -> float:
+    """The standard error of residual i (in the statistic's probit or natural units)."""
+    m, s = point.samples, start.points[i].variable_std
+    if point.statistic == "mean":
+        return s * math.sqrt(1.0 / m + 1.0 / n)
+    if point.statistic == "std":
+        return s * math.sqrt(0.5 / (m - 1) + 0.5 / (n - 1))
+    r = (point.value * n + 0.5) / (n + 1)
+    z = float(ndtri(r))
+    return math.sqrt(r * (1 - r) * (1.0 / m + 1.0 / n)) / (math.exp(-0.5 * z * z) / math.sqrt(2 * math.pi))
+
+
+def residuals(points: list[TargetPoint], prediction: Prediction, se: np.ndarray, n: int) -> np.ndarray:
+    """Standardised residuals (model − target) / se, reliabilities in probit space."""
+    out = np.empty(len(points))
+    for i, (point, value) in enumerate(zip(points, prediction.points, strict=True)):
+        if point.statistic == "reliability":
+            out[i] = _probit(value.value, n) - _probit(point.value, n)
+        else:
+            out[i] = value.value - point.value
+    return out / se
+
+
+@dataclass
+class FitResult:
+    """The fitted values with standard errors, the per-point fit, warnings and the cost in model evaluations."""
+
+    parameters: list[Parameter]
+    values: np.ndarray
+    standard_errors: np.ndarray
+    correlation: np.ndarray
+    points: list[TargetPoint]
+    prediction: Prediction
+    residuals: np.ndarray
+    se: np.ndarray
+    converged: bool
+    message: str
+    objective_evaluations: int
+    evaluations: int
+    samples: int
+    seed: int
+    steps: int
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def chi2(self) -> float:
+        return float(np.sum(self.residuals**2))
+
+    @property
+    def dof(self) -> int:
+        return len(self.points) - len(self.parameters)
+
+
+def _covariance(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Covariance (unit scale) and the mask of parameters touched by J's null space (inf standard error)."""
+    _, s, vt = np.linalg.svd(jac, full_matrices=False)
+    null = s <= SINGULAR * max(s.max(), 1e-300)
+    safe = np.where(null, 1.0, s)
+    cov = (vt.T / safe**2) @ vt
+    touched = np.any(np.abs(vt[null]) > 1e-6, axis=0) if null.any() else np.zeros(jac.shape[1], bool)
+    return cov, touched
+
+
+def _jacobian(fun: Callable[[np.ndarray], np.ndarray], z: np.ndarray) -> np.ndarray:
+    """Central differences in the unit coordinates (one-sided at a bound)."""
+    cols = []
+    for j in range(z.size):
+        lo, hi = z.copy(), z.copy()
+        lo[j], hi[j] = max(z[j] - DIFF_STEP, 0.0), min(z[j] + DIFF_STEP, 1.0)
+        cols.append((fun(hi) - fun(lo)) / (hi[j] - lo[j]))
+    return np.stack(cols, axis=1)
+
+
+def _warnings(params: list[Parameter], z: np.ndarray, se_unit: np.ndarray, touched: np.ndarray,
+              corr: np.ndarray) -> list[str]:
+    out = []
+    for j, p in enumerate(params):
+        if touched[j]:
+            out.append(f"{p.key}: not identifiable from the targets (singular Jacobian: the targets do not "
+                       "change with it, or only together with another fitted key)")
+        elif se_unit[j] > 1.0:
+            out.append(f"{p.key}: not identifiable from the targets (its standard error exceeds its range "
+                       f"{p.low:g}..{p.high:g})")
+        if min(z[j], 1 - z[j]) < AT_BOUND:
+            out.append(f"{p.key}: at its bound {p.low if z[j] < 0.5 else p.high:g}; the best fit may lie outside")
+    for a in range(len(params)):
+        for b in range(a + 1, len(params)):
+            if not (touched[a] or touched[b]) and abs(corr[a, b]) > CORRELATED:
+                out.append(f"{params[a].key} and {params[b].key}: estimates correlated (r = {corr[a, b]:+.3f})")
+    return out
+
+
+def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter], samples: int, seed: int = 0,
+              steps: int | None = None, bandwidth: float = 0.05,
+              progress: Callable[[int, float], None] | None = None) -> FitResult:
+    """Fit the parameters to the targets (module docstring); `progress(evaluation, chi2)` after each."""
+    steps = steps or config.time.steps
+    counter = {"objective": 0, "rows": 0}
+    cache: dict[bytes, tuple[np.ndarray, Prediction]] = {}
+
+    def run(z: np.ndarray) -> Prediction:
+        cfg = apply(config, {p.key: p.from_unit(float(v)) for p, v in zip(params, z, strict=True)})
+        prediction = predict(cfg, points, samples, seed, steps, bandwidth)
+        counter["objective"] += 1
+        counter["rows"] += prediction.evaluations
+        return prediction
+
+    z0 = np.array([p.to_unit(p.start) for p in params])
+    start = run(z0)
+    n = min(v.samples for v in start.points)
+    se = np.array([_weight(p, start, i, n) for i, p in enumerate(points)])
+
+    def fun(z: np.ndarray) -> np.ndarray:
+        key = np.asarray(z, dtype=float).tobytes()
+        if key not in cache:
+            prediction = start if np.array_equal(z, z0) else run(z)
+            cache[key] = (residuals(points, prediction, se, n), prediction)
+            if progress:
+                progress(counter["objective"], float(np.sum(cache[key][0] ** 2)))
+        return cache[key][0]
+
+    fit = least_squares(fun, z0, bounds=(0.0, 1.0), method="trf", diff_step=DIFF_STEP, x_scale=1.0)
+    jac = _jacobian(fun, fit.x)
+    cov, touched = _covariance(jac)
+    se_unit = np.where(touched, np.inf, np.sqrt(np.clip(np.diag(cov), 0.0, None)))
+    ranges = np.array([p.high - p.low for p in params])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.sqrt(np.diag(cov))
+        corr = cov / np.outer(d, d)
+    values = np.array([p.from_unit(float(v)) for p, v in zip(params, fit.x, strict=True)])
+    final = cache[fit.x.tobytes()][1]
+    return FitResult(params, values, se_unit * ranges, corr, points, final, fun(fit.x), se, bool(fit.success),
+                     fit.message, counter["objective"], counter["rows"], samples, seed, steps,
+                     _warnings(params, fit.x, se_unit, touched, corr))
+

@@ -1,0 +1,121 @@
+"""The model's value of every target at one parameter set, from the limit-state kernel: one call for all
+deflection-accuracy conditions, one per wear for seizure (its mus share the kinematics), the same seed at every
+call (common random numbers).
+
+A crude reliability is a step function of the parameters even with common random numbers (a sample's indicator
+flips when its margin crosses zero), so the fit uses a kernel-smoothed reliability, the mean of Φ(g / h) with
+h = `bandwidth` × std(g) over the samples: smooth in the parameters, and equal to the reliability of g blurred by
+N(0, h²) (std inflated by a factor sqrt(1 + bandwidth²): 0.1 % at 0.05). Crude counts are reported beside it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import ndtr
+
+from flaptaichi.calibration.targets import TargetPoint
+from flaptaichi.model.config import Config
+from flaptaichi.model.layout import P
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.sampling import nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.run import engine
+
+#: The limit-state variable of each limit state, and the kernel's limit selection that computes it alone.
+VARIABLES = {"deflection_accuracy": "takeoff_deflection_error_deg", "seizure": "seizure_torque"}
+
+
+@dataclass(frozen=True)
+class PointValue:
+    """The model at one target: `value` (smoothed reliability, or the variable's mean/std), the crude count,
+    the variable's std (for the weights) and the valid samples."""
+
+    value: float
+    crude: ReliabilityEstimate | None
+    variable_std: float
+    samples: int
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The model at every target (target order) and the number of model evaluations (kernel rows) it took."""
+
+    points: list[PointValue]
+    evaluations: int
+
+
+def _deflection_errors(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
+                       steps: int) -> tuple[list[np.ndarray], int]:
+    """Take-off deflection errors (deg) per condition and the unworn nominal datum: one kernel call, no dynamics."""
+    tables = [parameter_table(c, sample_inputs(c, seed, 0, samples))
+              for c in (config.with_values(wear=w, mu=m) for w, m in conditions)]
+    nominal = config.with_values(wear=0.0)
+    tables.append(parameter_table(nominal, nominal_inputs(nominal)))
+    params = np.concatenate(tables)
+    chunk = engine.limit_state_chunk(params, engine.run_settings(config), steps, limit="deflection_accuracy")
+    if chunk.status[-1] != 0:
+        raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(chunk.status[-1])})")
+    values = chunk.takeoff_deflection_deg[:-1] - chunk.takeoff_deflection_deg[-1]
+    ok = chunk.status[:-1] == 0
+    split = [slice(i * samples, (i + 1) * samples) for i in range(len(conditions))]
+    return [values[s][ok[s]] for s in split], params.shape[0]
+
+
+def _seizure_torques(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
+                     steps: int) -> tuple[list[np.ndarray], int]:
+    """T (N m) per condition: one kernel call per wear, every mu of that wear sharing its kinematics. With a
+    random mu (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as `sample_inputs`."""
+    out: dict[tuple[float, float], np.ndarray] = {}
+    rows = 0
+    for wear in sorted({w for w, _ in conditions}):
+        mus = [m for w, m in conditions if w == wear]
+        worn = [config.with_values(wear=wear, mu=m) for m in mus]
+        params = parameter_table(worn[0], sample_inputs(worn[0], seed, 0, samples))
+        table = np.stack([parameter_table(c, sample_inputs(c, seed, 0, samples))[:, P["mu"]] for c in worn],
+                         axis=1) if config.friction.mu_cov > 0 else np.array(mus)
+        torque, status = engine.seizure_torque_multi_mu(params, engine.run_settings(config), steps, table)
+        rows += samples * len(mus)
+        for j, m in enumerate(mus):
+            out[(wear, m)] = torque[status[:, j] == 0, j]
+    return [out[c] for c in conditions], rows
+
+
+_VARIABLE_OF = {"deflection_accuracy": _deflection_errors, "seizure": _seizure_torques}
+
+
+def _point_value(point: TargetPoint, config: Config, x: np.ndarray, bandwidth: float) -> PointValue:
+    std = float(x.std(ddof=1)) if x.size > 1 else math.nan
+    if point.statistic == "mean":
+        return PointValue(float(x.mean()), None, std, x.size)
+    if point.statistic == "std":
+        return PointValue(std, None, std, x.size)
+    ls = LIMIT_STATES[point.limit_state]
+    limits = dataclasses.replace(config.limits, **{ls.threshold_field: point.threshold})
+    g = ls.margin_of(x, limits)
+    h = bandwidth * float(g.std()) if bandwidth > 0 else 0.0
+    smooth = float(np.mean(ndtr(g / h))) if h > 0 else float(np.mean(g >= 0.0))
+    crude = ReliabilityEstimate(int(np.count_nonzero(g < 0.0)), x.size, confidence=config.limits.confidence)
+    return PointValue(smooth, crude, std, x.size)
+
+
+def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, steps: int,
+            bandwidth: float = 0.05) -> Prediction:
+    """The model's value at each target with `samples` samples per condition (seed `seed`, `steps` time steps)."""
+    values: dict[int, PointValue] = {}
+    evaluations = 0
+    for name in VARIABLES:
+        mine = [i for i, p in enumerate(points) if p.limit_state == name]
+        if not mine:
+            continue
+        conditions = sorted({(points[i].wear, points[i].mu) for i in mine})
+        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps)
+        evaluations += rows
+        for i in mine:
+            x = per_condition[conditions.index((points[i].wear, points[i].mu))]
+            if x.size < 2:
+                raise engine.EngineError(f"{points[i].label}: fewer than 2 samples simulated")
+            values[i] = _point_value(points[i], config, x, bandwidth)
+    return Prediction([values[i] for i in range(len(points))], evaluations)
