@@ -33,6 +33,9 @@ DIFF_STEP = 0.01          # finite-difference step, as a fraction of each parame
 SINGULAR = 1e-10          # singular value (relative to the largest) below which J is singular
 CORRELATED = 0.99         # |correlation| of two estimates reported as a warning
 AT_BOUND = 1e-3           # within this fraction of the range of a bound: the fit stopped there
+XTOL = 1e-4               # stop when a step moves the parameters by less than this fraction of their ranges
+FTOL = 1e-6               # or lowers chi2 by less than this fraction
+MAX_STEPS = 40            # least_squares trial steps (each finite-difference Jacobian adds one call per key)
 
 
 def _probit(r: float, n: int) -> float:
@@ -132,7 +135,7 @@ def _warnings(params: list[Parameter], z: np.ndarray, se_unit: np.ndarray, touch
 
 
 def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter], samples: int, seed: int = 0,
-              steps: int | None = None, bandwidth: float = 0.05,
+              steps: int | None = None, bandwidth: float = 0.05, max_steps: int = MAX_STEPS,
               progress: Callable[[int, float], None] | None = None) -> FitResult:
     """Fit the parameters to the targets (module docstring); `progress(evaluation, chi2)` after each."""
     steps = steps or config.time.steps
@@ -160,7 +163,8 @@ def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter]
                 progress(counter["objective"], float(np.sum(cache[key][0] ** 2)))
         return cache[key][0]
 
-    fit = least_squares(fun, z0, bounds=(0.0, 1.0), method="trf", diff_step=DIFF_STEP, x_scale=1.0)
+    fit = least_squares(fun, z0, bounds=(0.0, 1.0), method="trf", diff_step=DIFF_STEP, x_scale=1.0, xtol=XTOL,
+                        ftol=FTOL, max_nfev=max_steps)
     jac = _jacobian(fun, fit.x)
     cov, touched = _covariance(jac)
     se_unit = np.where(touched, np.inf, np.sqrt(np.clip(np.diag(cov), 0.0, None)))

@@ -3,9 +3,11 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from typing import Any
 
 from flaptaichi.calibration.fit import FitResult
 from flaptaichi.calibration.predict import VARIABLES
+from flaptaichi.model.config import toml_value
 
 
 def _sources(fit: FitResult) -> str:
@@ -47,13 +49,30 @@ def summary_lines(fit: FitResult) -> list[str]:
             "common random numbers)"]
 
 
-def overlay_text(fit: FitResult, base: str) -> str:
-    """The TOML overlay: the fitted values, each commented, then the fit as comments."""
+def _leaves(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Dotted key -> value of every leaf of a TOML table."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if isinstance(value, dict):
+            out.update(_leaves(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def overlay_text(fit: FitResult, base: str, base_layer: dict[str, Any] | None = None) -> str:
+    """The TOML overlay: the fitted values, each commented, then the fit as comments. `base_layer`: the keys of
+    the user's --config file the fit was made over (kept, so the overlay alone is the fitted configuration)."""
     sources = _sources(fit)
-    lines = [f"# flaptaichi calibrate: fitted values, a layer over {base} (use it as --config).",
+    lines = [f"# flaptaichi calibrate: fitted values over {base}; use this file as --config.",
              *(f"# {line}" for line in summary_lines(fit)),
              *(f"# warning: {w}" for w in fit.warnings)]
     tables: dict[str, list[str]] = defaultdict(list)
+    fitted = {p.key for p in fit.parameters}
+    for key, value in _leaves(base_layer or {}).items():
+        if key not in fitted:
+            table, _, leaf = key.rpartition(".")
+            tables[table].append(f"{leaf} = {toml_value(value)}  # from {base}")
     for p, v, se in zip(fit.parameters, fit.values, fit.standard_errors, strict=True):
         table, _, leaf = p.key.rpartition(".")
         err = "not identifiable" if not math.isfinite(se) else f"± {se:.3g} (1 s.e.)"

@@ -347,7 +347,8 @@ def _to_raw(config: Config) -> dict[str, Any]:
     return raw
 
 
-def _toml_value(value: Any) -> str:
+def toml_value(value: Any) -> str:
+    """A TOML literal for a scalar, list or (inline) table value."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
@@ -355,8 +356,8 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
 
 
 def to_toml(config: Config) -> str:
@@ -364,7 +365,7 @@ def to_toml(config: Config) -> str:
     lines = ["# flaptaichi effective configuration"]
     for section, table in _to_raw(config).items():
         lines.append(f"\n[{section}]")
-        lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
+        lines.extend(f"{key} = {toml_value(value)}" for key, value in table.items())
     return "\n".join(lines) + "\n"
 
 
@@ -395,6 +396,11 @@ def config_from_toml(text: str) -> Config:
         raise ConfigError(f"config: recorded TOML: not valid ({exc})") from None
     base, _ = _read_toml(default_config_path())
     return dataclasses.replace(parse_config(_merge(base, raw)), toml_text=text)
+
+
+def read_layer(path: str | Path) -> dict[str, Any]:
+    """The keys a user's TOML file sets (not merged with the shipped file); ConfigError if unreadable."""
+    return _read_toml(Path(path))[0]
 
 
 def load_config(path: str | Path | None = None) -> Config:
