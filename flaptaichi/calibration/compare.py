@@ -1,5 +1,6 @@
-"""Targets beside the model under several configurations: one Markdown table per target file, crude Monte Carlo
-reliabilities with their intervals (no smoothing), c.o.v. of the failure probability and sample counts."""
+"""Targets beside the model under several configurations: Markdown tables of crude Monte Carlo
+reliabilities with their intervals (no smoothing), c.o.v. of the failure probability and sample counts. One table
+per target file, limit state and statistic."""
 from __future__ import annotations
 
 from flaptaichi.calibration.predict import VARIABLES, PointValue, predict
@@ -23,13 +24,14 @@ def _value(value: PointValue) -> tuple[str, str, str]:
 
 def comparison_lines(points: list[TargetPoint], models: dict[str, Config], samples: int, seed: int,
                      steps: int) -> list[str]:
-    """Markdown: per target file, a row of targets and per model its value, interval and c.o.v. at `samples`
+    """Markdown: per target file, limit state and statistic, a row of targets and per model its value, interval and c.o.v. at `samples`
     samples per condition (seed `seed`); then the model evaluations it took."""
     predictions = {label: predict(config, points, samples, seed, steps, bandwidth=0.0)
                    for label, config in models.items()}
     lines: list[str] = []
-    for source in dict.fromkeys(p.source for p in points):
-        mine = [i for i, p in enumerate(points) if p.source == source]
+    for group in dict.fromkeys((p.source, p.limit_state, p.statistic) for p in points):
+        mine = [i for i, p in enumerate(points) if (p.source, p.limit_state, p.statistic) == group]
+        source = group[0]
         varying = [name for name in ("wear", "mu", "threshold") if len({getattr(points[i], name) for i in mine}) > 1]
         first = points[mine[0]]
         fixed = ", ".join(f"{name} = {getattr(first, name):g}" for name in ("wear", "mu", "threshold")
