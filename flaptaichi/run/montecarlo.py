@@ -19,7 +19,7 @@ import numpy as np
 from flaptaichi.model.config import Config
 from flaptaichi.model.layout import CHANNELS, N_CHANNELS, SAMPLE_OUTPUTS, STATUS, C, O
 from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
-from flaptaichi.model.sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.model.sampling import INPUT_UNITS, input_names, nominal_inputs, parameter_table, sample_inputs
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 from flaptaichi.run.chunk import Chunk
@@ -147,12 +147,12 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
                    "seizure_torque": fast.seizure_torque}
     valid = status == STATUS["ok"]
     failures = [np.count_nonzero(ls.failed(outputs, spec.config) & valid) for ls in spec.limit_states.values()]
-    n_inputs = len(INPUT_NAMES) if spec.store == "all" else 0
+    names = input_names(spec.config)
     kept = count if spec.store != "none" else 0
     return Chunk(
         index=index, start=start, samples=count,
-        inputs=np.stack([inputs[name] for name in INPUT_NAMES], axis=1)[:, :n_inputs] if n_inputs else
-        np.zeros((0, len(INPUT_NAMES))),
+        inputs=np.stack([inputs[name] for name in names], axis=1) if spec.store == "all" else
+        np.zeros((0, len(names))),
         outputs=np.stack([outputs[name] for name in spec.output_units], axis=1)[:kept],
         status=status[:kept],
         status_counts=np.bincount(status.astype(np.int64), minlength=len(STATUS)).astype(np.int64),
@@ -251,13 +251,14 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     family = np.full((min(spec.family, spec.samples), steps + 1, N_CHANNELS), np.nan)
     counts = np.zeros(len(STATUS), dtype=np.int64)
     failures = np.zeros(len(spec.limit_states), dtype=np.int64)
-    kept = store.KeptSamples(inputs=INPUT_UNITS if spec.store == "all" else {},
+    names = input_names(spec.config)
+    kept = store.KeptSamples(inputs={n: INPUT_UNITS[n] for n in names} if spec.store == "all" else {},
                              outputs=spec.output_units if spec.store != "none" else {})
     with store.ResultWriter(out, spec.samples, kept) as writer:
         for _, arrays in store.iter_chunks(out, spec.n_chunks):
             chunk = Chunk.from_arrays(arrays)
             if spec.store != "none":
-                inputs = {n: chunk.inputs[:, j] for j, n in enumerate(INPUT_NAMES)} if spec.store == "all" else {}
+                inputs = {n: chunk.inputs[:, j] for j, n in enumerate(names)} if spec.store == "all" else {}
                 writer.write_samples(chunk.start, inputs, outputs_of(spec, chunk), chunk.status)
             if chunk.stats is not None:
                 stats = stats.merge(chunk.stats)
