@@ -24,8 +24,8 @@ def _value(value: PointValue) -> tuple[str, str, str]:
 
 def comparison_lines(points: list[TargetPoint], models: dict[str, Config], samples: int, seed: int,
                      steps: int) -> list[str]:
-    """Markdown: per target file, limit state and statistic, a row of targets and per model its value, interval and c.o.v. at `samples`
-    samples per condition (seed `seed`); then the model evaluations it took."""
+    """Markdown: per target file, limit state and statistic, a row of targets and per model its value, interval
+    and c.o.v. at `samples` samples per condition (seed `seed`); then the model evaluations it took."""
     predictions = {label: predict(config, points, samples, seed, steps, bandwidth=0.0)
                    for label, config in models.items()}
     lines: list[str] = []

@@ -11,7 +11,8 @@ Optimiser: `scipy.optimize.least_squares`, method "trf" (trust-region reflective
 residual vector (so its Gauss-Newton step suits a sum of squares), and needs only the residuals; its finite
 differences are meaningful because the model's reliabilities are smoothed (predict.py) and every evaluation uses
 the same seed. The parameters are scaled to [0, 1] over their bounds. Standard errors come from a central-
-difference Jacobian at the solution, cov = (JᵀJ)⁻¹; a parameter whose standard error exceeds its range (or
+difference Jacobian at the solution, cov = (JᵀJ)⁻¹, scaled by chi2/dof when that exceeds 1 (a misfit larger
+than the sampling errors, which then says so); a parameter whose standard error exceeds its range (or
 whose column lies in the Jacobian's null space) is reported as not identifiable from the targets.
 """
 from __future__ import annotations
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.special import ndtri
+from scipy.stats import chi2 as chi2_distribution
 
 from flaptaichi.calibration.parameters import Parameter, apply
 from flaptaichi.calibration.predict import Prediction, predict
@@ -35,6 +37,7 @@ CORRELATED = 0.99         # |correlation| of two estimates reported as a warning
 AT_BOUND = 1e-3           # within this fraction of the range of a bound: the fit stopped there
 XTOL = 1e-4               # stop when a step moves the parameters by less than this fraction of their ranges
 FTOL = 1e-6               # or lowers chi2 by less than this fraction
+MISFIT_P = 1e-3          # chi2 above its (1 - MISFIT_P) quantile: a misfit warning
 MAX_STEPS = 40            # least_squares trial steps (each finite-difference Jacobian adds one call per key)
 
 
@@ -167,14 +170,22 @@ def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter]
                         ftol=FTOL, max_nfev=max_steps)
     jac = _jacobian(fun, fit.x)
     cov, touched = _covariance(jac)
-    se_unit = np.where(touched, np.inf, np.sqrt(np.clip(np.diag(cov), 0.0, None)))
+    residual = fun(fit.x)
+    dof = len(points) - len(params)
+    chi2 = float(np.sum(residual**2))
+    birge = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
+    se_unit = np.where(touched, np.inf, birge * np.sqrt(np.clip(np.diag(cov), 0.0, None)))
     ranges = np.array([p.high - p.low for p in params])
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.sqrt(np.diag(cov))
         corr = cov / np.outer(d, d)
     values = np.array([p.from_unit(float(v)) for p, v in zip(params, fit.x, strict=True)])
     final = cache[fit.x.tobytes()][1]
-    return FitResult(params, values, se_unit * ranges, corr, points, final, fun(fit.x), se, bool(fit.success),
-                     fit.message, counter["objective"], counter["rows"], samples, seed, steps,
-                     _warnings(params, fit.x, se_unit, touched, corr))
+    notes = _warnings(params, fit.x, se_unit, touched, corr)
+    if dof > 0 and chi2_distribution.sf(chi2, dof) < MISFIT_P:
+        notes.insert(0, f"chi2 = {chi2:.3g} for {dof} degrees of freedom: the model does not reproduce the targets "
+                        f"within their sampling errors (its form, not its values); standard errors scaled by "
+                        f"sqrt(chi2/dof) = {birge:.3g}")
+    return FitResult(params, values, se_unit * ranges, corr, points, final, residual, se, bool(fit.success),
+                     fit.message, counter["objective"], counter["rows"], samples, seed, steps, notes)
 
