@@ -12,7 +12,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from flaptaichi.calibration.targets import TargetError, TargetPoint
+from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import OptionError, choice, count, number
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError, load_config
@@ -61,11 +61,14 @@ def user_errors(command: Callable) -> Callable:
     return wrapper
 
 
-def _threads(text: Optional[str]) -> Optional[int]:
+def thread_count(text: Optional[str]) -> Optional[int]:
+    """--threads as a count (None: all cores)."""
     return None if text is None else count("--threads", text, 1, 1024)
 
 
-def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None):
+def config_from_options(path: Optional[Path], mu: Optional[str], wear: Optional[str],
+                        steps: Optional[str] = None) -> Config:
+    """The --config layer with the --mu, --wear and --steps options applied (each validated)."""
     config = load_config(path)
     return config.with_values(
         mu=None if mu is None else number("--mu", mu, constraints.MU),
@@ -124,9 +127,9 @@ def mc(
     from flaptaichi.cli import progress
     from flaptaichi.run import montecarlo
 
-    cfg = _config(config, mu, wear, steps)
+    cfg = config_from_options(config, mu, wear, steps)
     arch = choice("--arch", arch, ("cpu", "cuda"))
-    n_threads = _threads(threads)
+    n_threads = thread_count(threads)
     _check_scheduler(scheduler)
     if nominal:
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
@@ -217,7 +220,7 @@ def wear_projection(
         from flaptaichi.model.layout import C
         from flaptaichi.run import engine
 
-        cfg = _config(config, None, None, steps)
+        cfg = config_from_options(config, None, None, steps)
         run = engine.nominal(cfg)
         channels = {name: run.channels[0, :, C[name]] for name in names}
         source = f"a nominal simulation (mu = {cfg.friction.mu:g})"
@@ -252,7 +255,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     try:
         with _source(scheduler) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
-                                     chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
+                                     chunk=count("--chunk", chunk, 1, 10**7), threads=thread_count(threads),
                                      force=force, progress=advance, command=command,
                                      only=choice("--only", only, ("all", "limit-states")), **source)
     except KeyboardInterrupt:
@@ -289,8 +292,8 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         only: OnlyOption = "all",
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
-        _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
-                           threads, quiet, force, scheduler, only)
+        _run_sweep_command(parameter, values, config_from_options(config, steps=steps, **held), samples, seed, out,
+                           chunk, threads, quiet, force, scheduler, only)
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",
@@ -299,108 +302,6 @@ _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 
 _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2: 0.012).",
                 "Friction coefficient mu: START:STOP:STEP or a,b,c.",
                 "Reliability against seizure vs. the friction coefficient (paper Table 3); one MC per value.")
-
-
-# ------------------------------------------------------------------------------------------------ calibration
-TargetOption = Annotated[list[str], typer.Option("--target", help="Target table (CSV: limit_state, wear, mu, "
-                                                 "threshold, statistic, value, samples), or a shipped one: "
-                                                 "paper_table2, paper_table3. Repeat for several.")]
-
-
-def _targets(files: list[str], cfg: Config) -> list[TargetPoint]:
-    """The points of every --target file, each condition checked against the configuration."""
-    from flaptaichi.calibration.targets import check_expressible, read_targets
-
-    points = [point for name in files for point in read_targets(name)]
-    check_expressible(points, cfg)
-    return points
-
-
-@app.command()
-@user_errors
-def calibrate(
-    target: TargetOption,
-    vary: Annotated[list[str], typer.Option("--vary", help="Config key to fit (dotted TOML path, e.g. "
-                                            "friction.mu_cov=0:0.15); without =LOW:HIGH, ±50 % of its value.")],
-    out: Path = typer.Option(..., "--out", help="The TOML overlay to write (use it as --config)."),
-    samples: str = typer.Option("2e4", "--samples", help="Samples per condition, the same at every evaluation "
-                                "(common random numbers)."),
-    seed: str = typer.Option("0", "--seed", help="Seed of the common random numbers."),
-    config: ConfigOption = None,
-    steps: StepsOption = None,
-    threads: ThreadsOption = None,
-    max_steps: str = typer.Option("40", "--max-steps", help="Most least-squares steps before giving up."),
-    quiet: QuietOption = False,
-) -> None:
-    """Fit config keys so the model matches target reliabilities or output statistics (bounded least squares in
-    probit space, the limit-state kernel, common random numbers); write the fitted values as a TOML overlay."""
-    from flaptaichi.calibration.fit import calibrate as fit_targets
-    from flaptaichi.calibration.overlay import overlay_text, parameter_lines, point_lines, summary_lines
-    from flaptaichi.calibration.parameters import parse_vary
-    from flaptaichi.run import engine
-
-    cfg = _config(config, None, None, steps)
-    points = _targets(target, cfg)
-    params = [parse_vary(text, cfg) for text in vary]
-    keys = [p.key for p in params]
-    for key in keys:
-        if keys.count(key) > 1:
-            fail(f"--vary {key}: given more than once")
-    n = count("--samples", samples, 100, MAX_SAMPLES)
-    n_seed = count("--seed", seed, 0, 2**63 - 1)
-    n_steps = count("--max-steps", max_steps, 1, 10_000)
-    if out.exists() and out.is_dir():
-        fail(f"--out {str(out)!r}: is a directory")
-    base_layer = None
-    if config is not None:
-        from flaptaichi.model.config import read_layer
-
-        base_layer = read_layer(config)
-    engine.init_taichi("cpu", _threads(threads))
-
-    def progress(evaluation: int, chi2: float) -> None:
-        if not quiet:
-            typer.echo(f"evaluation {evaluation}: chi2 = {chi2:.4g}", err=True)
-
-    fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress)
-    for line in [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
-                 *point_lines(fit)]:
-        typer.echo(line)
-    base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
-    out.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")
-    typer.echo(f"wrote {out}")
-
-
-@app.command()
-@user_errors
-def compare(
-    target: TargetOption,
-    config: Annotated[Optional[list[Path]], typer.Option("--config", help="A TOML layer to compare (e.g. a "
-                                                         "calibrate overlay); repeat for several.")] = None,
-    samples: SamplesOption = "1e5",
-    seed: str = typer.Option("1", "--seed", help="Seed (choose another than the calibration's to test the fit "
-                             "on fresh samples)."),
-    steps: StepsOption = None,
-    threads: ThreadsOption = None,
-) -> None:
-    """Targets beside the model (the shipped config and each --config): crude Monte Carlo reliabilities with
-    their Clopper-Pearson intervals and c.o.v., or the output statistics, as Markdown tables."""
-    from flaptaichi.calibration.compare import comparison_lines
-    from flaptaichi.calibration.targets import check_expressible
-    from flaptaichi.run import engine
-
-    models = {"shipped default": _config(None, None, None, steps)}
-    for path in config or []:
-        models[path.stem] = _config(path, None, None, steps)
-    points = _targets(target, models["shipped default"])
-    for cfg in models.values():
-        check_expressible(points, cfg)
-    n = count("--samples", samples, 1, MAX_SAMPLES)
-    n_seed = count("--seed", seed, 0, 2**63 - 1)
-    engine.init_taichi("cpu", _threads(threads))
-    steps_used = next(iter(models.values())).time.steps
-    for line in comparison_lines(points, models, n, n_seed, steps_used):
-        typer.echo(line)
 
 
 # ------------------------------------------------------------------------------------------------ report
@@ -416,3 +317,6 @@ def report(
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
+
+
+from flaptaichi.cli import calibrate as _calibrate  # noqa: E402,F401  (registers calibrate and compare on app)
