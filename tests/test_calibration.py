@@ -12,6 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cli_helpers import assert_user_error
+from flaptaichi.calibration import predict as predict_module
 from flaptaichi.calibration.compare import comparison_lines
 from flaptaichi.calibration.fit import calibrate
 from flaptaichi.calibration.overlay import overlay_text
@@ -100,6 +101,30 @@ def test_compare_reproduces_the_targets_at_their_seed(synthetic):
     for target, model in zip(target_rows, truth_rows, strict=True):
         printed = [float(c) for c in model.split("|")[2:-1]]  # 5 decimals
         assert printed == pytest.approx([float(c) for c in target.split("|")[2:-1]], abs=5.1e-6)
+
+
+def test_sample_blocks_change_no_number(synthetic, monkeypatch):
+    truth, points = synthetic
+    whole = predict(truth, points, 2500, 3, truth.time.steps)
+    monkeypatch.setattr(predict_module, "BLOCK", 1000)
+    blocked = predict(truth, points, 2500, 3, truth.time.steps)
+    assert [v.value for v in blocked.points] == [v.value for v in whole.points]
+    assert [v.variable_std for v in blocked.points] == [v.variable_std for v in whole.points]
+
+
+def test_fit_to_a_mean_and_a_std_recovers_rc3_and_the_mu_scatter(tmp_path, taichi_cpu, small_config):
+    truth = apply(small_config, {"mechanism.rc3": 0.58, "friction.mu_cov": 0.04})
+    rows = [("seizure", 0.012, 0.18, "", statistic, 1.0, TARGET_SAMPLES) for statistic in ("mean", "std")]
+    points = read_targets(_write(tmp_path / "moments.csv", rows))
+    model = predict(truth, points, TARGET_SAMPLES, TARGET_SEED, truth.time.steps)
+    points = read_targets(_write(tmp_path / "moments.csv", [(*row[:5], repr(v.value), TARGET_SAMPLES)
+                                                            for row, v in zip(rows, model.points, strict=True)]))
+    params = [parse_vary("mechanism.rc3=0.5:0.7", small_config), parse_vary("friction.mu_cov=0:0.1", small_config)]
+    result = calibrate(small_config, points, params, FIT_SAMPLES, FIT_SEED, small_config.time.steps)
+    assert result.converged and result.dof == 0
+    for value, se, true, tolerance in zip(result.values, result.standard_errors, (0.58, 0.04), (0.01, 0.01),
+                                          strict=True):
+        assert 0 < se < tolerance and abs(value - true) <= 3 * se, (value, se, true)
 
 
 def test_a_key_the_targets_do_not_see_is_not_identifiable(synthetic, small_config):

@@ -1,6 +1,6 @@
-"""The model's value of every target at one parameter set, from the limit-state kernel: one call for all
-deflection-accuracy conditions, one per wear for seizure (its mus share the kinematics), the same seed at every
-call (common random numbers).
+"""The model's value of every target at one parameter set, from the limit-state kernel: per block of samples one
+call for all deflection-accuracy conditions and one per wear for seizure (its mus share the kinematics), the same
+seed at every call (common random numbers).
 
 A crude reliability is a step function of the parameters even with common random numbers (a sample's indicator
 flips when its margin crosses zero), so the fit uses a kernel-smoothed reliability, the mean of Φ(g / h) with
@@ -18,9 +18,8 @@ from scipy.special import ndtr
 
 from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.model.config import Config
-from flaptaichi.model.layout import P
 from flaptaichi.model.limit_states import LIMIT_STATES
-from flaptaichi.model.sampling import nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.model.sampling import MU_INPUT, nominal_inputs, parameter_table, sample_inputs
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 
@@ -47,40 +46,55 @@ class Prediction:
     evaluations: int
 
 
+#: Samples per condition in one kernel launch (memory: about 320 bytes per row of parameters).
+BLOCK = 65536
+
+
+def _blocks(samples: int) -> list[tuple[int, int]]:
+    """(start, count) of the sample blocks; sample i is keyed by (seed, i), so the blocks change no number."""
+    return [(start, min(BLOCK, samples - start)) for start in range(0, samples, BLOCK)]
+
+
 def _deflection_errors(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
                        steps: int) -> tuple[list[np.ndarray], int]:
-    """Take-off deflection errors (deg) per condition and the unworn nominal datum: one kernel call, no dynamics."""
-    tables = [parameter_table(c, sample_inputs(c, seed, 0, samples))
-              for c in (config.with_values(wear=w, mu=m) for w, m in conditions)]
+    """Take-off deflection errors (deg) per condition from the unworn nominal's datum: every condition in one
+    kernel call per block of samples, no dynamics."""
+    settings = engine.run_settings(config)
     nominal = config.with_values(wear=0.0)
-    tables.append(parameter_table(nominal, nominal_inputs(nominal)))
-    params = np.concatenate(tables)
-    chunk = engine.limit_state_chunk(params, engine.run_settings(config), steps, limit="deflection_accuracy")
-    if chunk.status[-1] != 0:
-        raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(chunk.status[-1])})")
-    values = chunk.takeoff_deflection_deg[:-1] - chunk.takeoff_deflection_deg[-1]
-    ok = chunk.status[:-1] == 0
-    split = [slice(i * samples, (i + 1) * samples) for i in range(len(conditions))]
-    return [values[s][ok[s]] for s in split], params.shape[0]
+    datum = engine.limit_state_chunk(parameter_table(nominal, nominal_inputs(nominal)), settings, steps,
+                                     limit="deflection_accuracy")
+    if datum.status[0] != 0:
+        raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(datum.status[0])})")
+    worn = [config.with_values(wear=w, mu=m) for w, m in conditions]
+    parts: list[list[np.ndarray]] = [[] for _ in conditions]
+    for start, count in _blocks(samples):
+        params = np.concatenate([parameter_table(c, sample_inputs(c, seed, start, count)) for c in worn])
+        chunk = engine.limit_state_chunk(params, settings, steps, limit="deflection_accuracy")
+        values = chunk.takeoff_deflection_deg - datum.takeoff_deflection_deg[0]
+        for i in range(len(conditions)):
+            rows = slice(i * count, (i + 1) * count)
+            parts[i].append(values[rows][chunk.status[rows] == 0])
+    return [np.concatenate(p) for p in parts], samples * len(conditions) + 1
 
 
 def _seizure_torques(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
                      steps: int) -> tuple[list[np.ndarray], int]:
-    """T (N m) per condition: one kernel call per wear, every mu of that wear sharing its kinematics. With a
-    random mu (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as `sample_inputs`."""
-    out: dict[tuple[float, float], np.ndarray] = {}
-    rows = 0
+    """T (N m) per condition: one kernel call per wear and block of samples, every mu of that wear sharing its
+    kinematics. With a random mu (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as
+    in `sample_inputs`."""
+    settings = engine.run_settings(config)
+    parts: dict[tuple[float, float], list[np.ndarray]] = {c: [] for c in conditions}
     for wear in sorted({w for w, _ in conditions}):
         mus = [m for w, m in conditions if w == wear]
         worn = [config.with_values(wear=wear, mu=m) for m in mus]
-        params = parameter_table(worn[0], sample_inputs(worn[0], seed, 0, samples))
-        table = np.stack([parameter_table(c, sample_inputs(c, seed, 0, samples))[:, P["mu"]] for c in worn],
-                         axis=1) if config.friction.mu_cov > 0 else np.array(mus)
-        torque, status = engine.seizure_torque_multi_mu(params, engine.run_settings(config), steps, table)
-        rows += samples * len(mus)
-        for j, m in enumerate(mus):
-            out[(wear, m)] = torque[status[:, j] == 0, j]
-    return [out[c] for c in conditions], rows
+        for start, count in _blocks(samples):
+            params = parameter_table(worn[0], sample_inputs(worn[0], seed, start, count))
+            table = np.stack([sample_inputs(c, seed, start, count)[MU_INPUT] for c in worn], axis=1) \
+                if config.friction.mu_cov > 0 else np.array(mus)
+            torque, status = engine.seizure_torque_multi_mu(params, settings, steps, table)
+            for j, m in enumerate(mus):
+                parts[(wear, m)].append(torque[status[:, j] == 0, j])
+    return [np.concatenate(parts[c]) for c in conditions], samples * len(conditions)
 
 
 _VARIABLE_OF = {"deflection_accuracy": _deflection_errors, "seizure": _seizure_torques}
