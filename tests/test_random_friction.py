@@ -3,9 +3,12 @@ friction table of the seizure kernel, and the stored inputs of a run."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy import stats
 
 from flaptaichi.calibration.parameters import apply
+from flaptaichi.calibration.predict import predict
+from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.model import sampling
 from flaptaichi.model.layout import P
 from flaptaichi.run import engine
@@ -51,3 +54,10 @@ def test_a_run_stores_the_drawn_mu_only_when_it_is_random(tmp_path, taichi_cpu, 
     fixed, drawn = store.read_mc(tmp_path / "fixed.h5"), store.read_mc(tmp_path / "random.h5")
     assert "mu" not in fixed.inputs
     assert np.array_equal(drawn.inputs["mu"], sampling.sample_inputs(random, 2, 0, 64)["mu"])
+    # the calibration's per-sample friction table gives the run's torques: same std, same failures at the median
+    torque = drawn.outputs["seizure_torque"][drawn.status == 0]
+    median = float(np.median(torque))
+    target = TargetPoint("run", 1, "seizure", 0.0, MU, median, "reliability", 0.5, 64)
+    value = predict(random, [target], 64, 2, random.time.steps, bandwidth=0.0).points[0]
+    assert value.variable_std == pytest.approx(float(torque.std(ddof=1)), rel=1e-12, abs=0)
+    assert value.crude.failures == np.count_nonzero(torque > median) > 0
