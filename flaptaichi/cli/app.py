@@ -61,13 +61,12 @@ def user_errors(command: Callable) -> Callable:
     return wrapper
 
 
-def thread_count(text: Optional[str]) -> Optional[int]:
+def _threads(text: Optional[str]) -> Optional[int]:
     """--threads as a count (None: all cores)."""
     return None if text is None else count("--threads", text, 1, 1024)
 
 
-def config_from_options(path: Optional[Path], mu: Optional[str], wear: Optional[str],
-                        steps: Optional[str] = None) -> Config:
+def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None) -> Config:
     """The --config layer with the --mu, --wear and --steps options applied (each validated)."""
     config = load_config(path)
     return config.with_values(
@@ -127,9 +126,9 @@ def mc(
     from flaptaichi.cli import progress
     from flaptaichi.run import montecarlo
 
-    cfg = config_from_options(config, mu, wear, steps)
+    cfg = _config(config, mu, wear, steps)
     arch = choice("--arch", arch, ("cpu", "cuda"))
-    n_threads = thread_count(threads)
+    n_threads = _threads(threads)
     _check_scheduler(scheduler)
     if nominal:
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
@@ -220,7 +219,7 @@ def wear_projection(
         from flaptaichi.model.layout import C
         from flaptaichi.run import engine
 
-        cfg = config_from_options(config, None, None, steps)
+        cfg = _config(config, None, None, steps)
         run = engine.nominal(cfg)
         channels = {name: run.channels[0, :, C[name]] for name in names}
         source = f"a nominal simulation (mu = {cfg.friction.mu:g})"
@@ -255,7 +254,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     try:
         with _source(scheduler) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
-                                     chunk=count("--chunk", chunk, 1, 10**7), threads=thread_count(threads),
+                                     chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
                                      force=force, progress=advance, command=command,
                                      only=choice("--only", only, ("all", "limit-states")), **source)
     except KeyboardInterrupt:
@@ -292,8 +291,8 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         only: OnlyOption = "all",
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
-        _run_sweep_command(parameter, values, config_from_options(config, steps=steps, **held), samples, seed, out,
-                           chunk, threads, quiet, force, scheduler, only)
+        _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
+                           threads, quiet, force, scheduler, only)
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",
@@ -309,14 +308,14 @@ _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2:
 @user_errors
 def report(
     file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
-    sweeps: Optional[list[Path]] = typer.Argument(None, help="Sweep files written by flaptaichi sweep (any number)."),
+    sweeps: Optional[list[Path]] = typer.Argument(
+        None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity)."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
-    """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result and sweeps."""
+    """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result, its sweeps
+    and sensitivity files."""
     from flaptaichi.report.markdown import write_report
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
-
-
-from flaptaichi.cli import calibrate as _calibrate  # noqa: E402,F401  (registers calibrate and compare on app)
+from flaptaichi.cli import calibrate_command, sensitivity_command  # noqa: E402,F401  (register their commands)

@@ -10,6 +10,7 @@ A random friction coefficient (`friction.mu_cov` > 0) is one more input, "mu", d
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +36,7 @@ def input_names(config: Config) -> tuple[str, ...]:
     return INPUT_NAMES + ((MU_INPUT,) if config.friction.mu_cov > 0.0 else ())
 
 
-def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
+def _means_sigmas(config: Config, sigma_scale: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     mech = config.mechanism
     means, sigmas = [], []
     for name in INPUT_NAMES[:10]:
@@ -48,7 +49,19 @@ def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:
     if MU_INPUT in input_names(config):
         means.append(config.friction.mu)
         sigmas.append(config.friction.sigma)
-    return np.array(means), np.array(sigmas)
+    return np.array(means), np.array(sigmas) * _scale_factors(input_names(config), sigma_scale)
+
+
+def _scale_factors(names: tuple[str, ...], sigma_scale: Mapping[str, float] | None) -> np.ndarray:
+    """Per-input factors on sigma (1 where not named): the what-if of a tightened or widened tolerance."""
+    factors = np.ones(len(names))
+    for name, factor in (sigma_scale or {}).items():
+        if name not in names:
+            raise ValueError(f"sigma scale of {name!r}: not an input; allowed {', '.join(names)}")
+        if not (math.isfinite(factor) and factor > 0.0):
+            raise ValueError(f"sigma scale of {name!r} = {factor!r}: must be a finite number > 0")
+        factors[names.index(name)] = factor
+    return factors
 
 
 @dataclass(frozen=True)
@@ -93,9 +106,10 @@ class InputSpace:
         return _standard_normals(seed, start, count, len(names) - len(INPUT_NAMES))[:, index]
 
 
-def input_space(config: Config) -> InputSpace:
-    """The u <-> x map of this configuration (wear shifts the mean of w3)."""
-    means, sigmas = _means_sigmas(config)
+def input_space(config: Config, sigma_scale: Mapping[str, float] | None = None) -> InputSpace:
+    """The u <-> x map of this configuration (wear shifts the mean of w3); `sigma_scale` (input name -> factor
+    > 0) multiplies the sigma of the named inputs."""
+    means, sigmas = _means_sigmas(config, sigma_scale)
     random = sigmas > 0.0
     names = tuple(name for name, r in zip(input_names(config), random, strict=True) if r)
     return InputSpace(config, names, means[random], sigmas[random], means)
@@ -119,11 +133,14 @@ def _standard_normals(seed: int, start: int, count: int, extra: int = 0) -> np.n
     return np.concatenate([z, _stream(seed | _MU_STREAM, extra, start, count)], axis=1) if extra else z
 
 
-def sample_inputs(config: Config, seed: int, start: int, count: int) -> dict[str, np.ndarray]:
-    """Inputs of samples start .. start + count - 1: name -> (count,) array (m, deg, N; input_names order)."""
+def sample_inputs(config: Config, seed: int, start: int, count: int,
+                  sigma_scale: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+    """Inputs of samples start .. start + count - 1: name -> (count,) array (m, deg, N; input_names order).
+    `sigma_scale` (input name -> factor) scales the named inputs' sigma on the same standard normals (common
+    random numbers)."""
     if seed < 0 or start < 0 or count < 1:
         raise ValueError(f"sample range: seed={seed}, start={start}, count={count}: need seed, start >= 0, count >= 1")
-    means, sigmas = _means_sigmas(config)
+    means, sigmas = _means_sigmas(config, sigma_scale)
     names = input_names(config)
     values = means + sigmas * _standard_normals(seed, start, count, len(names) - len(INPUT_NAMES))
     return {name: values[:, j].copy() for j, name in enumerate(names)}

@@ -13,10 +13,10 @@ from flaptaichi.cli.app import (
     SamplesOption,
     StepsOption,
     ThreadsOption,
+    _config,
+    _threads,
     app,
-    config_from_options,
     fail,
-    thread_count,
     user_errors,
 )
 from flaptaichi.cli.options import count
@@ -60,7 +60,7 @@ def calibrate(
     from flaptaichi.calibration.parameters import parse_vary
     from flaptaichi.run import engine
 
-    cfg = config_from_options(config, None, None, steps)
+    cfg = _config(config, None, None, steps)
     points = _targets(target, cfg)
     params = [parse_vary(text, cfg) for text in vary]
     keys = [p.key for p in params]
@@ -77,7 +77,7 @@ def calibrate(
         from flaptaichi.model.config import read_layer
 
         base_layer = read_layer(config)
-    engine.init_taichi("cpu", thread_count(threads))
+    engine.init_taichi("cpu", _threads(threads))
 
     def progress(evaluation: int, chi2: float) -> None:
         if not quiet:
@@ -110,15 +110,15 @@ def compare(
     from flaptaichi.calibration.targets import check_expressible
     from flaptaichi.run import engine
 
-    models = {"shipped default": config_from_options(None, None, None, steps)}
+    models = {"shipped default": _config(None, None, None, steps)}
     for path in config or []:
-        models[path.stem] = config_from_options(path, None, None, steps)
+        models[path.stem] = _config(path, None, None, steps)
     points = _targets(target, models["shipped default"])
     for cfg in models.values():
         check_expressible(points, cfg)
     n = count("--samples", samples, 1, MAX_SAMPLES)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
-    engine.init_taichi("cpu", thread_count(threads))
+    engine.init_taichi("cpu", _threads(threads))
     steps_used = next(iter(models.values())).time.steps
     for line in comparison_lines(points, models, n, n_seed, steps_used):
         typer.echo(line)
