@@ -84,12 +84,11 @@ def calibrate(
             typer.echo(f"evaluation {evaluation}: chi2 = {chi2:.4g}", err=True)
 
     fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress)
-    for line in [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
-                 *point_lines(fit)]:
-        typer.echo(line)
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
-    out.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")
-    typer.echo(f"wrote {out}")
+    out.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
+    for line in [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
+                 *point_lines(fit), f"wrote {out}"]:
+        typer.echo(line)
 
 
 @app.command()
