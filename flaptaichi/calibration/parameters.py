@@ -13,8 +13,8 @@ except ModuleNotFoundError:  # Python 3.10
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.model.config import Config, parse_config, to_toml
 
-#: Keys every target sets itself (its condition): fitting them is meaningless.
-CONDITION_KEYS = ("wear.delta", "friction.mu")
+#: Keys every target sets itself (its wear, mu and threshold columns): fitting them is meaningless.
+CONDITION_KEYS = ("wear.delta", "friction.mu", "limits.deflection_error_deg", "limits.seizure_torque")
 #: Default bounds of a key given without LOW:HIGH: this fraction either side of its current value.
 DEFAULT_SPAN = 0.5
 
@@ -50,7 +50,7 @@ def current_value(config: Config, key: str) -> float:
     if isinstance(node, bool) or not isinstance(node, float):
         raise TargetError(f"--vary {key}: value {node!r} is not a real number (only real-valued keys can be fitted)")
     if key in CONDITION_KEYS:
-        raise TargetError(f"--vary {key}: set by every target's condition (its wear and mu columns); "
+        raise TargetError(f"--vary {key}: set by every target (its wear, mu and threshold columns); "
                           "it cannot be fitted")
     return node
 
