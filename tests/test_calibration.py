@@ -170,3 +170,17 @@ def test_bad_targets_and_vary_specs_are_one_line_errors(tmp_path):
         run = runner.invoke(app, ["calibrate", *args, "--out", out])
         assert_user_error(subprocess.CompletedProcess(args, run.exit_code, run.stdout, run.stderr), *words)
     assert not Path(out).exists()
+
+
+def test_shipped_calibration_changes_no_value_of_the_papers_table_1():
+    path = Path(__file__).resolve().parents[1] / "configs" / "paper_calibrated.toml"
+    shipped, calibrated = load_config(), load_config(path)
+    mech = calibrated.mechanism
+    for name in mech.RANDOM:
+        assert getattr(mech, name) == getattr(shipped.mechanism, name), name
+    assert (mech.masses, mech.theta_c_deg, mech.theta_k_deg) == \
+        (shipped.mechanism.masses, shipped.mechanism.theta_c_deg, shipped.mechanism.theta_k_deg)
+    assert calibrated.clearance == shipped.clearance and calibrated.limits == shipped.limits
+    assert (calibrated.friction.mu, calibrated.wear.delta) == (shipped.friction.mu, shipped.wear.delta)
+    fitted = [line for line in path.read_text().splitlines() if "=" in line and not line.startswith("#")]
+    assert len(fitted) == 3 and all("not measured" in line for line in fitted)
