@@ -10,7 +10,9 @@ A random friction coefficient (`friction.mu_cov` > 0) is one more input, "mu", d
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +21,8 @@ from flaptaichi.model.config import Config
 from flaptaichi.model.layout import HINGES, N_PARAMS, P
 
 BLOCK = 1024
+PARALLEL_BLOCKS = min(os.cpu_count() or 1, 8)  # threads drawing sampling blocks (numbers do not depend on it)
+_POOL: dict[int, ThreadPoolExecutor] = {}
 
 #: Sampled inputs, in draw order (physical units: m, deg, N). Clearances are drawn for every hinge.
 INPUT_NAMES: tuple[str, ...] = (
@@ -115,16 +119,32 @@ def input_space(config: Config, sigma_scale: Mapping[str, float] | None = None) 
     return InputSpace(config, names, means[random], sigmas[random], means)
 
 
+def _fill_block(key: int, block: int, out: np.ndarray) -> None:
+    """Standard normals of sampling block `block` of Philox key `key` into out (BLOCK, width), C-contiguous."""
+    np.random.Generator(np.random.Philox(key=key, counter=[0, 0, 0, block])).standard_normal(out=out)
+
+
 def _stream(key: int, width: int, start: int, count: int) -> np.ndarray:
-    """(count, width) standard normals of samples start .. start + count - 1 from the Philox key `key`."""
+    """(count, width) standard normals of samples start .. start + count - 1 from the Philox key `key`. The blocks
+    are independent generators, filled on PARALLEL_BLOCKS threads (NumPy releases the GIL): the same numbers."""
     first, last = start // BLOCK, (start + count - 1) // BLOCK
-    blocks = []
-    for block in range(first, last + 1):
-        gen = np.random.Generator(np.random.Philox(key=key, counter=[0, 0, 0, block]))
-        blocks.append(gen.standard_normal((BLOCK, width)))
-    z = np.concatenate(blocks)
+    z = np.empty(((last - first + 1) * BLOCK, width))
+    slabs = [(key, block, z[j * BLOCK:(j + 1) * BLOCK]) for j, block in enumerate(range(first, last + 1))]
+    if len(slabs) < 2 * PARALLEL_BLOCKS:
+        for slab in slabs:
+            _fill_block(*slab)
+    else:
+        list(_block_pool().map(lambda slab: _fill_block(*slab), slabs))
     offset = start - first * BLOCK
     return z[offset:offset + count]
+
+
+def _block_pool() -> ThreadPoolExecutor:
+    """This process's pool (keyed by pid: a forked child does not inherit its parent's threads)."""
+    pid = os.getpid()
+    if pid not in _POOL:
+        _POOL[pid] = ThreadPoolExecutor(PARALLEL_BLOCKS, thread_name_prefix="flaptaichi-sampling")
+    return _POOL[pid]
 
 
 def _standard_normals(seed: int, start: int, count: int, extra: int = 0) -> np.ndarray:
