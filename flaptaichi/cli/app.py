@@ -12,9 +12,10 @@ from typing import Annotated, Optional
 
 import typer
 
+from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import OptionError, choice, count, number
 from flaptaichi.model import constraints
-from flaptaichi.model.config import ConfigError, load_config
+from flaptaichi.model.config import Config, ConfigError, load_config
 from flaptaichi.model.layout import STROKES
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
@@ -24,7 +25,7 @@ from flaptaichi.storage.store import StoreError, partial_dir
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Monte Carlo reliability of an aircraft flap mechanism (Taichi kernel, HDF5 results).")
 
-USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError)
+USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError, TargetError)
 
 # Options shared by mc and the sweeps.
 ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML file layered over the shipped config.")]
@@ -62,11 +63,13 @@ def user_errors(command: Callable) -> Callable:
 
 
 def _threads(text: Optional[str]) -> Optional[int]:
+    """--threads as a count (None: all cores)."""
     return None if text is None else count("--threads", text, 1, 1024)
 
 
 def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None,
-            stroke: Optional[str] = None):
+            stroke: Optional[str] = None) -> Config:
+    """The --config layer with the --mu, --wear, --steps and --stroke options applied (each validated)."""
     config = load_config(path)
     return config.with_values(
         stroke=None if stroke is None else choice("--stroke", stroke, STROKES),
@@ -324,7 +327,6 @@ def report(
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
-from flaptaichi.cli import life as _life  # noqa: E402  (registers `flaptaichi life`)
-from flaptaichi.cli import sensitivity_command  # noqa: E402,F401  (registers the command)
+from flaptaichi.cli import calibrate_command, life, sensitivity_command  # noqa: E402,F401  (register their commands)
 
-_life.register(app, user_errors, _config, fail)
+life.register(app, user_errors, _config, fail)
