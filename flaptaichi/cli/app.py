@@ -18,6 +18,8 @@ from flaptaichi.model.config import ConfigError, load_config
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
 from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
+from flaptaichi.storage.errors import DiskFull, is_disk_full
+from flaptaichi.storage.lock import OutputBusy
 from flaptaichi.storage.store import StoreError, partial_dir
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -52,9 +54,13 @@ def user_errors(command: Callable) -> Callable:
     def wrapper(*args, **kwargs):
         try:
             return command(*args, **kwargs)
+        except (DiskFull, OutputBusy) as exc:  # not the input's fault: nothing to correct in the command line
+            fail(str(exc), code=1)
         except USER_ERRORS as exc:
             fail(str(exc))
         except OSError as exc:  # an output or input path the system refuses (permissions, no such directory)
+            if is_disk_full(exc):
+                fail(f"no space left on the device of {exc.filename or 'an output'!r}", code=1)
             where = f"{exc.filename!r}: " if exc.filename else ""
             fail(f"{where}{exc.strerror or exc.__class__.__name__}")
     return wrapper

@@ -301,5 +301,5 @@ def write_report(mc_file: str | Path, sweep_files: Sequence[str | Path] = (), ou
     for fig in figures:
         lines += [f"### {fig.title}", "", f"![{fig.title}]({fig.path.name})", ""]
     report = out / "report.md"
-    report.write_text("\n".join(lines))
+    store.write_text(report, "\n".join(lines))  # atomic; DiskFull if the disk is full
     return report

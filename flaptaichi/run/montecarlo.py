@@ -25,6 +25,8 @@ from flaptaichi.run import engine
 from flaptaichi.run.chunk import Chunk
 from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.files import check_output_path
+from flaptaichi.storage.lock import output_lock
 
 OUTPUT_UNITS: dict[str, str] = {
     "takeoff_deflection_error_deg": "deg",  # against the nominal design at the same crank angle
@@ -159,6 +161,24 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
         failures=np.array(failures, dtype=np.int64), family=family, stats=stats)
 
 
+def chunk_schema(spec: RunSpec, index: int) -> store.Schema:
+    """Name -> (dtype, shape) of every array of chunk `index` as compute_chunk makes it (checked on resume)."""
+    start, count = spec.chunk_range(index)
+    kept = count if spec.store != "none" else 0
+    f8, i8 = np.dtype("f8").str, np.dtype("i8").str
+    schema = {"index": (i8, ()), "start": (i8, ()), "samples": (i8, ()),
+              "inputs": (f8, (count if spec.store == "all" else 0, len(INPUT_NAMES))),
+              "outputs": (f8, (kept, len(spec.output_units))), "status": (np.dtype("i1").str, (kept,)),
+              "status_counts": (i8, (len(STATUS),)), "failures": (i8, (len(spec.limit_states),)),
+              "family": (f8, (max(0, min(spec.family - start, count)) if spec.only == "all" else 0,
+                              spec.steps + 1, N_CHANNELS))}
+    if spec.only == "all":
+        curves = (f8, (spec.steps + 1, N_CHANNELS + 1))
+        schema.update({"stats_count": (i8, ()), "stats_mean": curves, "stats_m2": curves, "stats_min": curves,
+                       "stats_max": curves})
+    return schema
+
+
 def outputs_of(spec: RunSpec, chunk: Chunk) -> dict[str, np.ndarray]:
     """The per-sample outputs a chunk kept, by name."""
     return {name: chunk.outputs[:, j] for j, name in enumerate(spec.output_units)}
@@ -193,8 +213,6 @@ class MCSummary:
 def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
     """Check the output path before any work; True if an interrupted run is to be resumed."""
     partial = store.partial_dir(out)
-    if out.is_dir():
-        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'mc.h5')!r})")
     if out.exists() and not force:
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if not partial.exists() or force:
@@ -213,7 +231,7 @@ def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
 def open_checkpoint(spec: RunSpec, out: Path, resuming: bool, force: bool) -> set[int]:
     """The chunks already done (resuming), or a fresh checkpoint; the old result stays until replaced."""
     if resuming:
-        return store.done_chunks(out, spec.n_chunks)
+        return store.done_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i))
     if force:
         store.discard_checkpoint(out)
     store.start_checkpoint(out, spec.identity())
@@ -225,6 +243,16 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
            command: str = "") -> MCSummary:
     """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
     out = Path(out)
+    check_output_path(out)
+    if resume and force:
+        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
+                       "discards it and starts again)")
+    with output_lock(out):
+        return _run_locked(spec, out, resume, force, source, progress, command)
+
+
+def _run_locked(spec: RunSpec, out: Path, resume: bool, force: bool, source: ChunkSource,
+                progress: Callable[[int], None] | None, command: str) -> MCSummary:
     t0 = time.perf_counter()
     resuming = check_output(spec, out, resume, force)
     engine.init_taichi(spec.arch, spec.threads)
@@ -239,7 +267,11 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
         computed += chunk.samples
         if progress:
             progress(chunk.samples)
-    summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
+    try:
+        summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
+    except store.DiskFull as exc:
+        raise store.DiskFull(f"{exc}; the finished chunks are kept in {str(store.partial_dir(out))!r}; free space "
+                             "and run the same command with --resume") from None
     summary.computed_samples = computed
     return summary
 
@@ -254,7 +286,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     kept = store.KeptSamples(inputs=INPUT_UNITS if spec.store == "all" else {},
                              outputs=spec.output_units if spec.store != "none" else {})
     with store.ResultWriter(out, spec.samples, kept) as writer:
-        for _, arrays in store.iter_chunks(out, spec.n_chunks):
+        for _, arrays in store.iter_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i)):
             chunk = Chunk.from_arrays(arrays)
             if spec.store != "none":
                 inputs = {n: chunk.inputs[:, j] for j, n in enumerate(INPUT_NAMES)} if spec.store == "all" else {}
@@ -297,13 +329,17 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
 def run_nominal(config: Config, out: str | Path, *, arch: str = "cpu", threads: int | None = None,
                 force: bool = False) -> Path:
     """Simulate the nominal mechanism of `config` (wear applied) and store its full trajectory."""
+    out = Path(out)
+    check_output_path(out)
+    with output_lock(out):
+        if out.exists() and not force:
+            raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
+        return _write_nominal(config, out, arch, threads)
+
+
+def _write_nominal(config: Config, out: Path, arch: str, threads: int | None) -> Path:
     from flaptaichi.model.layout import STATE_NAMES, UNKNOWNS
 
-    out = Path(out)
-    if out.is_dir():
-        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'nominal.h5')!r})")
-    if out.exists() and not force:
-        raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     engine.init_taichi(arch, threads)
     run = nominal_run(config, wear=True)
     store.write_nominal(

@@ -1,7 +1,8 @@
 """The only module that writes or reads result files.
 
 While a run is going, every finished chunk is saved atomically (write to a temporary name, then rename) as one
-`.npz` file in the directory `PATH.partial/`, beside `run.json` describing the run. A killed run (Ctrl-C,
+`.npz` file in the directory `PATH.partial/`, beside `run.json` describing the run (checkpoints.py; the run
+holds the exclusive lock `PATH.lock` throughout, lock.py). A killed run (Ctrl-C,
 `kill -9`, power loss) keeps every finished chunk; `--resume` computes only the missing ones. When all chunks
 exist, the HDF5 file is assembled chunk by chunk (bounded memory) into `PATH.tmp`, renamed to PATH, and the
 partial directory is removed. (HDF5 files updated in place are not crash-safe: a kill during a metadata write can
@@ -11,9 +12,6 @@ in README.md ("The HDF5 file").
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +22,19 @@ import numpy as np
 
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
+from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the store is the one entry point)
+    discard,
+    discard_checkpoint,
+    done_chunks,
+    iter_chunks,
+    load_chunk,
+    partial_dir,
+    read_checkpoint_meta,
+    save_chunk,
+    start_checkpoint,
+)
+from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full  # noqa: F401  (re-exported)
+from flaptaichi.storage.files import atomic_write_text, fsync_replace
 
 FORMAT = "flaptaichi-mc"
 SWEEP_FORMAT = "flaptaichi-sweep"
@@ -32,101 +43,6 @@ CHANNEL_UNITS = dict(CHANNELS)
 STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
 STAT_UNITS = {**CHANNEL_UNITS, "deflection_error_deg": "deg"}
 NETCDF_DIMENSION_ONLY = "This is a netCDF dimension but not a netCDF variable. {size:10d}"
-
-
-class StoreError(ValueError):
-    """A result or checkpoint file is missing, corrupt, foreign, or does not match the run."""
-
-
-# ------------------------------------------------------------------------------------------------ checkpoints
-def partial_dir(path: Path) -> Path:
-    return path.with_name(path.name + ".partial")
-
-
-def start_checkpoint(path: Path, meta: dict[str, Any]) -> Path:
-    """Create PATH.partial/ with run.json (the run's identity, compared on --resume)."""
-    directory = partial_dir(path)
-    directory.mkdir(parents=True, exist_ok=False)
-    _atomic_write_text(directory / "run.json", json.dumps(meta, indent=1, sort_keys=True))
-    return directory
-
-
-def read_checkpoint_meta(path: Path) -> dict[str, Any]:
-    file = partial_dir(path) / "run.json"
-    try:
-        return json.loads(file.read_text())
-    except FileNotFoundError:
-        raise StoreError(f"checkpoint {str(file)!r}: missing, so the interrupted run cannot be resumed; "
-                         "use --force to start again") from None
-    except (OSError, ValueError) as exc:
-        raise StoreError(f"checkpoint {str(file)!r}: unreadable ({exc.__class__.__name__}); "
-                         "use --force to start again") from None
-
-
-def _atomic_write_text(file: Path, text: str) -> None:
-    tmp = file.with_name(file.name + ".tmp")
-    tmp.write_text(text)
-    _fsync_replace(tmp, file)
-
-
-def _fsync_replace(tmp: Path, file: Path) -> None:
-    with open(tmp, "rb+") as handle:
-        os.fsync(handle.fileno())
-    os.replace(tmp, file)
-
-
-def _chunk_file(directory: Path, index: int) -> Path:
-    return directory / f"chunk-{index:07d}.npz"
-
-
-def save_chunk(path: Path, index: int, arrays: dict[str, np.ndarray]) -> None:
-    """Save one finished chunk atomically."""
-    file = _chunk_file(partial_dir(path), index)
-    tmp = file.with_name(file.name + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    _fsync_replace(tmp, file)
-
-
-def load_chunk(path: Path, index: int) -> dict[str, np.ndarray] | None:
-    """A saved chunk, or None if it is missing or unreadable."""
-    file = _chunk_file(partial_dir(path), index)
-    try:
-        with np.load(file) as data:
-            return {key: data[key] for key in data.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
-        return None
-
-
-def done_chunks(path: Path, n_chunks: int) -> set[int]:
-    """Indices of the chunks already saved. A chunk file that does not open (damaged on disk) is removed, so the
-    resumed run computes that chunk again."""
-    directory = partial_dir(path)
-    done = set()
-    for i in range(n_chunks):
-        file = _chunk_file(directory, i)
-        if not file.exists():
-            continue
-        try:
-            with zipfile.ZipFile(file) as archive:
-                if archive.testzip() is None:
-                    done.add(i)
-                    continue
-        except (OSError, zipfile.BadZipFile):
-            pass
-        file.unlink()
-    return done
-
-
-def discard_checkpoint(path: Path) -> None:
-    """Remove the checkpoint directory once the result file is complete."""
-    shutil.rmtree(partial_dir(path), ignore_errors=True)
-
-
-def discard(path: Path) -> None:
-    """Remove a result and its checkpoint directory (for --force)."""
-    shutil.rmtree(partial_dir(path), ignore_errors=True)
-    path.with_name(path.name + ".tmp").unlink(missing_ok=True)
-    path.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------------------------------------------ HDF5 writing
@@ -279,16 +195,35 @@ class ResultWriter:
         for key, value in attrs.items():
             self.file.attrs[key] = value
 
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None and self._next > self._flushed:
+    def _finish(self) -> None:
+        if self._next > self._flushed:
             self._flush(self._next - self._flushed)
-        if exc_type is None:
-            attach_dimensions(self.file)
+        attach_dimensions(self.file)
         self.file.close()
-        if exc_type is None:
-            os.replace(self.tmp, self.path)
-        else:
-            self.tmp.unlink(missing_ok=True)
+        fsync_replace(self.tmp, self.path)
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        error = exc
+        if error is None:
+            try:
+                self._finish()
+                return
+            except BaseException as failure:  # noqa: BLE001  (re-raised below, after the clean-up)
+                error = failure
+        _abandon(self.file, self.tmp)
+        if is_disk_full(error):
+            raise DiskFull(f"no space left on the device of {str(self.path)!r}") from None
+        if error is not exc:
+            raise error
+
+
+def _abandon(handle: h5py.File, tmp: Path) -> None:
+    """Close a half-written HDF5 file whatever state it is in, and remove it."""
+    try:
+        handle.close()
+    except Exception:  # noqa: BLE001  (the file is being thrown away)
+        pass
+    tmp.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------------------------------------------ reading
@@ -375,15 +310,6 @@ def _read_mc_group(path: Path, f: h5py.Group) -> MCResult:
     )
 
 
-def iter_chunks(path: Path, n_chunks: int) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
-    """The saved chunks in index order (raises StoreError if one is missing)."""
-    for index in range(n_chunks):
-        arrays = load_chunk(path, index)
-        if arrays is None:
-            raise StoreError(f"checkpoint chunk {index} of {str(path)!r} is missing or unreadable")
-        yield index, arrays
-
-
 NOMINAL_FORMAT = "flaptaichi-nominal"
 
 
@@ -392,19 +318,25 @@ def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray],
     """One nominal trajectory: /time, /nominal/<channel>, /nominal/state/<q>, /nominal/unknowns/<x>."""
     tmp = path.with_name(path.name + ".tmp")
     path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(tmp, "w") as f:
-        _dataset(f, "time", time, "s")
-        g = f.create_group("nominal")
-        for name, values in channels.items():
-            _dataset(g, name, values, STAT_UNITS.get(name))
-        for group_name, arrays in (("state", state), ("unknowns", unknowns)):
-            sub = g.create_group(group_name)
-            for name, values in arrays.items():
-                _dataset(sub, name, values)
-        attach_dimensions(f)
-        for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
-            f.attrs[key] = value
-    os.replace(tmp, path)
+    try:
+        with h5py.File(tmp, "w") as f:
+            _dataset(f, "time", time, "s")
+            g = f.create_group("nominal")
+            for name, values in channels.items():
+                _dataset(g, name, values, STAT_UNITS.get(name))
+            for group_name, arrays in (("state", state), ("unknowns", unknowns)):
+                sub = g.create_group(group_name)
+                for name, values in arrays.items():
+                    _dataset(sub, name, values)
+            attach_dimensions(f)
+            for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
+                f.attrs[key] = value
+        fsync_replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if is_disk_full(exc):
+            raise DiskFull(f"no space left on the device of {str(path)!r}") from None
+        raise
 
 
 # ------------------------------------------------------------------------------------------------ sweeps
@@ -421,7 +353,7 @@ def write_text(path: str | Path, text: str) -> Path:
     """Write a small text file (a CSV or Markdown table) atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(path, text)
+    atomic_write_text(path, text)
     return path
 
 
@@ -460,9 +392,11 @@ def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str,
                 attach_dimensions(g)
             for key, value in {"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
                 f.attrs[key] = value
-        os.replace(tmp, path)
-    except BaseException:
+        fsync_replace(tmp, path)
+    except BaseException as exc:
         tmp.unlink(missing_ok=True)
+        if is_disk_full(exc):
+            raise DiskFull(f"no space left on the device of {str(path)!r}") from None
         raise
     return path
 

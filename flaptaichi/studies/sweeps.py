@@ -4,8 +4,9 @@ Each point is a full `run_mc` with the same seed (common random numbers: sample 
 clearances and load at every point, only the swept parameter differs), into its own MC file
 `PATH.points/<parameter>-<value>.h5`. A point whose MC file is complete and was made with the same settings is
 not recomputed, and an interrupted point is resumed from its checkpoint, so a killed sweep is finished by running
-the same command again. When every point is done the sweep file PATH (format `store.SWEEP_FORMAT`) is written
-with one group per point, and beside it PATH.csv and PATH.md with the columns
+the same command again (also one killed after its .h5 but before its tables: they are written from the .h5).
+When every point is done the sweep file PATH (format `store.SWEEP_FORMAT`) is written with one group per point,
+and beside it PATH.csv and PATH.md with the columns
 `value,reliability,ci_low,ci_high,failures,samples,paper`.
 
 - wear: the total wear Δ (m) lowers the mean of w3; limit state deflection_accuracy ([Δθ] = 1.5°, μ = 0.05);
@@ -33,6 +34,8 @@ from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import ReliabilityEstimate, estimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.files import check_output_path
+from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.convergence import result_config
 
 PARAMETERS: dict[str, dict[str, str]] = {
@@ -194,15 +197,54 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
     if not values:
         raise ValueError("values must hold at least one value")
     out = Path(out) if out is not None else default_out(parameter)
+    check_output_path(out)
+    with output_lock(out):
+        if force:
+            _discard_sweep(out, parameter, values)
+        elif out.exists():
+            return _existing(out, values, samples, seed)
+        return _run_points(parameter, values, config, samples, seed, out, chunk=chunk, threads=threads, arch=arch,
+                           family=family, progress=progress, source=source, command=command, only=only)
+
+
+def tables_of(out: Path) -> tuple[Path, Path]:
+    """The CSV and Markdown tables written beside the sweep file `out`."""
+    return out.with_suffix(".csv"), out.with_suffix(".md")
+
+
+def _discard_sweep(out: Path, parameter: str, values: list[float]) -> None:
+    store.discard(out)
+    for p in tables_of(out):
+        p.unlink(missing_ok=True)
+    for value in values:
+        store.discard(point_file(out, parameter, value))
+
+
+def _existing(out: Path, values: list[float], samples: int, seed: int) -> SweepTable:
+    """A complete sweep refuses to be overwritten; one killed after its .h5 (same values, samples and seed) gets
+    its tables back from the .h5."""
+    exists = RunError(f"--out {str(out)!r}: a sweep result already exists; use --force to overwrite it")
+    if all(p.exists() for p in tables_of(out)):
+        raise exists
+    table = read_sweep(out)
+    a = table.attrs
+    if (list(np.asarray(a.get("values", []), dtype=float)) != [float(v) for v in values]
+            or a.get("samples") != samples or a.get("seed") != seed):
+        raise exists
+    _write_tables(out, table)
+    return table
+
+
+def _write_tables(out: Path, table: SweepTable) -> None:
+    csv, md = tables_of(out)
+    store.write_text(csv, table.csv_text())
+    store.write_text(md, table.markdown_text())
+
+
+def _run_points(parameter: str, values: list[float], config: Config, samples: int, seed: int, out: Path, *,
+                chunk: int, threads: int | None, arch: str, family: int, progress: Callable[[int], None] | None,
+                source: ChunkSource, command: str, only: str) -> SweepTable:
     limit_state = PARAMETERS[parameter]["limit_state"]
-    if force:
-        store.discard(out)
-        for p in (out.with_suffix(".csv"), out.with_suffix(".md")):
-            p.unlink(missing_ok=True)
-        for value in values:
-            store.discard(point_file(out, parameter, value))
-    elif out.exists():
-        raise RunError(f"--out {str(out)!r}: a sweep result already exists; use --force to overwrite it")
     points: list[SweepPoint] = []
     groups: list[tuple[str, Path, dict[str, Any]]] = []
     for i, value in enumerate(values):
@@ -244,8 +286,7 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
     store.write_sweep(out, attrs, groups, columns)
     table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                        PARAMETERS[parameter]["unit"], attrs, out)
-    store.write_text(out.with_suffix(".csv"), table.csv_text())
-    store.write_text(out.with_suffix(".md"), table.markdown_text())
+    _write_tables(out, table)
     return table
 
 

@@ -1,0 +1,48 @@
+"""Small file primitives of the storage layer: atomic replacement with fsync."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full
+
+
+def fsync_replace(tmp: Path, file: Path) -> None:
+    """Flush `tmp` to the disk, then rename it over `file` (atomic on POSIX)."""
+    with open(tmp, "rb+") as handle:
+        os.fsync(handle.fileno())
+    os.replace(tmp, file)
+
+
+def atomic_write_text(file: Path, text: str) -> None:
+    """Write `text` to `file` through `file.tmp` (removed again if the write fails; DiskFull if it is full)."""
+    tmp = file.with_name(file.name + ".tmp")
+    try:
+        tmp.write_text(text)
+        fsync_replace(tmp, file)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if is_disk_full(exc):
+            raise DiskFull(f"no space left on the device of {str(file)!r}") from None
+        raise
+
+
+def check_output_path(path: Path, option: str = "--out") -> None:
+    """StoreError (one line) unless `path` names a regular file or nothing yet: not '', '/', a directory, a device,
+    a FIFO or a socket (which a result would replace or block on)."""
+    text = str(path)
+    if text in ("", ".") or path.is_dir():
+        raise StoreError(f"{option} {text!r}: is a directory; give a file name (e.g. {str(path / 'mc.h5')!r})")
+    if path.exists() and not path.is_file():
+        raise StoreError(f"{option} {text!r}: exists and is not a regular file (a device, FIFO or socket); "
+                         "give the name of a result file")
+
+
+def check_input_file(path: Path, what: str = "file") -> None:
+    """StoreError (one line) unless `path` is an existing regular file (a FIFO would block the reader)."""
+    if not path.exists():
+        raise StoreError(f"{what} {str(path)!r}: does not exist")
+    if path.is_dir():
+        raise StoreError(f"{what} {str(path)!r}: is a directory, not a file")
+    if not path.is_file():
+        raise StoreError(f"{what} {str(path)!r}: is not a regular file (a device, FIFO or socket)")
