@@ -11,6 +11,7 @@ in README.md ("The HDF5 file").
 """
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the store is the one entry point)
@@ -253,6 +255,16 @@ class MCResult:
     def to_xarray(self) -> Any:
         """The file as an xarray DataTree (every axis named: sample, member, time)."""
         return open_datatree(self.path)
+
+    @functools.cached_property
+    def config(self) -> Config:
+        """The configuration the run used (its attrs['config_toml']), parsed once."""
+        if "config_toml" not in self.attrs:
+            raise StoreError(f"file {str(self.path)!r}: holds no configuration (config_toml)")
+        try:
+            return config_from_toml(str(self.attrs["config_toml"]))
+        except ConfigError as exc:
+            raise StoreError(f"file {str(self.path)!r}: its configuration is not valid now ({exc})") from None
 
 
 def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
