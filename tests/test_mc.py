@@ -118,14 +118,15 @@ def test_refuses_to_overwrite_and_to_resume_a_different_run(tmp_path, reference_
 def test_killed_run_resumes_to_identical_file(tmp_path, reference_run):
     """kill -9 during the run keeps the finished chunks; --resume finishes bit-identically."""
     path = tmp_path / "killed.h5"
-    args = ["mc", "--samples", str(SMALL), "--seed", "5", "--chunk", "20", "--family", str(SMALL),
+    chunk = 2  # many short chunks, so that the kill lands part-way however fast the kernel is
+    args = ["mc", "--samples", str(SMALL), "--seed", "5", "--chunk", str(chunk), "--family", str(SMALL),
             "--steps", "40", "--threads", "1", "--out", str(path), "--quiet"]
     proc = cli_background(*args)
     partial = store.partial_dir(path)
     deadline = time.time() + 240
-    n_chunks = SMALL // 20
-    while time.time() < deadline and len(store.done_chunks(path, n_chunks)) < 2 and proc.poll() is None:
-        time.sleep(0.05)
+    n_chunks = SMALL // chunk
+    while time.time() < deadline and len(list(partial.glob("chunk-*.npz"))) < 2 and proc.poll() is None:
+        time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     saved = len(store.done_chunks(path, n_chunks))
@@ -134,7 +135,7 @@ def test_killed_run_resumes_to_identical_file(tmp_path, reference_run):
     assert cli(*args).returncode == 2  # an interrupted run exists: refuses without --resume
     done = cli(*args, "--resume")
     assert done.returncode == 0, done.stderr
-    assert f"{SMALL - saved * 20} computed in this run" in done.stdout
+    assert f"{SMALL - saved * chunk} computed in this run" in done.stdout
     assert not partial.exists()
     a, b = per_sample(path), per_sample(reference_run)
     for key in a:
