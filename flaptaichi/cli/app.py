@@ -11,8 +11,10 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
+from typer._click import exceptions as click_errors  # typer 0.29 ships its own click
 
 from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import ConfigError, load_config
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
@@ -43,9 +45,25 @@ OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: c
                                          "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
 
+MAX_MESSAGE_CHARS = 600  # an error line longer than this is cut (its values are cut at 80 characters already)
+
+
+def error_line(message: str) -> str:
+    """The one line of an error: control characters escaped, cut to MAX_MESSAGE_CHARS."""
+    text = printable(message)
+    return "flaptaichi: error: " + (text if len(text) <= MAX_MESSAGE_CHARS else text[:MAX_MESSAGE_CHARS] + "...")
+
+
 def fail(message: str, code: int = 2) -> None:
-    typer.echo(f"flaptaichi: error: {message}", err=True)
+    typer.echo(error_line(message), err=True)
     raise typer.Exit(code)
+
+
+def refuse_unused(used: dict[str, bool], why: str) -> None:
+    """One line naming the options given (True in `used`) that do not apply, and why."""
+    given = [name for name, is_given in used.items() if is_given]
+    if given:
+        fail(f"{', '.join(given)}: {'does' if len(given) == 1 else 'do'} not apply {why}")
 
 
 def user_errors(command: Callable) -> Callable:
@@ -86,6 +104,7 @@ def _check_scheduler(scheduler: Optional[str]) -> None:
 
         cluster.parse_scheduler(scheduler)
         cluster.require_dask()
+        cluster.check_transport(scheduler)
 
 
 @contextlib.contextmanager
@@ -134,6 +153,12 @@ def mc(
     n_threads = _threads(threads)
     _check_scheduler(scheduler)
     if nominal:
+        defaults = {"--samples": "1e5", "--seed": "0", "--chunk": "4096", "--family": "100", "--only": "all",
+                    "--limit": "both", "--store": "all"}
+        given = {"--samples": samples, "--seed": seed, "--chunk": chunk, "--family": family, "--only": only,
+                 "--limit": limit, "--store": store}
+        refuse_unused({**{k: v != defaults[k] for k, v in given.items()}, "--resume": resume},
+                      "to --nominal (one simulation of the nominal mechanism)")
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
         typer.echo(f"nominal trajectory written to {path}")
         return
@@ -172,8 +197,21 @@ def info(file: Path = typer.Argument(..., help="A result file written by flaptai
 
 
 def main() -> None:  # pragma: no cover - entry point
+    """The `flaptaichi` command; a usage error (unknown command or option, missing argument) is one line, exit 2."""
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-    app()
+    command = typer.main.get_command(app)
+    try:
+        code = command.main(prog_name="flaptaichi", standalone_mode=False)
+    except click_errors.NoArgsIsHelpError as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click_errors.ClickException as exc:
+        where = exc.ctx.command_path if getattr(exc, "ctx", None) else "flaptaichi"
+        typer.echo(f"{error_line(exc.format_message().rstrip('.'))}; see {where} --help", err=True)
+        sys.exit(2 if isinstance(exc, click_errors.UsageError) else exc.exit_code)
+    except typer.Abort:
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 # ------------------------------------------------------------------------------------------------ studies
@@ -214,6 +252,8 @@ def wear_projection(
     d2 = number("--track", track, constraints.WEAR)
     names = ("hinge_C_force", "hinge_C_angle_deg")
     if file is not None:
+        refuse_unused({"--config": config is not None, "--steps": steps is not None},
+                      f"with FILE (the mean curves of {str(file)!r} are used as computed)")
         result = store.read_mc(file)
         cfg = result_config(result)
         channels = {name: result.stats[name]["mean"] for name in names}

@@ -20,6 +20,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
+from flaptaichi.display import shown
 from flaptaichi.model import constraints
 from flaptaichi.model.layout import HINGES, INTEGRATORS
 
@@ -235,7 +236,7 @@ SCHEMA: dict[str, Any] = {
 
 
 def _fail(key: str, value: Any, allowed: str) -> ConfigError:
-    return ConfigError(f"config: {key} = {value!r}: {allowed}")
+    return ConfigError(f"config: {key} = {shown(value)}: {allowed}")
 
 
 def _scalar(key: str, value: Any, kind: type, check: Check | None) -> Any:
@@ -366,26 +367,32 @@ def default_config_path() -> Path:
     return Path(str(resources.files("flaptaichi.configs").joinpath("flap_mechanism.toml")))
 
 
+def _parse_toml(text: str, where: str) -> dict[str, Any]:
+    """The TOML `text` as a mapping (ConfigError, one line, if it is not valid or nests too deeply)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config: {where}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"config: {where}: nests arrays or tables too deeply to be a configuration") from None
+
+
 def _read_toml(path: Path) -> tuple[dict[str, Any], str]:
+    if path.exists() and not path.is_dir() and not path.is_file():
+        raise ConfigError(f"config: file {shown(str(path))}: is not a regular file (a FIFO, device or socket)")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError(f"config: file {str(path)!r}: does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"config: file {str(path)!r}: cannot be read ({exc.__class__.__name__})") from None
-    try:
-        return tomllib.loads(text), text
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config: file {str(path)!r}: not valid TOML ({exc})") from None
+    return _parse_toml(text, f"file {shown(str(path))}"), text
 
 
 def config_from_toml(text: str) -> Config:
     """The configuration recorded as TOML text (a result file's config_toml). Keys that a newer version added
     take their shipped values, so files written before the addition still open."""
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config: recorded TOML: not valid ({exc})") from None
+    raw = _parse_toml(text, "recorded TOML")
     base, _ = _read_toml(default_config_path())
     return dataclasses.replace(parse_config(_merge(base, raw)), toml_text=text)
 

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi.display import printable
 from flaptaichi.model import paper
 from flaptaichi.model.config import Limits
 from flaptaichi.reliability import crude
@@ -67,7 +68,7 @@ def _attr(attrs: dict[str, Any], key: str, default: Any = "–") -> Any:
         value = value.decode()
     if isinstance(value, np.ndarray):
         value = ".".join(str(v) for v in value.tolist())
-    return value
+    return printable(str(value)).replace("`", "'")  # text from the file: no control characters, no code spans
 
 
 def _digits(n: int) -> int:

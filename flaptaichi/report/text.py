@@ -5,6 +5,7 @@ from pathlib import Path
 
 import h5py
 
+from flaptaichi.display import printable
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.storage import store
@@ -14,7 +15,7 @@ def info_lines(path: Path) -> list[str]:
     """What a result holds: samples, seed, config digest, status counts, run time, reliabilities."""
     with store.open_h5(path) as f:
         try:
-            return _info(path, f)
+            return [printable(line) for line in _info(path, f)]
         except KeyError as exc:
             raise store.StoreError(f"file {str(path)!r}: incomplete flaptaichi result (no {exc})") from None
 

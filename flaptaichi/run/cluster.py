@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.util
 import logging
 import re
 import threading
@@ -22,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.cli.options import OptionError
+from flaptaichi.display import shown
 from flaptaichi.run.montecarlo import NominalRun, RunError, RunSpec
 
 INSTALL_HINT = "pip install 'flaptaichi[cluster]'"
@@ -29,7 +31,8 @@ MAX_LOCAL_WORKERS = 256
 RETRIES = 3
 CONNECT_TIMEOUT_S = 30
 _LOCAL = re.compile(r"^local:(\d+)$")
-_ADDRESS = re.compile(r"^(tcp|tls|ucx)://[^\s/]+$")
+_ADDRESS = re.compile(r"^(tcp|tls|ucx)://([^\s/:\[\]]+|\[[0-9A-Fa-f:.]+\])(?::(\d{1,5}))?$")
+MAX_PORT = 65535
 
 
 class ClusterError(RunError):
@@ -45,11 +48,27 @@ def parse_scheduler(text: str) -> str:
     match = _LOCAL.match(text)
     if match and 1 <= int(match.group(1)) <= MAX_LOCAL_WORKERS:
         return text
-    if not match and _ADDRESS.match(text):
+    address = None if match else _ADDRESS.match(text)
+    if address and (address.group(3) is None or 1 <= int(address.group(3)) <= MAX_PORT):
         return text
-    raise OptionError(f"--scheduler = {text!r}: must be local:N with 1 <= N <= {MAX_LOCAL_WORKERS} "
+    raise OptionError(f"--scheduler = {shown(text)}: must be local:N with 1 <= N <= {MAX_LOCAL_WORKERS} "
                       "(a local cluster of N worker processes) or a Dask scheduler address "
-                      "tcp://HOST:PORT, tls://HOST:PORT or ucx://HOST:PORT")
+                      "tcp://HOST:PORT, tls://HOST:PORT or ucx://HOST:PORT (PORT 1 to 65535)")
+
+
+def check_transport(text: str) -> None:
+    """ClusterError (one line) if the address's transport cannot work here: tls:// without a TLS configuration
+    in the Dask config (distributed.comm.tls), ucx:// without UCX installed. Needs Dask (require_dask first)."""
+    if text.startswith("tls://"):
+        import dask
+
+        tls = dask.config.get("distributed.comm.tls", {}) or {}
+        if not (tls.get("ca-file") and (tls.get("client") or {}).get("cert")):
+            raise ClusterError(f"--scheduler = {shown(text)}: tls:// needs a TLS security configuration "
+                               "(distributed.comm.tls.ca-file and client.cert in the Dask config)")
+    if text.startswith("ucx://") and not any(importlib.util.find_spec(m) for m in ("ucp", "distributed_ucxx")):
+        raise ClusterError(f"--scheduler = {shown(text)}: ucx:// needs UCX (ucx-py or distributed-ucxx), which "
+                           "is not installed")
 
 
 def require_dask() -> None:

@@ -27,14 +27,12 @@ from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage import provenance, store
 from flaptaichi.storage.files import check_output_path
 from flaptaichi.storage.lock import output_lock
+from flaptaichi.storage.schema import MAX_SAMPLES, ONLY, STORE  # noqa: F401  (MAX_SAMPLES re-exported)
 
 OUTPUT_UNITS: dict[str, str] = {
     "takeoff_deflection_error_deg": "deg",  # against the nominal design at the same crank angle
     **{name: unit for name, unit in SAMPLE_OUTPUTS if name != "retracted_th3"},
 }
-MAX_SAMPLES = 10**9
-ONLY = ("all", "limit-states")       # --only: the full stroke, or the limit-state outputs alone
-STORE = ("all", "outputs", "none")   # --store: which per-sample arrays the file keeps
 INPUTS_NOTE = ("sample i's inputs are flaptaichi.model.sampling.sample_inputs(config, seed, i, 1) for the stored "
                "config_toml and seed (Philox keyed by seed, blocks of 1024 samples)")
 

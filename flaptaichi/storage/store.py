@@ -21,6 +21,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi import memory
+from flaptaichi.display import shown
 from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
@@ -36,13 +38,13 @@ from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the st
     start_checkpoint,
 )
 from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full  # noqa: F401  (re-exported)
-from flaptaichi.storage.files import atomic_write_text, fsync_replace
+from flaptaichi.storage.files import atomic_write_text, check_input_file, fsync_replace
+from flaptaichi.storage.schema import STAT_CHANNELS, check_mc, nbytes, read_dataset
 
 FORMAT = "flaptaichi-mc"
 SWEEP_FORMAT = "flaptaichi-sweep"
 FORMAT_VERSION = 1
 CHANNEL_UNITS = dict(CHANNELS)
-STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
 STAT_UNITS = {**CHANNEL_UNITS, "deflection_error_deg": "deg"}
 NETCDF_DIMENSION_ONLY = "This is a netCDF dimension but not a netCDF variable. {size:10d}"
 
@@ -268,36 +270,50 @@ class MCResult:
 
 
 def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
-    """Open a result file for reading, with a clear StoreError if it is missing, corrupt or foreign."""
+    """Open a result file for reading, with a clear StoreError if it is missing, corrupt, foreign or (an `mc`
+    result) not of the expected layout (schema.check_mc)."""
     path = Path(path)
-    if not path.exists():
-        raise StoreError(f"file {str(path)!r}: does not exist")
-    if path.is_dir():
-        raise StoreError(f"file {str(path)!r}: is a directory, not an HDF5 result")
+    check_input_file(path)
     try:
         handle = h5py.File(path, "r")
     except OSError:
-        raise StoreError(f"file {str(path)!r}: not a readable HDF5 file "
+        raise StoreError(f"file {shown(str(path))}: not a readable HDF5 file "
                          "(corrupt, truncated or another format)") from None
     found = handle.attrs.get("format")
     if found != kind:
         handle.close()
-        what = f"a {found!r} file" if found else "not written by flaptaichi (no 'format' attribute)"
-        raise StoreError(f"file {str(path)!r}: {what}; expected a {kind!r} file")
+        what = f"a {shown(found)} file" if found else "not written by flaptaichi (no 'format' attribute)"
+        raise StoreError(f"file {shown(str(path))}: {what}; expected a {kind!r} file")
+    if kind == FORMAT:
+        try:
+            check_mc(path, handle)
+        except BaseException:
+            handle.close()
+            raise
     return handle
 
 
-def _read_group(group: h5py.Group) -> dict[str, np.ndarray]:
-    return {name: group[name][()] for name in group if isinstance(group[name], h5py.Dataset)}
+def _read_group(group: h5py.Group, path: Path | None = None) -> dict[str, np.ndarray]:
+    where = Path(group.file.filename) if path is None else path
+    return {name: read_dataset(where, group[name]) for name in group if isinstance(group[name], h5py.Dataset)}
 
 
 def read_mc(path: str | Path) -> MCResult:
-    """Read a `flaptaichi mc` result (samples, curves, attributes) into NumPy arrays."""
+    """Read a `flaptaichi mc` result (samples, curves, attributes) into NumPy arrays (StoreError if it would not
+    fit in memory, or holds no sample that simulated)."""
     with open_h5(path) as f:
+        needed = nbytes(f)
+        if needed > memory.limit_bytes():
+            raise StoreError(f"file {shown(str(path))}: reading it needs {memory.gib(needed)} of memory, more than "
+                             f"the {memory.gib(memory.limit_bytes())} available")
         try:
-            return _read_mc_group(Path(path), f)
+            result = _read_mc_group(Path(path), f)
         except KeyError as exc:
-            raise StoreError(f"file {str(path)!r}: incomplete flaptaichi result ({exc})") from None
+            raise StoreError(f"file {shown(str(path))}: incomplete flaptaichi result ({exc})") from None
+    if result.status.size and not np.any(result.status == STATUS["ok"]):
+        raise StoreError(f"file {shown(str(path))}: dataset /samples/outputs/status: no sample simulated "
+                         "(no status 0)")
+    return result
 
 
 def _read_mc_group(path: Path, f: h5py.Group) -> MCResult:
@@ -305,18 +321,18 @@ def _read_mc_group(path: Path, f: h5py.Group) -> MCResult:
     /family, and `--store outputs|none` leaves out /samples/inputs or all of /samples."""
     full = f.attrs.get("only", "all") == "all"
     store_kind = f.attrs.get("store", "all")
-    outputs = _read_group(f["samples/outputs"]) if store_kind != "none" else {}
+    outputs = _read_group(f["samples/outputs"], path) if store_kind != "none" else {}
     status = outputs.pop("status", None)
-    family = _read_group(f["family"]) if full else {}
+    family = _read_group(f["family"], path) if full else {}
     family.pop("member", None)
     return MCResult(
         path=path,
         attrs=dict(f.attrs),
-        time=f["time"][()] if full else np.array([]),
-        nominal=_read_group(f["nominal"]) if full else {},
-        stats={name: _read_group(f["stats"][name]) for name in f["stats"]} if full else {},
+        time=read_dataset(path, f["time"]) if full else np.array([]),
+        nominal=_read_group(f["nominal"], path) if full else {},
+        stats={name: _read_group(f["stats"][name], path) for name in f["stats"]} if full else {},
         family=family,
-        inputs=_read_group(f["samples/inputs"]) if store_kind == "all" else {},
+        inputs=_read_group(f["samples/inputs"], path) if store_kind == "all" else {},
         outputs=outputs,
         status=status if status is not None else np.zeros(0, np.int8),
     )
