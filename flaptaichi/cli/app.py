@@ -41,6 +41,8 @@ ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU thr
 QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
 SchedulerOption = Annotated[Optional[str], typer.Option("--scheduler", help="Run the chunks on Dask: local:N or "
                                                         "tcp://HOST:PORT (needs the cluster extra).")]
+WorkerTimeoutOption = Annotated[str, typer.Option("--worker-timeout", help="With --scheduler: seconds without any "
+                                                 "Dask worker after which the run ends (finished chunks kept).")]
 OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: curves, statistics, family) or "
                                          "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
@@ -59,9 +61,11 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def refuse_unused(used: dict[str, bool], why: str) -> None:
-    """One line naming the options given (True in `used`) that do not apply, and why."""
-    given = [name for name, is_given in used.items() if is_given]
+def refuse_unused(ctx: typer.Context, names: tuple[str, ...], why: str) -> None:
+    """One line naming the options of `names` (parameter names) given on the command line, which do not apply,
+    and why."""
+    given = [f"--{name.replace('_', '-')}" for name in names
+             if (source := ctx.get_parameter_source(name)) is not None and source.name != "DEFAULT"]
     if given:
         fail(f"{', '.join(given)}: {'does' if len(given) == 1 else 'do'} not apply {why}")
 
@@ -97,6 +101,12 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
                                                 int(constraints.STEPS.high)))
 
 
+def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> float:
+    if scheduler is None:
+        refuse_unused(ctx, ("worker_timeout",), "without --scheduler")
+    return number("--worker-timeout", text, constraints.WORKER_TIMEOUT)
+
+
 def _check_scheduler(scheduler: Optional[str]) -> None:
     """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
     if scheduler is not None:
@@ -108,20 +118,21 @@ def _check_scheduler(scheduler: Optional[str]) -> None:
 
 
 @contextlib.contextmanager
-def _source(scheduler: Optional[str]) -> Iterator[dict]:
+def _source(scheduler: Optional[str], worker_timeout: float) -> Iterator[dict]:
     """{"source": the --scheduler's ChunkSource} ({} for in-process), closing the cluster connection at the end."""
     if scheduler is None:
         yield {}
         return
     from flaptaichi.run import cluster
 
-    with cluster.dask_source(scheduler) as source:
+    with cluster.dask_source(scheduler, worker_timeout=worker_timeout) as source:
         yield {"source": source}
 
 
 @app.command()
 @user_errors
 def mc(
+    ctx: typer.Context,
     config: ConfigOption = None,
     samples: SamplesOption = "1e5",
     seed: SeedOption = "0",
@@ -138,6 +149,7 @@ def mc(
     nominal: bool = typer.Option(False, "--nominal", help="Run the nominal mechanism only, with its trajectory."),
     quiet: QuietOption = False,
     scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = "120",
     only: OnlyOption = "all",
     limit: str = typer.Option("both", "--limit", help="With --only limit-states: both, deflection_accuracy "
                               "(no dynamics at all) or seizure."),
@@ -148,17 +160,17 @@ def mc(
     from flaptaichi.cli import progress
     from flaptaichi.run import montecarlo
 
+    if resume and force:
+        fail("--resume and --force: use one of them (--resume finishes the interrupted run, --force discards it "
+             "and starts again)")
     cfg = _config(config, mu, wear, steps)
     arch = choice("--arch", arch, ("cpu", "cuda"))
     n_threads = _threads(threads)
     _check_scheduler(scheduler)
+    timeout_s = _worker_timeout(ctx, worker_timeout, scheduler)
     if nominal:
-        defaults = {"--samples": "1e5", "--seed": "0", "--chunk": "4096", "--family": "100", "--only": "all",
-                    "--limit": "both", "--store": "all"}
-        given = {"--samples": samples, "--seed": seed, "--chunk": chunk, "--family": family, "--only": only,
-                 "--limit": limit, "--store": store}
-        refuse_unused({**{k: v != defaults[k] for k, v in given.items()}, "--resume": resume},
-                      "to --nominal (one simulation of the nominal mechanism)")
+        refuse_unused(ctx, ("samples", "seed", "chunk", "family", "resume", "scheduler", "worker_timeout", "only",
+                            "limit", "store"), "to --nominal (one simulation of the nominal mechanism)")
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
         typer.echo(f"nominal trajectory written to {path}")
         return
@@ -173,7 +185,7 @@ def mc(
                    store=choice("--store", store, montecarlo.STORE))
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
-        with _source(scheduler) as source, progress.bar(spec.samples, quiet) as advance:
+        with _source(scheduler, timeout_s) as source, progress.bar(spec.samples, quiet) as advance:
             summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance, command=command,
                                         **source)
     except KeyboardInterrupt:
@@ -233,6 +245,7 @@ def convergence(
 @app.command("wear")
 @user_errors
 def wear_projection(
+    ctx: typer.Context,
     file: Optional[Path] = typer.Argument(None, help="A result file (its mean curves give gamma); "
                                           "without it, a nominal simulation of --config."),
     hinge: str = typer.Option(..., "--hinge", help="Hinge C wear |e| (m)."),
@@ -252,8 +265,7 @@ def wear_projection(
     d2 = number("--track", track, constraints.WEAR)
     names = ("hinge_C_force", "hinge_C_angle_deg")
     if file is not None:
-        refuse_unused({"--config": config is not None, "--steps": steps is not None},
-                      f"with FILE (the mean curves of {str(file)!r} are used as computed)")
+        refuse_unused(ctx, ("config", "steps"), f"with FILE (the mean curves of {str(file)!r} are used as computed)")
         result = store.read_mc(file)
         cfg = result_config(result)
         channels = {name: result.stats[name]["mean"] for name in names}
@@ -284,7 +296,8 @@ app.add_typer(sweep_app, name="sweep")
 
 
 def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
-                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str) -> None:
+                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str,
+                       worker_timeout: float) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.cli.options import value_range
     from flaptaichi.studies import sweeps
@@ -295,7 +308,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     _check_scheduler(scheduler)
     try:
-        with _source(scheduler) as source, progress.bar(n * len(vals), quiet) as advance:
+        with _source(scheduler, worker_timeout) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
                                      chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
                                      force=force, progress=advance, command=command,
@@ -319,6 +332,7 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
     @sweep_app.command(parameter, help=doc)
     @user_errors
     def command(
+        ctx: typer.Context,
         values: str = typer.Option(..., "--values", help=values_help),
         fixed: str = typer.Option(fixed_default, fixed_flag, help=fixed_help),
         samples: SamplesOption = "1e5",
@@ -331,11 +345,12 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         quiet: QuietOption = False,
         force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
         scheduler: SchedulerOption = None,
+        worker_timeout: WorkerTimeoutOption = "120",
         only: OnlyOption = "all",
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
         _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
-                           threads, quiet, force, scheduler, only)
+                           threads, quiet, force, scheduler, only, _worker_timeout(ctx, worker_timeout, scheduler))
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",

@@ -22,3 +22,4 @@ class Range:
 MU = Range(0.0, 1.0, high_open=True)      # friction.mu, --mu, sweep friction --values
 WEAR = Range(0.0, 0.1)                    # wear.delta (m), --wear, sweep wear --values
 STEPS = Range(4, 1_000_000)              # time.steps, --steps
+WORKER_TIMEOUT = Range(0.1, 86_400)     # --worker-timeout (s)

@@ -16,6 +16,7 @@ import importlib.util
 import logging
 import re
 import threading
+import time
 import uuid
 from collections.abc import Iterator
 from typing import Any
@@ -30,6 +31,8 @@ INSTALL_HINT = "pip install 'flaptaichi[cluster]'"
 MAX_LOCAL_WORKERS = 256
 RETRIES = 3
 CONNECT_TIMEOUT_S = 30
+WORKER_TIMEOUT_S = 120.0  # --worker-timeout: a run with no Dask worker for this long ends (finished chunks kept)
+POLL_S = 0.2              # how often a waiting client looks for finished chunks and live workers
 _LOCAL = re.compile(r"^local:(\d+)$")
 _ADDRESS = re.compile(r"^(tcp|tls|ucx)://([^\s/:\[\]]+|\[[0-9A-Fa-f:.]+\])(?::(\d{1,5}))?$")
 MAX_PORT = 65535
@@ -121,19 +124,20 @@ class DaskSource:
     close() (or leaving a `with` block) closes what this object opened.
     """
 
-    def __init__(self, scheduler: Any, retries: int = RETRIES):
+    def __init__(self, scheduler: Any, retries: int = RETRIES, worker_timeout: float = WORKER_TIMEOUT_S):
         require_dask()
         if isinstance(scheduler, str):
             parse_scheduler(scheduler)
         self.scheduler = scheduler
         self.retries = retries
+        self.worker_timeout = worker_timeout
         self._client: Any = None
         self._stack = contextlib.ExitStack()
 
     def __call__(self, spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[dict[str, np.ndarray]]:
         if not indices:
             return
-        yield from _run_tasks(self.client(), spec, nominal, indices, self.retries)
+        yield from _run_tasks(self.client(), spec, nominal, indices, self.retries, self.worker_timeout)
 
     def client(self) -> Any:
         """The distributed.Client, connecting (or starting the local cluster) on first use."""
@@ -171,21 +175,46 @@ class DaskSource:
         self.close()
 
 
-def dask_source(scheduler: Any, retries: int = RETRIES) -> DaskSource:
+def dask_source(scheduler: Any, retries: int = RETRIES, worker_timeout: float = WORKER_TIMEOUT_S) -> DaskSource:
     """The ChunkSource of --scheduler (see DaskSource)."""
-    return DaskSource(scheduler, retries)
+    return DaskSource(scheduler, retries, worker_timeout)
+
+
+class NoWorkers(TaskFailed):
+    """The cluster had no worker for longer than the worker timeout."""
+
+
+def _completed(client: Any, futures: dict[Any, int], worker_timeout: float) -> Iterator[Any]:
+    """The futures as they complete; NoWorkers once the cluster has had no worker for `worker_timeout` s."""
+    from distributed import as_completed
+
+    pending = as_completed(list(futures))
+    without_workers_since: float | None = None
+    while not pending.is_empty():
+        batch = pending.next_batch(block=False)
+        if batch:
+            yield from batch
+            without_workers_since = None
+            continue
+        if client.nthreads():
+            without_workers_since = None
+        else:
+            now = time.monotonic()
+            without_workers_since = without_workers_since or now
+            if now - without_workers_since > worker_timeout:
+                raise NoWorkers(f"no Dask worker for {worker_timeout:g} s ({len(futures)} chunks not done; "
+                                "see --worker-timeout)")
+        time.sleep(POLL_S)
 
 
 def _run_tasks(client: Any, spec: RunSpec, nominal: NominalRun, indices: list[int],
-               retries: int) -> Iterator[dict[str, np.ndarray]]:
-    from distributed import as_completed
-
+               retries: int, worker_timeout: float = WORKER_TIMEOUT_S) -> Iterator[dict[str, np.ndarray]]:
     task_spec, task_nominal = worker_threads(spec), slim_nominal(nominal)
     run = uuid.uuid4().hex[:12]
     futures = {client.submit(run_chunk_task, task_spec, task_nominal, index, key=f"flaptaichi-chunk-{run}-{index}",
                              pure=False, retries=retries): index for index in indices}
     try:
-        for future in as_completed(futures):
+        for future in _completed(client, futures, worker_timeout):
             index = futures.pop(future)
             try:
                 # result() also waits for a result recomputed because its worker died after finishing it

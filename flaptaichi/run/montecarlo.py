@@ -16,8 +16,19 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi import memory
 from flaptaichi.model.config import Config
-from flaptaichi.model.layout import CHANNELS, N_CHANNELS, SAMPLE_OUTPUTS, STATUS, C, O
+from flaptaichi.model.layout import (
+    CHANNELS,
+    N_CHANNELS,
+    N_OUTPUTS,
+    N_STATE,
+    N_UNKNOWNS,
+    SAMPLE_OUTPUTS,
+    STATUS,
+    C,
+    O,
+)
 from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
 from flaptaichi.model.sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
 from flaptaichi.reliability.intervals import ReliabilityEstimate
@@ -33,6 +44,7 @@ OUTPUT_UNITS: dict[str, str] = {
     "takeoff_deflection_error_deg": "deg",  # against the nominal design at the same crank angle
     **{name: unit for name, unit in SAMPLE_OUTPUTS if name != "retracted_th3"},
 }
+WORKING_COPIES = 3  # copies of a chunk's curves held at once while it is reduced (memory_bytes)
 INPUTS_NOTE = ("sample i's inputs are flaptaichi.model.sampling.sample_inputs(config, seed, i, 1) for the stored "
                "config_toml and seed (Philox keyed by seed, blocks of 1024 samples)")
 
@@ -87,6 +99,25 @@ class RunSpec:
     def chunk_range(self, index: int) -> tuple[int, int]:
         start = index * self.chunk
         return start, min(self.chunk, self.samples - start)
+
+    def memory_bytes(self) -> int:
+        """An estimate of the most memory the run holds at once (bytes): a chunk's curves in WORKING_COPIES
+        (the kernel's output, the valid rows, the error curves), its per-sample arrays, the family and the nominal
+        trace; a limit-state run holds no curves."""
+        f8, per_step = 8, self.steps + 1
+        per_sample = (N_OUTPUTS + len(INPUT_NAMES) + N_UNKNOWNS) * f8 * 4
+        curves = WORKING_COPIES * self.chunk * per_step * N_CHANNELS * f8 if self.only == "all" else 0
+        family = min(self.family, self.samples) * per_step * N_CHANNELS * f8 * 2
+        nominal = per_step * (N_CHANNELS + N_STATE + N_UNKNOWNS) * f8
+        return curves + family + nominal + self.chunk * per_sample
+
+    def check_memory(self) -> None:
+        """RunError (one line, with the estimate and the limit) if the run cannot fit in this machine's memory."""
+        need, limit = self.memory_bytes(), memory.limit_bytes()
+        if need > limit:
+            raise RunError(f"--samples {self.samples} --chunk {self.chunk} --steps {self.steps} --family "
+                           f"{self.family}: needs about {memory.gib(need)} of memory, more than the "
+                           f"{memory.gib(limit)} available; use a smaller --chunk, --steps or --family")
 
     def identity(self) -> dict[str, Any]:
         """What a resumed run must share with the interrupted one."""
@@ -242,6 +273,7 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
     """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
     out = Path(out)
     check_output_path(out)
+    spec.check_memory()
     if resume and force:
         raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
                        "discards it and starts again)")

@@ -198,6 +198,8 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
         raise ValueError("values must hold at least one value")
     out = Path(out) if out is not None else default_out(parameter)
     check_output_path(out)
+    RunSpec(config, samples=samples, seed=seed, chunk=chunk, family=family if only == "all" else 0,
+            only=only).check_memory()  # before any point's file or directory exists
     with output_lock(out):
         if force:
             _discard_sweep(out, parameter, values)
