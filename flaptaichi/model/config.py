@@ -24,6 +24,8 @@ from flaptaichi.display import shown
 from flaptaichi.model import constraints
 from flaptaichi.model.layout import HINGES, INTEGRATORS
 
+UNSIMULATED = ("fail", "exclude")  # limits.unsimulated
+
 
 class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
@@ -126,6 +128,7 @@ class Limits:
     seizure_torque: float
     seizure_window_deg: tuple[float, float]
     confidence: float
+    unsimulated: str = "fail"  # a sample that did not simulate: a failure ("fail") or left out of R ("exclude")
 
 
 @dataclass(frozen=True)
@@ -231,6 +234,7 @@ SCHEMA: dict[str, Any] = {
         "seizure_torque": (float, _positive),
         "seizure_window_deg": (list, None),
         "confidence": (float, _in_range(0.0, 1.0, lo_open=True, hi_open=True)),
+        "unsimulated": (str, lambda v: None if v in UNSIMULATED else f"must be one of {', '.join(UNSIMULATED)}"),
     },
 }
 
@@ -320,7 +324,8 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
         friction=Friction(**v["friction"]),
         wear=Wear(**v["wear"]),
         limits=Limits(deflection_error_deg=limits["deflection_error_deg"], seizure_torque=limits["seizure_torque"],
-                      seizure_window_deg=(lo, hi), confidence=limits["confidence"]),
+                      seizure_window_deg=(lo, hi), confidence=limits["confidence"],
+                      unsimulated=limits["unsimulated"]),
         toml_text=toml_text,
     )
 

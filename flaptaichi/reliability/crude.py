@@ -5,20 +5,44 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from flaptaichi.model.config import Config
+from flaptaichi.model.config import Config, Limits
 from flaptaichi.model.limit_states import LIMIT_STATES
-from flaptaichi.reliability.intervals import ReliabilityEstimate, estimate
+from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.reliability.result import ProbabilityResult
 
 METHOD = "crude Monte Carlo"
 
 
+def from_counts(failures: int, ok: int, samples: int, limits: Limits) -> ReliabilityEstimate:
+    """The estimate from `failures` among the `ok` samples that simulated, of `samples` in all: those that did
+    not simulate are failures (limits.unsimulated = "fail": a mechanism that cannot reach take-off does not work)
+    or left out ("exclude")."""
+    unsimulated = samples - ok
+    if limits.unsimulated == "fail":
+        return ReliabilityEstimate(failures + unsimulated, samples, confidence=limits.confidence,
+                                   unsimulated=unsimulated, unsimulated_policy="fail")
+    return ReliabilityEstimate(failures, ok, confidence=limits.confidence, unsimulated=unsimulated,
+                               unsimulated_policy="exclude")
+
+
+def counted(failed: np.ndarray, status: np.ndarray, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample: (failure flag, counted flag) under limits.unsimulated (see from_counts)."""
+    ok = status == 0
+    if limits.unsimulated == "fail":
+        return (failed & ok) | ~ok, np.ones_like(ok)
+    return failed & ok, ok
+
+
+def estimate_of(failed: np.ndarray, status: np.ndarray, limits: Limits) -> ReliabilityEstimate:
+    """from_counts for per-sample failure flags and status codes."""
+    ok = status == 0
+    return from_counts(int(np.count_nonzero(failed & ok)), int(np.count_nonzero(ok)), int(status.size), limits)
+
+
 def reliabilities(outputs: Mapping[str, np.ndarray], status: np.ndarray,
                   config: Config) -> dict[str, ReliabilityEstimate]:
-    """Crude Monte Carlo estimate of each limit state over the samples that simulated (status 0)."""
-    valid = status == 0
-    return {name: estimate(ls.failed(outputs, config) & valid, valid, config.limits.confidence)
-            for name, ls in LIMIT_STATES.items()}
+    """Crude Monte Carlo estimate of each limit state (samples that did not simulate as limits.unsimulated says)."""
+    return {name: estimate_of(ls.failed(outputs, config), status, config.limits) for name, ls in LIMIT_STATES.items()}
 
 
 def as_result(limit_state: str, est: ReliabilityEstimate, evaluations: int | None = None) -> ProbabilityResult:

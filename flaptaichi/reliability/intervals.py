@@ -225,6 +225,8 @@ class ReliabilityEstimate:
     samples: int
     method: str = "crude Monte Carlo"
     confidence: float = 0.95
+    unsimulated: int = 0                 # samples that did not simulate (status != 0) ...
+    unsimulated_policy: str = "fail"     # ... counted in `failures` and `samples` ("fail") or left out ("exclude")
 
     def __post_init__(self) -> None:
         failures, samples = _check_counts(self.failures, self.samples, "samples")
@@ -279,7 +281,16 @@ class ReliabilityEstimate:
         lower, upper = self.reliability_interval
         noun = "failure" if self.failures == 1 else "failures"
         return (f"R = {self.reliability:.{digits}f} [{lower:.{digits}f}, {upper:.{digits}f}] "
-                f"({100 * self.confidence:g} % Clopper-Pearson), {self.failures} {noun} / {self.samples}")
+                f"({100 * self.confidence:g} % Clopper-Pearson), {self.failures} {noun} / {self.samples}"
+                f"{self.unsimulated_note()}")
+
+    def unsimulated_note(self) -> str:
+        """', of which 3 did not simulate' / ' (3 more did not simulate, left out)', or '' when all simulated."""
+        if not self.unsimulated:
+            return ""
+        if self.unsimulated_policy == "fail":
+            return f", of which {self.unsimulated} did not simulate"
+        return f" ({self.unsimulated} more did not simulate, left out)"
 
     def to_dict(self) -> dict[str, object]:
         """Flat dict of inputs and results, one table row; coefficient_of_variation may be None."""
@@ -300,6 +311,8 @@ class ReliabilityEstimate:
             "reliability_lower": 1.0 - pf_upper,
             "reliability_upper": 1.0 - pf_lower,
             "coefficient_of_variation": self.coefficient_of_variation,
+            "unsimulated": self.unsimulated,
+            "unsimulated_policy": self.unsimulated_policy,
         }
 
 

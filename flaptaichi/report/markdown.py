@@ -105,11 +105,12 @@ def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]
         d = _digits(est.samples)
         lo, hi = est.reliability_interval
         cov = est.coefficient_of_variation
-        rows.append((name, what[name], est.failures, f"{est.samples:,}", f"{est.reliability:.{d}f}",
+        rows.append((name, what[name], est.failures, f"{est.samples:,}",
+                     f"{est.unsimulated:,} ({est.unsimulated_policy})", f"{est.reliability:.{d}f}",
                      f"[{lo:.{d}f}, {hi:.{d}f}]", f"{est.pf_upper_bound:.3g}", _f(cov, ".3g")))
     out += [f"## Reliability ({100 * limits.confidence:g} % Clopper–Pearson intervals)", "",
-            _table(("limit state", "safe when", "failures", "samples", "R", "interval for R", "Pf upper bound",
-                    "c.o.v. of Pf"), rows), ""]
+            _table(("limit state", "safe when", "failures", "samples", "did not simulate", "R", "interval for R",
+                    "Pf upper bound", "c.o.v. of Pf"), rows), ""]
     ok = result.status == 0
     rows = []
     for name, label, unit in (("takeoff_deflection_error_deg", "take-off deflection error", "deg"),

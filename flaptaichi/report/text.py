@@ -31,6 +31,8 @@ def _info(path: Path, f: h5py.File) -> list[str]:
     ]
     for name in (n for n in LIMIT_STATES if n in f["reliability"]):
         r = f["reliability"][name].attrs
-        est = ReliabilityEstimate(int(r["failures"]), int(r["samples"]), confidence=float(r["confidence"]))
+        est = ReliabilityEstimate(int(r["failures"]), int(r["samples"]), confidence=float(r["confidence"]),
+                                  unsimulated=int(r.get("unsimulated", 0)),
+                                  unsimulated_policy=str(r.get("unsimulated_policy", "exclude")))
         lines.append(f"{name}: {est.summary()}")
     return lines

@@ -31,6 +31,7 @@ from flaptaichi.model.layout import (
 )
 from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
 from flaptaichi.model.sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 from flaptaichi.run.chunk import Chunk
@@ -333,7 +334,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
         status_counts = {name: int(counts[code]) for name, code in STATUS.items()}
         if ok == 0:
             raise RunError(f"no sample of {str(out)!r} simulated (status counts {status_counts}); check the config")
-        rel = {name: ReliabilityEstimate(int(k), ok, confidence=spec.config.limits.confidence)
+        rel = {name: crude.from_counts(int(k), ok, spec.samples, spec.config.limits)
                for name, k in zip(spec.limit_states, failures, strict=True)}
         for name, est in rel.items():
             writer.write_reliability(name, est.to_dict())

@@ -18,6 +18,7 @@ import numpy as np
 
 from flaptaichi.model.config import Config
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityCurve, estimate_curve
 from flaptaichi.storage.store import MCResult, StoreError
 
@@ -31,6 +32,13 @@ CV_OUTPUTS: dict[str, tuple[str, str]] = {
 
 class StudyError(StoreError):
     """A result does not hold what a study needs (too few valid samples, no curves)."""
+
+
+def _counted_flags(failed: np.ndarray, status: np.ndarray, config: Config) -> np.ndarray:
+    """The failure flags of the samples R counts, in sample order (limits.unsimulated: a sample that did not
+    simulate is a failure, or left out)."""
+    flags, counted = crude.counted(failed, status, config.limits)
+    return flags[counted]
 
 
 def result_config(result: MCResult) -> Config:
@@ -97,7 +105,8 @@ def convergence_study(result: MCResult, points: int = 60, tolerance: float = 0.0
         raise StudyError(f"file {str(result.path)!r}: no per-sample output {exc}") from None
     cv = {key: cumulative_cv(values, ns) for key, values in series.items()}
     config = result_config(result)
-    reliability = {name: estimate_curve(ls.failed(result.outputs, config)[valid], ns, config.limits.confidence)
+    reliability = {name: estimate_curve(_counted_flags(ls.failed(result.outputs, config), result.status, config), ns,
+                                        config.limits.confidence)
                    for name, ls in LIMIT_STATES.items()}
     return ConvergenceStudy(
         samples=ns, cv=cv, final_cv={key: float(values[-1]) for key, values in cv.items()},

@@ -29,9 +29,10 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.model import paper
-from flaptaichi.model.config import Config
+from flaptaichi.model.config import Config, load_config
 from flaptaichi.model.limit_states import LIMIT_STATES
-from flaptaichi.reliability.intervals import ReliabilityEstimate, estimate
+from flaptaichi.reliability import crude
+from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
 from flaptaichi.storage import provenance, store
 from flaptaichi.storage.files import check_output_path
@@ -43,20 +44,23 @@ PARAMETERS: dict[str, dict[str, str]] = {
              "value_unit": "m"},
     "friction": {"limit_state": "seizure", "variable": "seizure_torque", "unit": "N m", "value_unit": ""},
 }
-CSV_COLUMNS = ("value", "reliability", "ci_low", "ci_high", "failures", "samples", "paper")
+CSV_COLUMNS = ("value", "reliability", "ci_low", "ci_high", "failures", "samples", "unsimulated", "paper")
 
 
 def paper_value(parameter: str, value: float, config: Config) -> float | None:
-    """The paper's reliability for this point, or None where the paper gives none for this setting."""
+    """The paper's reliability for this point, or None where the paper gives none: for a value it does not list,
+    or a configuration other than the paper's (the shipped one at the paper's held μ or Δ; --steps aside)."""
+    conditions = paper.TABLE2_CONDITIONS if parameter == "wear" else paper.TABLE3_CONDITIONS
+    held = {"mu": conditions["mu"]} if parameter == "wear" else {"wear": conditions["wear"]}
+    papers = load_config().with_values(steps=config.time.steps, **held)
+    limits = papers.limits
     if parameter == "wear":
-        conditions = paper.TABLE2_CONDITIONS
-        same = (abs(config.friction.mu - conditions["mu"]) < 1e-12
-                and abs(config.limits.deflection_error_deg - conditions["deflection_error_deg"]) < 1e-12)
-        return paper.lookup(paper.TABLE2, value) if same else None
-    conditions = paper.TABLE3_CONDITIONS
-    same = (abs(config.wear.delta - conditions["wear"]) < 1e-12
-            and abs(config.limits.seizure_torque - conditions["seizure_torque"]) < 1e-12)
-    return paper.lookup(paper.TABLE3, value) if same else None
+        same_limits = abs(limits.deflection_error_deg - conditions["deflection_error_deg"]) < 1e-12
+    else:
+        same_limits = abs(limits.seizure_torque - conditions["seizure_torque"]) < 1e-12
+    if not same_limits or point_config(parameter, value, config) != point_config(parameter, value, papers):
+        return None
+    return paper.lookup(paper.TABLE2 if parameter == "wear" else paper.TABLE3, value)
 
 
 def point_config(parameter: str, value: float, config: Config) -> Config:
@@ -105,7 +109,8 @@ class SweepPoint:
     def row(self) -> dict[str, Any]:
         """The CSV columns plus 'mean' and 'std'."""
         return {"value": self.value, "reliability": self.reliability, "ci_low": self.ci_low, "ci_high": self.ci_high,
-                "failures": self.estimate.failures, "samples": self.estimate.samples, "paper": self.paper,
+                "failures": self.estimate.failures, "samples": self.estimate.samples,
+                "unsimulated": self.estimate.unsimulated, "paper": self.paper,
                 "mean": self.mean, "std": self.std}
 
 
@@ -132,7 +137,8 @@ class SweepTable:
     def _cells(self, row: dict[str, Any]) -> list[str]:
         digits = max(5, math.ceil(math.log10(max(row["samples"], 10))))
         return [f"{row['value']:g}", *(f"{row[k]:.{digits}f}" for k in ("reliability", "ci_low", "ci_high")),
-                str(row["failures"]), str(row["samples"]), "" if row["paper"] is None else f"{row['paper']:g}"]
+                str(row["failures"]), str(row["samples"]), str(row["unsimulated"]),
+                "" if row["paper"] is None else f"{row['paper']:g}"]
 
     def csv_text(self) -> str:
         return "\n".join([",".join(CSV_COLUMNS), *(",".join(self._cells(r)) for r in self.rows)]) + "\n"
@@ -151,10 +157,18 @@ class SweepTable:
         cols = (*CSV_COLUMNS, f"mean {self.variable}", "std")
         out = [head, "  ".join(f"{c:>12}" for c in cols)]
         for r in self.rows:
-            out.append("  ".join(f"{c:>12}" for c in (*self._cells(r), f"{r['mean']:.4f}", f"{r['std']:.4f}")))
-        out.append(f"({self.variable} in {self.unit}; R and its 95 % Clopper-Pearson interval over the valid samples; "
-                   "paper = the paper's published value where it gives one)")
+            out.append("  ".join(f"{c:>12}" for c in (*self._cells(r), _number(r["mean"]), _number(r["std"]))))
+        policy = self.points[0].estimate.unsimulated_policy if self.points else "fail"
+        counted = ("counted as failures" if policy == "fail" else "left out of failures and samples")
+        out.append(f"({self.variable} in {self.unit}; R and its 95 % Clopper-Pearson interval; unsimulated = samples "
+                   f"that did not simulate, {counted}; paper = the paper's published value where the run's "
+                   "conditions are the paper's)")
         return out
+
+
+def _number(x: float) -> str:
+    """A mean or std for the terminal; '–' where there is none (no valid sample, or one for a std)."""
+    return "–" if not math.isfinite(x) else f"{x:.4f}"
 
 
 def _point_from_result(parameter: str, value: float, est: ReliabilityEstimate, outputs: dict[str, np.ndarray],
@@ -272,7 +286,8 @@ def _run_points(parameter: str, values: list[float], config: Config, samples: in
         groups.append((f"{i:03d}", path, {
             "index": i, "parameter": parameter, "value": float(value), "limit_state": limit_state,
             "reliability": point.reliability, "ci_low": point.ci_low, "ci_high": point.ci_high,
-            "failures": point.estimate.failures, "valid_samples": point.estimate.samples,
+            "failures": point.estimate.failures, "samples_counted": point.estimate.samples,
+            "unsimulated": point.estimate.unsimulated, "unsimulated_policy": point.estimate.unsimulated_policy,
             "paper": math.nan if paper is None else paper, "variable": PARAMETERS[parameter]["variable"],
             "variable_mean": point.mean, "variable_std": point.std, "point_file": str(path)}))
     attrs = {"parameter": parameter, "limit_state": limit_state, "variable": PARAMETERS[parameter]["variable"],
@@ -284,7 +299,8 @@ def _run_points(parameter: str, values: list[float], config: Config, samples: in
     columns = {"value": np.asarray(values, dtype=float),
                **{key: np.array([getattr(p, key) for p in points]) for key in ("reliability", "ci_low", "ci_high")},
                "failures": np.array([p.estimate.failures for p in points]),
-               "samples": np.array([p.estimate.samples for p in points])}
+               "samples": np.array([p.estimate.samples for p in points]),
+               "unsimulated": np.array([p.estimate.unsimulated for p in points])}
     store.write_sweep(out, attrs, groups, columns)
     table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                        PARAMETERS[parameter]["unit"], attrs, out)
@@ -293,11 +309,10 @@ def _run_points(parameter: str, values: list[float], config: Config, samples: in
 
 
 def point_estimate(result: store.MCResult, limit_state: str) -> ReliabilityEstimate:
-    """The limit state's reliability estimate over the valid samples of one point's MC result."""
+    """The limit state's reliability estimate of one point's MC result (limits.unsimulated decides what a sample
+    that did not simulate counts as)."""
     config = result_config(result)
-    valid = result.status == 0
-    return estimate(LIMIT_STATES[limit_state].failed(result.outputs, config) & valid, valid,
-                    config.limits.confidence)
+    return crude.estimate_of(LIMIT_STATES[limit_state].failed(result.outputs, config), result.status, config.limits)
 
 
 def read_sweep(path: str | Path) -> SweepTable:
@@ -309,12 +324,14 @@ def read_sweep(path: str | Path) -> SweepTable:
         points = []
         for d in data:
             a = d.attrs
-            est = ReliabilityEstimate(int(a["failures"]), int(a["valid_samples"]),
-                                      confidence=float(d.reliability[limit_state]["confidence"]))
+            est = ReliabilityEstimate(int(a["failures"]), int(a.get("samples_counted", a.get("valid_samples"))),
+                                      confidence=float(d.reliability[limit_state]["confidence"]),
+                                      unsimulated=int(a.get("unsimulated", 0)),
+                                      unsimulated_policy=str(a.get("unsimulated_policy", "exclude")))
             paper = float(a["paper"])
             points.append(_point_from_result(parameter, float(a["value"]), est, d.outputs, d.status,
                                              None if math.isnan(paper) else paper, Path(str(a["point_file"]))))
-    except (KeyError, ValueError) as exc:
+    except (KeyError, ValueError, TypeError) as exc:
         raise store.StoreError(f"file {str(path)!r}: incomplete flaptaichi sweep ({exc})") from None
     return SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                       PARAMETERS[parameter]["unit"], attrs, Path(path))
