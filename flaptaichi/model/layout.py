@@ -81,8 +81,10 @@ N_OUTPUTS = len(SAMPLE_OUTPUTS)
 
 #: Sample status codes: 1 the position analysis failed (at the retracted angle or at a step); 2 a pivot of the
 #: 28x28 solve vanished; 3 a channel came out NaN or infinite; 4 a seizure-window edge or the take-off position
-#: could not be located (or was never reached).
-STATUS = {"ok": 0, "failed_to_assemble": 1, "singular_system": 2, "non_finite": 3, "failed_to_locate": 4}
+#: could not be located (or was never reached); 5 (set by the Monte Carlo job, never by a kernel) the sample's
+#: inputs are outside physical bounds, whatever the kernel computed for them.
+STATUS = {"ok": 0, "failed_to_assemble": 1, "singular_system": 2, "non_finite": 3, "failed_to_locate": 4,
+          "invalid_input": 5}  # 5: a sampled input outside physical bounds (sampling.physical); not simulated
 
 #: Run settings passed to the kernel as one float64 array (angles in rad, times in s).
 SETTING_NAMES: tuple[str, ...] = (

@@ -22,6 +22,17 @@ INPUT_NAMES: tuple[str, ...] = (
     *(f"e{axis}_{h}" for h in HINGES for axis in "xy"),
 )
 INPUT_UNITS = {**{n: "m" for n in INPUT_NAMES}, "alpha_deg": "deg", "aero_load": "N"}
+POSITIVE_INPUTS = ("l1", "l2", "l3", "l4", "l5")  # link lengths: a sample with one <= 0 is not a mechanism
+
+
+def physical(inputs: dict[str, np.ndarray]) -> np.ndarray:
+    """Per sample: True if every input is finite and every link length positive (a huge tolerance can sample a
+    negative length, which the kernel would simulate as if it were a mechanism)."""
+    ok = np.ones(len(inputs[INPUT_NAMES[0]]), dtype=bool)
+    for name in INPUT_NAMES:
+        values = np.asarray(inputs[name], dtype=float)
+        ok &= np.isfinite(values) & ((values > 0.0) if name in POSITIVE_INPUTS else True)
+    return ok
 
 
 def _means_sigmas(config: Config) -> tuple[np.ndarray, np.ndarray]:

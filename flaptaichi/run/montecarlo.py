@@ -30,7 +30,14 @@ from flaptaichi.model.layout import (
     O,
 )
 from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
-from flaptaichi.model.sampling import INPUT_NAMES, INPUT_UNITS, nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.model.sampling import (
+    INPUT_NAMES,
+    INPUT_UNITS,
+    nominal_inputs,
+    parameter_table,
+    physical,
+    sample_inputs,
+)
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
@@ -154,6 +161,11 @@ def nominal_run(config: Config, wear: bool = False) -> NominalRun:
                       result.trace_state[0], result.trace_x[0])
 
 
+def _mark_invalid(status: np.ndarray, inputs: dict[str, np.ndarray]) -> np.ndarray:
+    """The kernel's status codes with STATUS["invalid_input"] for the samples outside physical bounds."""
+    return np.where(physical(inputs), status, STATUS["invalid_input"]).astype(status.dtype)
+
+
 def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
     """Simulate chunk `index` and reduce it: per-sample values (as --store keeps them), status and failure counts,
     and for full runs the per-step statistics and family rows."""
@@ -164,7 +176,7 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
     stats, family = None, np.zeros((0, spec.steps + 1, N_CHANNELS))
     if spec.only == "all":
         result = engine.run_chunk(params, nominal.settings, spec.steps)
-        out, status = result.outputs, result.status
+        out, status = result.outputs, _mark_invalid(result.status, inputs)
         outputs = {"takeoff_deflection_error_deg": out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg,
                    **{name: out[:, O[name]] for name in OUTPUT_UNITS if name in O}}
         ok = status == STATUS["ok"]
@@ -174,7 +186,7 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
         family = result.channels[:max(0, min(spec.family - start, count))]
     else:
         fast = engine.limit_state_chunk(params, nominal.settings, spec.steps, spec.limit)
-        status = fast.status
+        status = _mark_invalid(fast.status, inputs)
         outputs = {"takeoff_deflection_error_deg": fast.takeoff_deflection_deg - nominal.takeoff_deflection_deg,
                    "seizure_torque": fast.seizure_torque}
     valid = status == STATUS["ok"]
