@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from typing import Any
 
-SHOWN_CHARS = 80  # an offending value is echoed up to this many characters
+SHOWN_CHARS = 80   # an offending value is echoed up to this many characters
+PATH_CHARS = 300   # a file name, up to this many
 
 
 def printable(text: str) -> str:
@@ -13,10 +14,19 @@ def printable(text: str) -> str:
 
 def shown(value: Any, limit: int = SHOWN_CHARS) -> str:
     """repr(value) for an error message: control characters escaped, cut to `limit` characters."""
+    if isinstance(value, str):
+        text = printable(repr(value[:limit + 1]))  # (a 50 MB value is not copied whole)
+        if len(value) <= limit and len(text) <= limit + 2:
+            return text
+        return f"{text[:limit]}... ({len(value)} characters)"
     try:
-        text = printable(repr(value))
+        full = repr(value)
     except RecursionError:
         return f"<a {type(value).__name__} nested too deeply to print>"
-    if len(text) <= limit:
-        return text
-    return f"{text[:limit]}... ({len(text)} characters)"
+    text = printable(full)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(full)} characters)"
+
+
+def shown_path(path: Any) -> str:
+    """A file name for an error message: quoted, escaped, cut to PATH_CHARS."""
+    return shown(str(path), PATH_CHARS)

@@ -47,7 +47,7 @@ OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: c
                                          "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
 
-MAX_MESSAGE_CHARS = 600  # an error line longer than this is cut (its values are cut at 80 characters already)
+MAX_MESSAGE_CHARS = 1000  # an error line longer than this is cut (its values are cut at 80 characters already)
 
 
 def error_line(message: str) -> str:

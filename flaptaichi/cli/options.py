@@ -51,19 +51,19 @@ def choice(option: str, text: str, allowed: tuple[str, ...]) -> str:
 def value_range(option: str, text: str, allowed: Range) -> list[float]:
     """'start:stop:step' (inclusive stop) or 'a,b,c' -> values, each within `allowed`; at most MAX_VALUES."""
     form = "must be START:STOP:STEP (STEP > 0, STOP >= START) or a comma-separated list of numbers"
-    too_many = (f"must give at most {MAX_VALUES} values, with STEP >= {MIN_STEP:g} (values are kept to 12 "
-                "decimals)")
+    too_many = (f"must be START:STOP:STEP with STEP >= {MIN_STEP:g} giving at most {MAX_VALUES} values, or a list "
+                f"of at most {MAX_VALUES} (values are kept to 12 decimals)")
     try:
         parts = [float(p) for p in text.split(":")] if ":" in text else [float(p) for p in text.split(",") if p.strip()]
     except ValueError:
         raise OptionError(f"{option} = {shown(text)}: {form}") from None
     if not parts or not all(map(math.isfinite, parts)) or (":" in text and (
-            len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0])):
+            len(parts) != 3 or parts[1] < parts[0])):
         raise OptionError(f"{option} = {shown(text)}: {form}")
     if ":" in text:
         start, stop, step = parts
-        n_float = (stop - start) / step + 1e-9
-        if step < MIN_STEP or not n_float < MAX_VALUES:
+        n_float = (stop - start) / step + 1e-9 if step > 0 else math.inf
+        if not step >= MIN_STEP or not n_float < MAX_VALUES:  # (a denormal step may read as 0 under flush-to-zero)
             raise OptionError(f"{option} = {shown(text)}: {too_many}")
         values = [round(start + i * step, 12) for i in range(int(math.floor(n_float)) + 1)]
     else:

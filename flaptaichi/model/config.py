@@ -20,7 +20,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from flaptaichi.display import shown
+from flaptaichi.display import shown, shown_path
 from flaptaichi.model import constraints
 from flaptaichi.model.layout import HINGES, INTEGRATORS
 
@@ -384,14 +384,14 @@ def _parse_toml(text: str, where: str) -> dict[str, Any]:
 
 def _read_toml(path: Path) -> tuple[dict[str, Any], str]:
     if path.exists() and not path.is_dir() and not path.is_file():
-        raise ConfigError(f"config: file {shown(str(path))}: is not a regular file (a FIFO, device or socket)")
+        raise ConfigError(f"config: file {shown_path(path)}: is not a regular file (a FIFO, device or socket)")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError(f"config: file {str(path)!r}: does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"config: file {str(path)!r}: cannot be read ({exc.__class__.__name__})") from None
-    return _parse_toml(text, f"file {shown(str(path))}"), text
+    return _parse_toml(text, f"file {shown_path(path)}"), text
 
 
 def config_from_toml(text: str) -> Config:

@@ -305,12 +305,12 @@ def _run_locked(spec: RunSpec, out: Path, resume: bool, force: bool, source: Chu
         progress(sum(spec.chunk_range(i)[1] for i in done))
     todo = [i for i in range(spec.n_chunks) if i not in done]
     computed = 0
-    for chunk in source(spec, nominal, todo):
-        store.save_chunk(out, chunk.index, chunk.to_arrays())
-        computed += chunk.samples
-        if progress:
-            progress(chunk.samples)
     try:
+        for chunk in source(spec, nominal, todo):
+            store.save_chunk(out, chunk.index, chunk.to_arrays())
+            computed += chunk.samples
+            if progress:
+                progress(chunk.samples)
         summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
     except store.DiskFull as exc:
         raise store.DiskFull(f"{exc}; the finished chunks are kept in {str(store.partial_dir(out))!r}; free space "

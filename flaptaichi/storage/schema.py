@@ -13,7 +13,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi.display import shown
+from flaptaichi.display import shown, shown_path
 from flaptaichi.model.constraints import MU, STEPS, WEAR
 from flaptaichi.model.layout import CHANNELS
 from flaptaichi.model.limit_states import LIMIT_STATES
@@ -83,10 +83,20 @@ def _walk(group: h5py.Group) -> Iterator[tuple[str, h5py.Group | h5py.Dataset]]:
 
 def _group(f: h5py.File, path: str) -> h5py.Group:
     if path not in f:
-        raise _Bad(f"{path}: missing")
+        raise _Bad(f"/{path}: missing")
     if not isinstance(f[path], h5py.Group):
-        raise _Bad(f"{path}: is a dataset, expected a group")
+        raise _Bad(f"/{path}: is a dataset, expected a group")
     return f[path]
+
+
+def _finite(ds: h5py.Dataset) -> None:
+    """A curve the studies use as it is (time grid, nominal curves, mean curves) holds no NaN or infinity."""
+    try:
+        values = ds[()]
+    except OSError:
+        raise _Bad(f"dataset {ds.name}: its data cannot be read (corrupt)") from None
+    if not np.all(np.isfinite(values)):
+        raise _Bad(f"dataset {ds.name}: holds values that are not finite (NaN or infinite)")
 
 
 def _datasets(group: h5py.Group, kind: str, shape: tuple[int, ...], names: tuple[str, ...] = (),
@@ -124,10 +134,13 @@ def _check_layout(f: h5py.File) -> None:
         if "time" not in f or not isinstance(f["time"], h5py.Dataset):
             raise _Bad("dataset /time: missing")
         _datasets(f, "f", (steps + 1,), ("time",), skip=tuple(n for n in f if n != "time"))
-        _datasets(_group(f, "nominal"), "f", (steps + 1,), tuple(n for n, _ in CHANNELS))
+        nominal = _group(f, "nominal")
+        _datasets(nominal, "f", (steps + 1,), tuple(n for n, _ in CHANNELS))
         stats = _group(f, "stats")
         for name in STAT_CHANNELS:
             _datasets(_group(f, f"stats/{name}"), "f", (steps + 1,), STAT_KEYS)
+        for ds in (f["time"], *(nominal[n] for n, _ in CHANNELS), *(stats[n]["mean"] for n in STAT_CHANNELS)):
+            _finite(ds)
         for name in stats:
             if name not in STAT_CHANNELS:
                 raise _Bad(f"/stats/{name}: not a channel of a flaptaichi result")
@@ -163,7 +176,7 @@ def check_mc(path: Path, f: h5py.File) -> None:
         _check_attrs(f.attrs)
         _check_layout(f)
     except _Bad as bad:
-        raise StoreError(f"file {shown(str(path))}: {bad}") from None
+        raise StoreError(f"file {shown_path(path)}: {bad}") from None
 
 
 def read_dataset(path: Path, ds: h5py.Dataset) -> np.ndarray:
@@ -172,7 +185,7 @@ def read_dataset(path: Path, ds: h5py.Dataset) -> np.ndarray:
         return ds[()]
     except OSError as exc:
         reason = " ".join(str(exc).split())[:120]
-        raise StoreError(f"file {shown(str(path))}: dataset {ds.name}: its data cannot be read (corrupt: "
+        raise StoreError(f"file {shown_path(path)}: dataset {ds.name}: its data cannot be read (corrupt: "
                          f"{reason})") from None
 
 

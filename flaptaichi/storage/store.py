@@ -22,7 +22,7 @@ import h5py
 import numpy as np
 
 from flaptaichi import memory
-from flaptaichi.display import shown
+from flaptaichi.display import shown, shown_path
 from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
@@ -277,13 +277,13 @@ def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
     try:
         handle = h5py.File(path, "r")
     except OSError:
-        raise StoreError(f"file {shown(str(path))}: not a readable HDF5 file "
+        raise StoreError(f"file {shown_path(path)}: not a readable HDF5 file "
                          "(corrupt, truncated or another format)") from None
     found = handle.attrs.get("format")
     if found != kind:
         handle.close()
         what = f"a {shown(found)} file" if found else "not written by flaptaichi (no 'format' attribute)"
-        raise StoreError(f"file {shown(str(path))}: {what}; expected a {kind!r} file")
+        raise StoreError(f"file {shown_path(path)}: {what}; expected a {kind!r} file")
     if kind == FORMAT:
         try:
             check_mc(path, handle)
@@ -304,14 +304,14 @@ def read_mc(path: str | Path) -> MCResult:
     with open_h5(path) as f:
         needed = nbytes(f)
         if needed > memory.limit_bytes():
-            raise StoreError(f"file {shown(str(path))}: reading it needs {memory.gib(needed)} of memory, more than "
+            raise StoreError(f"file {shown_path(path)}: reading it needs {memory.gib(needed)} of memory, more than "
                              f"the {memory.gib(memory.limit_bytes())} available")
         try:
             result = _read_mc_group(Path(path), f)
         except KeyError as exc:
-            raise StoreError(f"file {shown(str(path))}: incomplete flaptaichi result ({exc})") from None
+            raise StoreError(f"file {shown_path(path)}: incomplete flaptaichi result ({exc})") from None
     if result.status.size and not np.any(result.status == STATUS["ok"]):
-        raise StoreError(f"file {shown(str(path))}: dataset /samples/outputs/status: no sample simulated "
+        raise StoreError(f"file {shown_path(path)}: dataset /samples/outputs/status: no sample simulated "
                          "(no status 0)")
     return result
 
