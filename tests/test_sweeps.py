@@ -68,7 +68,8 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
     with open(out.with_suffix(".csv")) as handle:
         rows = list(csv.reader(handle))
     assert tuple(rows[0]) == sweeps.CSV_COLUMNS and len(rows) == 4
-    assert [float(r[0]) for r in rows[1:]] == [0.008, 0.012, 0.016] and rows[1][sweeps.CSV_COLUMNS.index("paper")] == "0.9809"
+    assert [float(r[0]) for r in rows[1:]] == [0.008, 0.012, 0.016]
+    assert rows[1][sweeps.CSV_COLUMNS.index("paper")] == "0.9809"
     md = out.with_suffix(".md").read_text().splitlines()
     assert md[0] == "| " + " | ".join(sweeps.CSV_COLUMNS) + " |" and len(md) == 5
     cfg = config.with_values(steps=STEPS, mu=0.05)

@@ -183,6 +183,7 @@ def mc(
                    family=count("--family", family, 0, 10**5) if only == "all" else 0,
                    arch=arch, threads=n_threads, only=only, limit=limit,
                    store=choice("--store", store, montecarlo.STORE))
+    spec.check_memory()  # before the progress bar appears
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
         with _source(scheduler, timeout_s) as source, progress.bar(spec.samples, quiet) as advance:
