@@ -131,6 +131,21 @@ def test_disk_full_during_assembly_keeps_the_chunks_and_resumes_identically(tmp_
     assert_same(out, reference)
 
 
+def test_too_little_space_for_the_assembly_is_found_before_hdf5_writes(tmp_path, reference, small_config,
+                                                                       monkeypatch):
+    """libhdf5 can crash the process when the disk fills under it (SIGSEGV, seen on a 600 kB tmpfs), so the free
+    space is compared with the bound on the file's size before the assembly starts."""
+    out = tmp_path / "nospace.h5"
+    usage = shutil.disk_usage(tmp_path)
+    with monkeypatch.context() as m:
+        m.setattr(files.shutil, "disk_usage", lambda p: usage._replace(free=files.MIB))
+        with pytest.raises(store.DiskFull, match=r"writing it needs up to .* MiB, 1.0 MiB are free.*--resume"):
+            run_mc(spec_of(small_config), out)
+    assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
+    assert run_mc(spec_of(small_config), out, resume=True).computed_samples == 0
+    assert_same(out, reference)
+
+
 def test_disk_full_while_saving_a_chunk_or_a_report_leaves_no_temporary_file(tmp_path, reference, small_config,
                                                                             monkeypatch):
     out = tmp_path / "chunks.h5"

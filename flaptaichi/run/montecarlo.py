@@ -328,6 +328,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     failures = np.zeros(len(spec.limit_states), dtype=np.int64)
     kept = store.KeptSamples(inputs=INPUT_UNITS if spec.store == "all" else {},
                              outputs=spec.output_units if spec.store != "none" else {})
+    store.require_space(out, store.checkpoint_bytes(out, spec.n_chunks))
     with store.ResultWriter(out, spec.samples, kept) as writer:
         for _, arrays in store.iter_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i)):
             chunk = Chunk.from_arrays(arrays)

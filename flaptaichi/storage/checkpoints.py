@@ -125,6 +125,11 @@ def done_chunks(path: Path, n_chunks: int, schema_of: SchemaOf | None = None) ->
     return done
 
 
+def checkpoint_bytes(path: Path, n_chunks: int) -> int:
+    """The bytes of the saved chunk files (uncompressed arrays): a bound on the data of the assembled file."""
+    return sum(chunk_file(path, i).stat().st_size for i in range(n_chunks) if chunk_file(path, i).exists())
+
+
 def iter_chunks(path: Path, n_chunks: int,
                 schema_of: SchemaOf | None = None) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
     """The saved chunks in index order (StoreError if one is missing or fails its check)."""

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
 from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full
@@ -12,6 +13,22 @@ def fsync_replace(tmp: Path, file: Path) -> None:
     with open(tmp, "rb+") as handle:
         os.fsync(handle.fileno())
     os.replace(tmp, file)
+
+
+MIB = 2**20
+HDF5_MARGIN_BYTES = 1 * MIB  # metadata, chunk indexes and dimension scales beyond the datasets' own bytes
+COMPRESSION_SLACK = 1.05     # gzip can grow incompressible data a little
+
+
+def require_space(path: Path, data_bytes: int) -> None:
+    """DiskFull (one line) unless the device of `path` has room for an HDF5 file of `data_bytes` of raw data
+    (the bound before compression). Checked before HDF5 writes: libhdf5 can crash the process (SIGSEGV) when the
+    disk fills under it, instead of reporting ENOSPC."""
+    needed = int(COMPRESSION_SLACK * data_bytes) + HDF5_MARGIN_BYTES
+    free = shutil.disk_usage(path.parent).free
+    if free < needed:
+        raise DiskFull(f"no space left on the device of {str(path)!r} (writing it needs up to {needed / MIB:.1f} "
+                       f"MiB, {free / MIB:.1f} MiB are free)")
 
 
 def atomic_write_text(file: Path, text: str) -> None:

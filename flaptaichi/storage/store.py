@@ -27,6 +27,7 @@ from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the store is the one entry point)
+    checkpoint_bytes,
     discard,
     discard_checkpoint,
     done_chunks,
@@ -38,7 +39,12 @@ from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the st
     start_checkpoint,
 )
 from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full  # noqa: F401  (re-exported)
-from flaptaichi.storage.files import atomic_write_text, check_input_file, fsync_replace
+from flaptaichi.storage.files import (  # noqa: F401  (require_space re-exported)
+    atomic_write_text,
+    check_input_file,
+    fsync_replace,
+    require_space,
+)
 from flaptaichi.storage.schema import STAT_CHANNELS, check_mc, nbytes, read_dataset
 
 FORMAT = "flaptaichi-mc"
@@ -396,6 +402,7 @@ def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str,
     per-sample inputs and family curves stay in the point files (they follow from the seed).
     """
     path = Path(path)
+    require_space(Path(path), sum(Path(file).stat().st_size for _, file, _ in points))
     tmp = path.with_name(path.name + ".tmp")
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
