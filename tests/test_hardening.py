@@ -255,6 +255,13 @@ def test_a_sweep_killed_before_its_tables_gets_them_back(tmp_path, taichi_cpu, s
     assert [p.reliability for p in again.points] == [p.reliability for p in table.points]
     with pytest.raises(RunError, match="already exists"):
         sweeps.run_sweep(*args, chunk=40, threads=2, only="limit-states")
+    for change, needle in ((lambda f: replace(f, "points/000/samples/outputs/takeoff_deflection_error_deg",
+                                              np.zeros(3)), r"shape \(3,\), expected \(40,\)"),
+                           (lambda f: f.__setitem__("points/000/x", h5py.ExternalLink("/etc/passwd", "/")),
+                            "ExternalLink")):
+        bad = hostile(tmp_path, out, "bad_sweep", change)
+        with pytest.raises(store.StoreError, match=needle):
+            sweeps.read_sweep(bad)
 
 
 # ------------------------------------------------------------------------------------------------ options

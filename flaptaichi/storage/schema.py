@@ -170,11 +170,34 @@ def _check_layout(f: h5py.File) -> None:
 
 def check_mc(path: Path, f: h5py.File) -> None:
     """StoreError (one line) unless the open file `f` is a well-formed `flaptaichi mc` result."""
+    check_links(path, f)
+    try:
+        _check_attrs(f.attrs)
+        _check_layout(f)
+    except _Bad as bad:
+        raise StoreError(f"file {shown_path(path)}: {bad}") from None
+
+
+def check_links(path: Path, f: h5py.File) -> None:
+    """StoreError (one line) if the file links elsewhere (soft or external links, external or virtual storage)."""
     try:
         for _ in _walk(f):
             pass
-        _check_attrs(f.attrs)
-        _check_layout(f)
+    except _Bad as bad:
+        raise StoreError(f"file {shown_path(path)}: {bad}") from None
+
+
+def check_sweep_point(path: Path, group: h5py.Group) -> None:
+    """StoreError unless the point `group` of a sweep file has 1-D per-sample outputs as long as its status."""
+    try:
+        outputs = _group(group.file, f"{group.name}/samples/outputs".lstrip("/"))
+        status = outputs.get("status")
+        if not isinstance(status, h5py.Dataset) or status.ndim != 1:
+            raise _Bad(f"dataset {outputs.name}/status: missing or not 1-D")
+        _datasets(outputs, "i", status.shape, ("status",), skip=tuple(n for n in outputs if n != "status"))
+        _datasets(outputs, "f", status.shape, skip=("status",))
+        if "reliability" in group:
+            _group(group.file, f"{group.name}/reliability".lstrip("/"))
     except _Bad as bad:
         raise StoreError(f"file {shown_path(path)}: {bad}") from None
 

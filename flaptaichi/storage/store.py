@@ -45,7 +45,14 @@ from flaptaichi.storage.files import (  # noqa: F401  (require_space re-exported
     fsync_replace,
     require_space,
 )
-from flaptaichi.storage.schema import STAT_CHANNELS, check_mc, nbytes, read_dataset
+from flaptaichi.storage.schema import (
+    STAT_CHANNELS,
+    check_links,
+    check_mc,
+    check_sweep_point,
+    nbytes,
+    read_dataset,
+)
 
 FORMAT = "flaptaichi-mc"
 SWEEP_FORMAT = "flaptaichi-sweep"
@@ -290,9 +297,12 @@ def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
         handle.close()
         what = f"a {shown(found)} file" if found else "not written by flaptaichi (no 'format' attribute)"
         raise StoreError(f"file {shown_path(path)}: {what}; expected a {kind!r} file")
-    if kind == FORMAT:
+    if kind in (FORMAT, SWEEP_FORMAT):
         try:
-            check_mc(path, handle)
+            if kind == FORMAT:
+                check_mc(path, handle)
+            else:
+                check_links(path, handle)
         except BaseException:
             handle.close()
             raise
@@ -450,15 +460,20 @@ class SweepPointData:
 def read_sweep_file(path: str | Path) -> tuple[dict[str, Any], list[SweepPointData]]:
     """Root attrs and the points (in stored order) of a sweep file written by write_sweep."""
     with open_h5(path, SWEEP_FORMAT) as f:
+        needed = nbytes(f)
+        if needed > memory.limit_bytes():
+            raise StoreError(f"file {shown_path(path)}: reading it needs {memory.gib(needed)} of memory, more than "
+                             f"the {memory.gib(memory.limit_bytes())} available")
         try:
             points = []
             for name in sorted(f["points"]):
                 g = f["points"][name]
-                outputs = _read_group(g["samples/outputs"])
+                check_sweep_point(Path(path), g)
+                outputs = _read_group(g["samples/outputs"], Path(path))
                 status = outputs.pop("status")
                 points.append(SweepPointData(
                     name, dict(g.attrs), {ls: dict(g["reliability"][ls].attrs) for ls in g["reliability"]},
                     outputs, status))
             return dict(f.attrs), points
-        except KeyError as exc:
-            raise StoreError(f"file {str(path)!r}: incomplete flaptaichi sweep ({exc})") from None
+        except (KeyError, TypeError) as exc:
+            raise StoreError(f"file {shown_path(path)}: incomplete flaptaichi sweep ({exc})") from None
