@@ -185,26 +185,26 @@ class NoWorkers(TaskFailed):
 
 
 def _completed(client: Any, futures: dict[Any, int], worker_timeout: float) -> Iterator[Any]:
-    """The futures as they complete; NoWorkers once the cluster has had no worker for `worker_timeout` s."""
+    """The futures as they complete; NoWorkers once the cluster has been without any worker for `worker_timeout` s
+    in all since the last chunk completed (so workers that keep dying and coming back end the run too)."""
     from distributed import as_completed
 
     pending = as_completed(list(futures))
-    without_workers_since: float | None = None
+    without_workers_s = 0.0
     while not pending.is_empty():
         batch = pending.next_batch(block=False)
         if batch:
             yield from batch
-            without_workers_since = None
+            without_workers_s = 0.0
             continue
-        if client.nthreads():
-            without_workers_since = None
-        else:
-            now = time.monotonic()
-            without_workers_since = without_workers_since or now
-            if now - without_workers_since > worker_timeout:
+        started = time.monotonic()
+        workers = client.nthreads()
+        time.sleep(POLL_S)
+        if not workers:
+            without_workers_s += time.monotonic() - started
+            if without_workers_s > worker_timeout:
                 raise NoWorkers(f"no Dask worker for {worker_timeout:g} s ({len(futures)} chunks not done; "
                                 "see --worker-timeout)")
-        time.sleep(POLL_S)
 
 
 def _run_tasks(client: Any, spec: RunSpec, nominal: NominalRun, indices: list[int],
