@@ -27,10 +27,10 @@ def from_counts(failures: int, ok: int, samples: int, limits: Limits) -> Reliabi
 
 def counted(failed: np.ndarray, status: np.ndarray, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
     """Per sample: (failure flag, counted flag) under limits.unsimulated (see from_counts)."""
-    ok = status == 0
+    simulated = status == 0
     if limits.unsimulated == "fail":
-        return (failed & ok) | ~ok, np.ones_like(ok)
-    return failed & ok, ok
+        return (failed & simulated) | ~simulated, np.ones_like(simulated)
+    return failed & simulated, simulated
 
 
 def estimate_of(failed: np.ndarray, status: np.ndarray, limits: Limits) -> ReliabilityEstimate:

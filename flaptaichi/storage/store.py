@@ -22,7 +22,7 @@ import h5py
 import numpy as np
 
 from flaptaichi import memory
-from flaptaichi.display import shown, shown_path
+from flaptaichi.display import printable, shown, shown_path
 from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATUS
 from flaptaichi.run.reduce import RunningStats
@@ -477,3 +477,19 @@ def read_sweep_file(path: str | Path) -> tuple[dict[str, Any], list[SweepPointDa
             return dict(f.attrs), points
         except (KeyError, TypeError) as exc:
             raise StoreError(f"file {shown_path(path)}: incomplete flaptaichi sweep ({exc})") from None
+
+
+def file_format(path: str | Path) -> str:
+    """The `format` attribute of a flaptaichi HDF5 file (e.g. FORMAT, SWEEP_FORMAT), with a clear StoreError if
+    the file is missing, not a regular file, unreadable or not written by flaptaichi."""
+    path = Path(path)
+    check_input_file(path)
+    try:
+        with h5py.File(path, "r") as f:
+            found = f.attrs.get("format")
+    except OSError:
+        raise StoreError(f"file {shown_path(path)}: not a readable HDF5 file "
+                         "(corrupt, truncated or another format)") from None
+    if not found:
+        raise StoreError(f"file {shown_path(path)}: not written by flaptaichi (no 'format' attribute)")
+    return printable(str(found))
