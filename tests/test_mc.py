@@ -129,7 +129,7 @@ def test_killed_run_resumes_to_identical_file(tmp_path, reference_run):
     partial = store.partial_dir(path)
     deadline = time.time() + 240
     n_chunks = SMALL // chunk
-    while time.time() < deadline and len(list(partial.glob("chunk-*.npz"))) < 2 and proc.poll() is None:
+    while time.time() < deadline and len(list(partial.glob("chunk-???????.npz"))) < 2 and proc.poll() is None:
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
