@@ -13,10 +13,11 @@ from typing import Annotated, Optional
 import typer
 from typer._click import exceptions as click_errors  # typer 0.29 ships its own click
 
+from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import OptionError, choice, count, number
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
-from flaptaichi.model.config import ConfigError, load_config
+from flaptaichi.model.config import Config, ConfigError, load_config
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
 from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
@@ -27,7 +28,7 @@ from flaptaichi.storage.store import StoreError, partial_dir
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Monte Carlo reliability of an aircraft flap mechanism (Taichi kernel, HDF5 results).")
 
-USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError)
+USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError, TargetError)
 
 # Options shared by mc and the sweeps.
 ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML file layered over the shipped config.")]
@@ -89,10 +90,12 @@ def user_errors(command: Callable) -> Callable:
 
 
 def _threads(text: Optional[str]) -> Optional[int]:
+    """--threads as a count (None: all cores)."""
     return None if text is None else count("--threads", text, 1, 1024)
 
 
-def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None):
+def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None) -> Config:
+    """The --config layer with the --mu, --wear and --steps options applied (each validated)."""
     config = load_config(path)
     return config.with_values(
         mu=None if mu is None else number("--mu", mu, constraints.MU),
@@ -377,4 +380,4 @@ def report(
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
-from flaptaichi.cli import sensitivity_command  # noqa: E402,F401  (registers the command)
+from flaptaichi.cli import calibrate_command, sensitivity_command  # noqa: E402,F401  (register their commands)

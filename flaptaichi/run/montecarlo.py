@@ -31,8 +31,8 @@ from flaptaichi.model.layout import (
 )
 from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
 from flaptaichi.model.sampling import (
-    INPUT_NAMES,
     INPUT_UNITS,
+    input_names,
     nominal_inputs,
     parameter_table,
     physical,
@@ -113,7 +113,7 @@ class RunSpec:
         (the kernel's output, the valid rows, the error curves), its per-sample arrays, the family and the nominal
         trace; a limit-state run holds no curves."""
         f8, per_step = 8, self.steps + 1
-        per_sample = (N_OUTPUTS + len(INPUT_NAMES) + N_UNKNOWNS) * f8 * 4
+        per_sample = (N_OUTPUTS + len(input_names(self.config)) + N_UNKNOWNS) * f8 * 4
         curves = WORKING_COPIES * self.chunk * per_step * N_CHANNELS * f8 if self.only == "all" else 0
         family = min(self.family, self.samples) * per_step * N_CHANNELS * f8 * 2
         nominal = per_step * (N_CHANNELS + N_STATE + N_UNKNOWNS) * f8
@@ -191,12 +191,12 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
                    "seizure_torque": fast.seizure_torque}
     valid = status == STATUS["ok"]
     failures = [np.count_nonzero(ls.failed(outputs, spec.config) & valid) for ls in spec.limit_states.values()]
-    n_inputs = len(INPUT_NAMES) if spec.store == "all" else 0
+    names = input_names(spec.config)
     kept = count if spec.store != "none" else 0
     return Chunk(
         index=index, start=start, samples=count,
-        inputs=np.stack([inputs[name] for name in INPUT_NAMES], axis=1)[:, :n_inputs] if n_inputs else
-        np.zeros((0, len(INPUT_NAMES))),
+        inputs=np.stack([inputs[name] for name in names], axis=1) if spec.store == "all" else
+        np.zeros((0, len(names))),
         outputs=np.stack([outputs[name] for name in spec.output_units], axis=1)[:kept],
         status=status[:kept],
         status_counts=np.bincount(status.astype(np.int64), minlength=len(STATUS)).astype(np.int64),
@@ -209,7 +209,7 @@ def chunk_schema(spec: RunSpec, index: int) -> store.Schema:
     kept = count if spec.store != "none" else 0
     f8, i8 = np.dtype("f8").str, np.dtype("i8").str
     schema = {"index": (i8, ()), "start": (i8, ()), "samples": (i8, ()),
-              "inputs": (f8, (count if spec.store == "all" else 0, len(INPUT_NAMES))),
+              "inputs": (f8, (count if spec.store == "all" else 0, len(input_names(spec.config)))),
               "outputs": (f8, (kept, len(spec.output_units))), "status": (np.dtype("i1").str, (kept,)),
               "status_counts": (i8, (len(STATUS),)), "failures": (i8, (len(spec.limit_states),)),
               "family": (f8, (max(0, min(spec.family - start, count)) if spec.only == "all" else 0,
@@ -326,14 +326,15 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     family = np.full((min(spec.family, spec.samples), steps + 1, N_CHANNELS), np.nan)
     counts = np.zeros(len(STATUS), dtype=np.int64)
     failures = np.zeros(len(spec.limit_states), dtype=np.int64)
-    kept = store.KeptSamples(inputs=INPUT_UNITS if spec.store == "all" else {},
+    names = input_names(spec.config)
+    kept = store.KeptSamples(inputs={n: INPUT_UNITS[n] for n in names} if spec.store == "all" else {},
                              outputs=spec.output_units if spec.store != "none" else {})
     store.require_space(out, store.checkpoint_bytes(out, spec.n_chunks))
     with store.ResultWriter(out, spec.samples, kept) as writer:
         for _, arrays in store.iter_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i)):
             chunk = Chunk.from_arrays(arrays)
             if spec.store != "none":
-                inputs = {n: chunk.inputs[:, j] for j, n in enumerate(INPUT_NAMES)} if spec.store == "all" else {}
+                inputs = {n: chunk.inputs[:, j] for j, n in enumerate(names)} if spec.store == "all" else {}
                 writer.write_samples(chunk.start, inputs, outputs_of(spec, chunk), chunk.status)
             if chunk.stats is not None:
                 stats = stats.merge(chunk.stats)
