@@ -201,7 +201,8 @@ def test_tampered_chunks_are_recomputed_and_the_result_is_identical(tmp_path, re
     assert_same(out, reference)
 
 
-@pytest.mark.parametrize("text", ["[]", "null", '"a string"', "[" * 100_000 + "]" * 100_000])
+@pytest.mark.parametrize("text", ["[]", "null", '"a string"', "[" * 100_000 + "]" * 100_000],
+                         ids=["list", "null", "string", "nested"])
 def test_run_json_that_is_not_an_object_is_one_line(tmp_path, small_config, text):
     out = tmp_path / "meta.h5"
     store.partial_dir(out).mkdir()
@@ -265,7 +266,8 @@ def test_a_sweep_killed_before_its_tables_gets_them_back(tmp_path, taichi_cpu, s
 
 
 # ------------------------------------------------------------------------------------------------ options
-@pytest.mark.parametrize("text", ["0:0.1:1e-310", "0:0:1e-320", "0:0.1:1e-13", ",".join(["0.001"] * 1001)])
+@pytest.mark.parametrize("text", ["0:0.1:1e-310", "0:0:1e-320", "0:0.1:1e-13", ",".join(["0.001"] * 1001)],
+                         ids=["overflow", "denormal", "too-fine", "1001-values"])
 def test_value_ranges_with_too_many_or_too_fine_steps_are_refused(text):
     with pytest.raises(OptionError, match="at most 1000 values|every value"):
         value_range("--values", text, constraints.WEAR)
