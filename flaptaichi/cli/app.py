@@ -11,15 +11,19 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
+from typer._click import exceptions as click_errors  # typer 0.29 ships its own click
 
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError, load_config
 from flaptaichi.model.layout import STROKES
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
 from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
+from flaptaichi.storage.errors import DiskFull, is_disk_full
+from flaptaichi.storage.lock import OutputBusy
 from flaptaichi.storage.store import StoreError, partial_dir
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -39,13 +43,33 @@ ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU thr
 QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
 SchedulerOption = Annotated[Optional[str], typer.Option("--scheduler", help="Run the chunks on Dask: local:N or "
                                                         "tcp://HOST:PORT (needs the cluster extra).")]
+WorkerTimeoutOption = Annotated[str, typer.Option("--worker-timeout", help="With --scheduler: seconds without any "
+                                                 "Dask worker after which the run ends (finished chunks kept).")]
 OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: curves, statistics, family) or "
                                          "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
 
+MAX_MESSAGE_CHARS = 1000  # an error line longer than this is cut (its values are cut at 80 characters already)
+
+
+def error_line(message: str) -> str:
+    """The one line of an error: control characters escaped, cut to MAX_MESSAGE_CHARS."""
+    text = printable(message)
+    return "flaptaichi: error: " + (text if len(text) <= MAX_MESSAGE_CHARS else text[:MAX_MESSAGE_CHARS] + "...")
+
+
 def fail(message: str, code: int = 2) -> None:
-    typer.echo(f"flaptaichi: error: {message}", err=True)
+    typer.echo(error_line(message), err=True)
     raise typer.Exit(code)
+
+
+def refuse_unused(ctx: typer.Context, names: tuple[str, ...], why: str) -> None:
+    """One line naming the options of `names` (parameter names) given on the command line, which do not apply,
+    and why."""
+    given = [f"--{name.replace('_', '-')}" for name in names
+             if (source := ctx.get_parameter_source(name)) is not None and source.name != "DEFAULT"]
+    if given:
+        fail(f"{', '.join(given)}: {'does' if len(given) == 1 else 'do'} not apply {why}")
 
 
 def user_errors(command: Callable) -> Callable:
@@ -54,9 +78,13 @@ def user_errors(command: Callable) -> Callable:
     def wrapper(*args, **kwargs):
         try:
             return command(*args, **kwargs)
+        except (DiskFull, OutputBusy) as exc:  # not the input's fault: nothing to correct in the command line
+            fail(str(exc), code=1)
         except USER_ERRORS as exc:
             fail(str(exc))
         except OSError as exc:  # an output or input path the system refuses (permissions, no such directory)
+            if is_disk_full(exc):
+                fail(f"no space left on the device of {exc.filename or 'an output'!r}", code=1)
             where = f"{exc.filename!r}: " if exc.filename else ""
             fail(f"{where}{exc.strerror or exc.__class__.__name__}")
     return wrapper
@@ -79,6 +107,12 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
                                                 int(constraints.STEPS.high)))
 
 
+def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> float:
+    if scheduler is None:
+        refuse_unused(ctx, ("worker_timeout",), "without --scheduler")
+    return number("--worker-timeout", text, constraints.WORKER_TIMEOUT)
+
+
 def _check_scheduler(scheduler: Optional[str]) -> None:
     """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
     if scheduler is not None:
@@ -86,23 +120,25 @@ def _check_scheduler(scheduler: Optional[str]) -> None:
 
         cluster.parse_scheduler(scheduler)
         cluster.require_dask()
+        cluster.check_transport(scheduler)
 
 
 @contextlib.contextmanager
-def _source(scheduler: Optional[str]) -> Iterator[dict]:
+def _source(scheduler: Optional[str], worker_timeout: float) -> Iterator[dict]:
     """{"source": the --scheduler's ChunkSource} ({} for in-process), closing the cluster connection at the end."""
     if scheduler is None:
         yield {}
         return
     from flaptaichi.run import cluster
 
-    with cluster.dask_source(scheduler) as source:
+    with cluster.dask_source(scheduler, worker_timeout=worker_timeout) as source:
         yield {"source": source}
 
 
 @app.command()
 @user_errors
 def mc(
+    ctx: typer.Context,
     config: ConfigOption = None,
     samples: SamplesOption = "1e5",
     seed: SeedOption = "0",
@@ -121,6 +157,7 @@ def mc(
     nominal: bool = typer.Option(False, "--nominal", help="Run the nominal mechanism only, with its trajectory."),
     quiet: QuietOption = False,
     scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = "120",
     only: OnlyOption = "all",
     limit: str = typer.Option("both", "--limit", help="With --only limit-states: both, deflection_accuracy "
                               "(no dynamics at all) or seizure."),
@@ -131,11 +168,17 @@ def mc(
     from flaptaichi.cli import progress
     from flaptaichi.run import montecarlo
 
+    if resume and force:
+        fail("--resume and --force: use one of them (--resume finishes the interrupted run, --force discards it "
+             "and starts again)")
     cfg = _config(config, mu, wear, steps, stroke)
     arch = choice("--arch", arch, ("cpu", "cuda"))
     n_threads = _threads(threads)
     _check_scheduler(scheduler)
+    timeout_s = _worker_timeout(ctx, worker_timeout, scheduler)
     if nominal:
+        refuse_unused(ctx, ("samples", "seed", "chunk", "family", "resume", "scheduler", "worker_timeout", "only",
+                            "limit", "store"), "to --nominal (one simulation of the nominal mechanism)")
         path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
         typer.echo(f"nominal trajectory written to {path}")
         return
@@ -151,9 +194,10 @@ def mc(
                    family=count("--family", family, 0, 10**5) if only == "all" else 0,
                    arch=arch, threads=n_threads, only=only, limit=limit,
                    store=choice("--store", store, montecarlo.STORE))
+    spec.check_memory()  # before the progress bar appears
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
-        with _source(scheduler) as source, progress.bar(spec.samples, quiet) as advance:
+        with _source(scheduler, timeout_s) as source, progress.bar(spec.samples, quiet) as advance:
             summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance, command=command,
                                         **source)
     except KeyboardInterrupt:
@@ -177,8 +221,21 @@ def info(file: Path = typer.Argument(..., help="A result file written by flaptai
 
 
 def main() -> None:  # pragma: no cover - entry point
+    """The `flaptaichi` command; a usage error (unknown command or option, missing argument) is one line, exit 2."""
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-    app()
+    command = typer.main.get_command(app)
+    try:
+        code = command.main(prog_name="flaptaichi", standalone_mode=False)
+    except click_errors.NoArgsIsHelpError as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click_errors.ClickException as exc:
+        where = exc.ctx.command_path if getattr(exc, "ctx", None) else "flaptaichi"
+        typer.echo(f"{error_line(exc.format_message().rstrip('.'))}; see {where} --help", err=True)
+        sys.exit(2 if isinstance(exc, click_errors.UsageError) else exc.exit_code)
+    except typer.Abort:
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 # ------------------------------------------------------------------------------------------------ studies
@@ -200,6 +257,7 @@ def convergence(
 @app.command("wear")
 @user_errors
 def wear_projection(
+    ctx: typer.Context,
     file: Optional[Path] = typer.Argument(None, help="A result file (its mean curves give gamma); "
                                           "without it, a nominal simulation of --config."),
     hinge: str = typer.Option(..., "--hinge", help="Hinge C wear |e| (m)."),
@@ -219,6 +277,7 @@ def wear_projection(
     d2 = number("--track", track, constraints.WEAR)
     names = ("hinge_C_force", "hinge_C_angle_deg")
     if file is not None:
+        refuse_unused(ctx, ("config", "steps"), f"with FILE (the mean curves of {str(file)!r} are used as computed)")
         result = store.read_mc(file)
         cfg = result_config(result)
         channels = {name: result.stats[name]["mean"] for name in names}
@@ -249,7 +308,8 @@ app.add_typer(sweep_app, name="sweep")
 
 
 def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
-                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str) -> None:
+                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str,
+                       worker_timeout: float) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.cli.options import value_range
     from flaptaichi.studies import sweeps
@@ -260,7 +320,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     _check_scheduler(scheduler)
     try:
-        with _source(scheduler) as source, progress.bar(n * len(vals), quiet) as advance:
+        with _source(scheduler, worker_timeout) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
                                      chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
                                      force=force, progress=advance, command=command,
@@ -284,6 +344,7 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
     @sweep_app.command(parameter, help=doc)
     @user_errors
     def command(
+        ctx: typer.Context,
         values: str = typer.Option(..., "--values", help=values_help),
         fixed: str = typer.Option(fixed_default, fixed_flag, help=fixed_help),
         samples: SamplesOption = "1e5",
@@ -296,11 +357,12 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         quiet: QuietOption = False,
         force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
         scheduler: SchedulerOption = None,
+        worker_timeout: WorkerTimeoutOption = "120",
         only: OnlyOption = "all",
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
         _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
-                           threads, quiet, force, scheduler, only)
+                           threads, quiet, force, scheduler, only, _worker_timeout(ctx, worker_timeout, scheduler))
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",

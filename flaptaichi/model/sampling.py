@@ -38,6 +38,22 @@ _MU_STREAM = 1 << 64  # Philox key (seed, 1): the second 64-bit word of the key 
 def input_names(config: Config) -> tuple[str, ...]:
     """The sampled inputs of this configuration: INPUT_NAMES, then "mu" when friction.mu_cov > 0."""
     return INPUT_NAMES + ((MU_INPUT,) if config.friction.mu_cov > 0.0 else ())
+POSITIVE_INPUTS = ("l1", "l2", "l3", "l4", "l5")  # link lengths: a sample with one <= 0 is not a mechanism
+NON_NEGATIVE_INPUTS = (MU_INPUT,)                  # a friction coefficient below 0 is not friction
+
+
+def physical(inputs: dict[str, np.ndarray]) -> np.ndarray:
+    """Per sample: True if every input is finite, every link length positive and μ (when sampled) not negative
+    (a huge tolerance can sample a negative length, which the kernel would simulate as if it were a mechanism)."""
+    ok = np.ones(len(inputs[INPUT_NAMES[0]]), dtype=bool)
+    for name, values in inputs.items():
+        values = np.asarray(values, dtype=float)
+        ok &= np.isfinite(values)
+        if name in POSITIVE_INPUTS:
+            ok &= values > 0.0
+        elif name in NON_NEGATIVE_INPUTS:
+            ok &= values >= 0.0
+    return ok
 
 
 def _means_sigmas(config: Config, sigma_scale: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -16,23 +16,43 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi import memory
 from flaptaichi.model.config import Config
-from flaptaichi.model.layout import CHANNELS, N_CHANNELS, SAMPLE_OUTPUTS, STATUS, C, O
+from flaptaichi.model.layout import (
+    CHANNELS,
+    N_CHANNELS,
+    N_OUTPUTS,
+    N_STATE,
+    N_UNKNOWNS,
+    SAMPLE_OUTPUTS,
+    STATUS,
+    C,
+    O,
+)
 from flaptaichi.model.limit_states import LIMIT_STATES, LimitState
-from flaptaichi.model.sampling import INPUT_UNITS, input_names, nominal_inputs, parameter_table, sample_inputs
+from flaptaichi.model.sampling import (
+    INPUT_UNITS,
+    input_names,
+    nominal_inputs,
+    parameter_table,
+    physical,
+    sample_inputs,
+)
+from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 from flaptaichi.run.chunk import Chunk
 from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.files import check_output_path
+from flaptaichi.storage.lock import output_lock
+from flaptaichi.storage.schema import MAX_SAMPLES, ONLY, STORE  # noqa: F401  (MAX_SAMPLES re-exported)
 
 OUTPUT_UNITS: dict[str, str] = {
     "takeoff_deflection_error_deg": "deg",  # against the nominal design at the same crank angle
     **{name: unit for name, unit in SAMPLE_OUTPUTS if name != "retracted_th3"},
 }
-MAX_SAMPLES = 10**9
-ONLY = ("all", "limit-states")       # --only: the full stroke, or the limit-state outputs alone
-STORE = ("all", "outputs", "none")   # --store: which per-sample arrays the file keeps
+WORKING_COPIES = 3  # copies of a chunk's curves held at once while it is reduced (memory_bytes)
 INPUTS_NOTE = ("sample i's inputs are flaptaichi.model.sampling.sample_inputs(config, seed, i, 1) for the stored "
                "config_toml and seed (Philox keyed by seed, blocks of 1024 samples)")
 
@@ -88,6 +108,25 @@ class RunSpec:
         start = index * self.chunk
         return start, min(self.chunk, self.samples - start)
 
+    def memory_bytes(self) -> int:
+        """An estimate of the most memory the run holds at once (bytes): a chunk's curves in WORKING_COPIES
+        (the kernel's output, the valid rows, the error curves), its per-sample arrays, the family and the nominal
+        trace; a limit-state run holds no curves."""
+        f8, per_step = 8, self.steps + 1
+        per_sample = (N_OUTPUTS + len(input_names(self.config)) + N_UNKNOWNS) * f8 * 4
+        curves = WORKING_COPIES * self.chunk * per_step * N_CHANNELS * f8 if self.only == "all" else 0
+        family = min(self.family, self.samples) * per_step * N_CHANNELS * f8 * 2
+        nominal = per_step * (N_CHANNELS + N_STATE + N_UNKNOWNS) * f8
+        return curves + family + nominal + self.chunk * per_sample
+
+    def check_memory(self) -> None:
+        """RunError (one line, with the estimate and the limit) if the run cannot fit in this machine's memory."""
+        need, limit = self.memory_bytes(), memory.limit_bytes()
+        if need > limit:
+            raise RunError(f"--samples {self.samples} --chunk {self.chunk} --steps {self.steps} --family "
+                           f"{self.family}: needs about {memory.gib(need)} of memory, more than the "
+                           f"{memory.gib(limit)} available; use a smaller --chunk, --steps or --family")
+
     def identity(self) -> dict[str, Any]:
         """What a resumed run must share with the interrupted one."""
         return {"format": store.FORMAT, "config_sha256": config_digest(self.config), "samples": self.samples,
@@ -122,6 +161,11 @@ def nominal_run(config: Config, wear: bool = False) -> NominalRun:
                       result.trace_state[0], result.trace_x[0])
 
 
+def _mark_invalid(status: np.ndarray, inputs: dict[str, np.ndarray]) -> np.ndarray:
+    """The kernel's status codes with STATUS["invalid_input"] for the samples outside physical bounds."""
+    return np.where(physical(inputs), status, STATUS["invalid_input"]).astype(status.dtype)
+
+
 def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
     """Simulate chunk `index` and reduce it: per-sample values (as --store keeps them), status and failure counts,
     and for full runs the per-step statistics and family rows."""
@@ -132,7 +176,7 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
     stats, family = None, np.zeros((0, spec.steps + 1, N_CHANNELS))
     if spec.only == "all":
         result = engine.run_chunk(params, nominal.settings, spec.steps)
-        out, status = result.outputs, result.status
+        out, status = result.outputs, _mark_invalid(result.status, inputs)
         outputs = {"takeoff_deflection_error_deg": out[:, O["takeoff_deflection_deg"]] - nominal.takeoff_deflection_deg,
                    **{name: out[:, O[name]] for name in OUTPUT_UNITS if name in O}}
         ok = status == STATUS["ok"]
@@ -142,7 +186,7 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
         family = result.channels[:max(0, min(spec.family - start, count))]
     else:
         fast = engine.limit_state_chunk(params, nominal.settings, spec.steps, spec.limit)
-        status = fast.status
+        status = _mark_invalid(fast.status, inputs)
         outputs = {"takeoff_deflection_error_deg": fast.takeoff_deflection_deg - nominal.takeoff_deflection_deg,
                    "seizure_torque": fast.seizure_torque}
     valid = status == STATUS["ok"]
@@ -157,6 +201,24 @@ def compute_chunk(spec: RunSpec, nominal: NominalRun, index: int) -> Chunk:
         status=status[:kept],
         status_counts=np.bincount(status.astype(np.int64), minlength=len(STATUS)).astype(np.int64),
         failures=np.array(failures, dtype=np.int64), family=family, stats=stats)
+
+
+def chunk_schema(spec: RunSpec, index: int) -> store.Schema:
+    """Name -> (dtype, shape) of every array of chunk `index` as compute_chunk makes it (checked on resume)."""
+    start, count = spec.chunk_range(index)
+    kept = count if spec.store != "none" else 0
+    f8, i8 = np.dtype("f8").str, np.dtype("i8").str
+    schema = {"index": (i8, ()), "start": (i8, ()), "samples": (i8, ()),
+              "inputs": (f8, (count if spec.store == "all" else 0, len(input_names(spec.config)))),
+              "outputs": (f8, (kept, len(spec.output_units))), "status": (np.dtype("i1").str, (kept,)),
+              "status_counts": (i8, (len(STATUS),)), "failures": (i8, (len(spec.limit_states),)),
+              "family": (f8, (max(0, min(spec.family - start, count)) if spec.only == "all" else 0,
+                              spec.steps + 1, N_CHANNELS))}
+    if spec.only == "all":
+        curves = (f8, (spec.steps + 1, N_CHANNELS + 1))
+        schema.update({"stats_count": (i8, ()), "stats_mean": curves, "stats_m2": curves, "stats_min": curves,
+                       "stats_max": curves})
+    return schema
 
 
 def outputs_of(spec: RunSpec, chunk: Chunk) -> dict[str, np.ndarray]:
@@ -193,8 +255,6 @@ class MCSummary:
 def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
     """Check the output path before any work; True if an interrupted run is to be resumed."""
     partial = store.partial_dir(out)
-    if out.is_dir():
-        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'mc.h5')!r})")
     if out.exists() and not force:
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if not partial.exists() or force:
@@ -213,7 +273,7 @@ def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
 def open_checkpoint(spec: RunSpec, out: Path, resuming: bool, force: bool) -> set[int]:
     """The chunks already done (resuming), or a fresh checkpoint; the old result stays until replaced."""
     if resuming:
-        return store.done_chunks(out, spec.n_chunks)
+        return store.done_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i))
     if force:
         store.discard_checkpoint(out)
     store.start_checkpoint(out, spec.identity())
@@ -225,6 +285,17 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
            command: str = "") -> MCSummary:
     """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
     out = Path(out)
+    check_output_path(out)
+    spec.check_memory()
+    if resume and force:
+        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
+                       "discards it and starts again)")
+    with output_lock(out):
+        return _run_locked(spec, out, resume, force, source, progress, command)
+
+
+def _run_locked(spec: RunSpec, out: Path, resume: bool, force: bool, source: ChunkSource,
+                progress: Callable[[int], None] | None, command: str) -> MCSummary:
     t0 = time.perf_counter()
     resuming = check_output(spec, out, resume, force)
     engine.init_taichi(spec.arch, spec.threads)
@@ -234,12 +305,16 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
         progress(sum(spec.chunk_range(i)[1] for i in done))
     todo = [i for i in range(spec.n_chunks) if i not in done]
     computed = 0
-    for chunk in source(spec, nominal, todo):
-        store.save_chunk(out, chunk.index, chunk.to_arrays())
-        computed += chunk.samples
-        if progress:
-            progress(chunk.samples)
-    summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
+    try:
+        for chunk in source(spec, nominal, todo):
+            store.save_chunk(out, chunk.index, chunk.to_arrays())
+            computed += chunk.samples
+            if progress:
+                progress(chunk.samples)
+        summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
+    except store.DiskFull as exc:
+        raise store.DiskFull(f"{exc}; the finished chunks are kept in {str(store.partial_dir(out))!r}; free space "
+                             "and run the same command with --resume") from None
     summary.computed_samples = computed
     return summary
 
@@ -254,8 +329,9 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     names = input_names(spec.config)
     kept = store.KeptSamples(inputs={n: INPUT_UNITS[n] for n in names} if spec.store == "all" else {},
                              outputs=spec.output_units if spec.store != "none" else {})
+    store.require_space(out, store.checkpoint_bytes(out, spec.n_chunks))
     with store.ResultWriter(out, spec.samples, kept) as writer:
-        for _, arrays in store.iter_chunks(out, spec.n_chunks):
+        for _, arrays in store.iter_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i)):
             chunk = Chunk.from_arrays(arrays)
             if spec.store != "none":
                 inputs = {n: chunk.inputs[:, j] for j, n in enumerate(names)} if spec.store == "all" else {}
@@ -272,7 +348,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
         status_counts = {name: int(counts[code]) for name, code in STATUS.items()}
         if ok == 0:
             raise RunError(f"no sample of {str(out)!r} simulated (status counts {status_counts}); check the config")
-        rel = {name: ReliabilityEstimate(int(k), ok, confidence=spec.config.limits.confidence)
+        rel = {name: crude.from_counts(int(k), ok, spec.samples, spec.config.limits)
                for name, k in zip(spec.limit_states, failures, strict=True)}
         for name, est in rel.items():
             writer.write_reliability(name, est.to_dict())
@@ -299,13 +375,17 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
 def run_nominal(config: Config, out: str | Path, *, arch: str = "cpu", threads: int | None = None,
                 force: bool = False) -> Path:
     """Simulate the nominal mechanism of `config` (wear applied) and store its full trajectory."""
+    out = Path(out)
+    check_output_path(out)
+    with output_lock(out):
+        if out.exists() and not force:
+            raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
+        return _write_nominal(config, out, arch, threads)
+
+
+def _write_nominal(config: Config, out: Path, arch: str, threads: int | None) -> Path:
     from flaptaichi.model.layout import STATE_NAMES, UNKNOWNS
 
-    out = Path(out)
-    if out.is_dir():
-        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'nominal.h5')!r})")
-    if out.exists() and not force:
-        raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     engine.init_taichi(arch, threads)
     run = nominal_run(config, wear=True)
     store.write_nominal(
