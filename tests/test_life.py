@@ -208,3 +208,13 @@ def test_report_adds_the_wear_life_section(tmp_path, worn_file, small_config):
     text = write_report(mc, [worn_file], tmp_path / "report").read_text()
     assert "## Wear life" in text and "wear_life.png" in text and (tmp_path / "report" / "wear_life.png").exists()
     assert "mean_projected_wear_m" in text
+
+
+@pytest.mark.parametrize("policy, failures, samples", [("fail", 5, 10), ("exclude", 2, 7)])
+def test_unsimulated_samples_count_as_limits_unsimulated_says(small_config, policy, failures, samples):
+    """2 failures among 7 samples that simulated, of 10: 'fail' counts the other 3 as failures."""
+    cfg = dataclasses.replace(small_config, limits=dataclasses.replace(small_config.limits, unsimulated=policy))
+    spec = life.LifeSpec(cfg, (0,), 10, limit="seizure")
+    chunk = life.LifeChunk(0, np.array([[2]]), np.array([7]), np.zeros((1, 6)), np.zeros(1), np.zeros(1), 0, 10)
+    est = life.merge(spec, [chunk], cfg.limits).estimates["seizure"][0]
+    assert (est.failures, est.samples, est.unsimulated) == (failures, samples, 3)

@@ -1,9 +1,10 @@
 """The life-study file (`flaptaichi life`): R(n) per limit state and the mean wear, over the flight counts.
 
-Layout (attrs `format = FORMAT`): `/flights` (a dimension scale, flights), `/reliability/<limit state>/{reliability,
-ci_low, ci_high, failures, samples}`, `/wear/<name>` (mean depths, m: `hinge_<h>`, `track`, `projected`); root
-attributes: the configuration (TOML), seed, samples, model, method, block, evaluations, provenance. Written to
-PATH.tmp and renamed, so a finished file is never half-written.
+Layout (attrs `format = FORMAT`): `/flights` (a dimension scale, flights), `/reliability/<limit state>/
+{reliability, ci_low, ci_high, failures, samples, unsimulated}` (failures and samples as limits.unsimulated counts
+them), `/wear/<name>` (mean depths, m: `hinge_<h>`, `track`, `projected`); root attributes: the configuration
+(TOML), seed, samples, model, method, block, evaluations, provenance. Written to PATH.tmp and renamed, so a finished
+file is never half-written.
 """
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from flaptaichi.storage import provenance
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, open_h5
 
 FORMAT = "flaptaichi-life"
-RELIABILITY_UNITS = {"reliability": "1", "ci_low": "1", "ci_high": "1", "failures": "samples", "samples": "samples"}
+RELIABILITY_UNITS = {"reliability": "1", "ci_low": "1", "ci_high": "1", "failures": "samples", "samples": "samples",
+                     "unsimulated": "samples"}
 
 
 def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,

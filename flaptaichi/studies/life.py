@@ -29,10 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from flaptaichi.model.config import Config, config_from_toml
+from flaptaichi.model.config import Config, Limits, config_from_toml
 from flaptaichi.model.layout import HINGES, SET, STATUS, STROKES, O, P
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import nominal_inputs, parameter_table, sample_inputs, wear_coefficients
+from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
@@ -311,10 +312,11 @@ class LifeTable:
     attrs: dict[str, Any] = field(default_factory=dict)
 
     def column(self, name: str, what: str) -> np.ndarray:
-        """'reliability', 'ci_low', 'ci_high', 'failures', 'samples' of limit state `name` per flight count."""
+        """'reliability', 'ci_low', 'ci_high', 'failures', 'samples', 'unsimulated' of limit state `name` per
+        flight count (failures and samples as counted under limits.unsimulated)."""
         get = {"reliability": lambda e: e.reliability, "ci_low": lambda e: e.reliability_interval[0],
                "ci_high": lambda e: e.reliability_interval[1], "failures": lambda e: e.failures,
-               "samples": lambda e: e.samples}[what]
+               "samples": lambda e: e.samples, "unsimulated": lambda e: e.unsimulated}[what]
         return np.array([get(e) for e in self.estimates[name]])
 
     def crossing(self, name: str, target: float) -> Crossing:
@@ -396,13 +398,14 @@ CSV_COLUMNS = ("flights", "limit_state", "reliability", "ci_low", "ci_high", "fa
                "mean_projected_wear_m")
 
 
-def merge(spec: LifeSpec, chunks: list[LifeChunk], confidence: float) -> LifeTable:
-    """The table of a finished study from its chunks (in any order)."""
+def merge(spec: LifeSpec, chunks: list[LifeChunk], limits: Limits) -> LifeTable:
+    """The table of a finished study from its chunks (in any order); samples that did not simulate at a flight
+    count are failures or left out, as limits.unsimulated says (crude.from_counts)."""
     failures = sum(c.failures for c in chunks)
     valid = sum(c.valid for c in chunks)
     if np.any(valid == 0):
         raise RunError(f"no sample simulated at some flight count (valid counts {valid.tolist()}); check the config")
-    estimates = {name: [ReliabilityEstimate(int(failures[j, m]), int(valid[j]), confidence=confidence)
+    estimates = {name: [crude.from_counts(int(failures[j, m]), int(valid[j]), spec.samples, limits)
                         for j in range(len(spec.flights))] for m, name in enumerate(spec.limit_states)}
     return LifeTable(np.array(spec.flights), estimates, sum(c.hinge_depth_sum for c in chunks) / valid[:, None],
                      sum(c.track_depth_sum for c in chunks) / valid, sum(c.projected_sum for c in chunks) / valid,
@@ -454,7 +457,7 @@ def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: b
             if progress:
                 progress(spec.chunk_range(index)[1])
     chunks = [LifeChunk.from_arrays(arrays) for _, arrays in store.iter_chunks(out, spec.n_chunks)]
-    table = merge(spec, chunks, spec.config.limits.confidence)
+    table = merge(spec, chunks, spec.config.limits)
     table.attrs = {
         "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config), "seed": spec.seed,
         "samples": spec.samples, "chunk": spec.chunk, "model": spec.model, "method": METHODS[0],
@@ -469,7 +472,7 @@ def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: b
 
 def write_table(out: Path, table: LifeTable) -> None:
     """The HDF5 file (storage.life_file) and PATH.csv, PATH.md beside it."""
-    columns = ("reliability", "ci_low", "ci_high", "failures", "samples")
+    columns = ("reliability", "ci_low", "ci_high", "failures", "samples", "unsimulated")
     reliability = {name: {c: table.column(name, c) for c in columns} for name in table.estimates}
     wear = {**{f"hinge_{h}": table.mean_hinge_depth[:, j] for j, h in enumerate(HINGES)},
             "track": table.mean_track_depth, "projected": table.mean_projected_wear}
@@ -481,9 +484,10 @@ def write_table(out: Path, table: LifeTable) -> None:
 def read_table(path: str | Path) -> LifeTable:
     """A life file back as a LifeTable (the estimates rebuilt from the stored counts)."""
     attrs, flights, reliability, wear = life_file.read_life(path)
-    confidence = config_from_toml(str(attrs["config_toml"])).limits.confidence
-    estimates = {name: [ReliabilityEstimate(int(k), int(n), confidence=confidence)
-                        for k, n in zip(cols["failures"], cols["samples"], strict=True)]
+    limits = config_from_toml(str(attrs["config_toml"])).limits
+    estimates = {name: [ReliabilityEstimate(int(k), int(n), confidence=limits.confidence, unsimulated=int(u),
+                                            unsimulated_policy=limits.unsimulated)
+                        for k, n, u in zip(cols["failures"], cols["samples"], cols["unsimulated"], strict=True)]
                  for name, cols in reliability.items()}
     hinges = np.stack([wear[f"hinge_{h}"] for h in HINGES], axis=1)
     return LifeTable(flights, estimates, hinges, wear["track"], wear["projected"], int(attrs["evaluations"]), attrs)
