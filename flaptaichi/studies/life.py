@@ -38,6 +38,7 @@ from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
 from flaptaichi.storage import life_file, store
+from flaptaichi.storage.lock import output_lock
 
 MODELS = ("projection", "vector")
 METHODS = ("crude",)
@@ -437,8 +438,15 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
 def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: bool = False, resume: bool = False,
              progress: Callable[[int], None] | None = None, command: str = "") -> LifeTable:
     """Run the life study into `out` (HDF5) and write PATH.csv and PATH.md beside it; returns the table.
-    A killed run keeps its finished chunks in PATH.partial/ and the same call with resume=True finishes it."""
+    A killed run keeps its finished chunks in PATH.partial/ and the same call with resume=True finishes it; the
+    output's lock (storage.lock) is held throughout, so a second run on the same PATH refuses at once."""
     out = Path(out)
+    with output_lock(out):
+        return _run_locked(spec, out, target, force, resume, progress, command)
+
+
+def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: bool,
+                progress: Callable[[int], None] | None, command: str) -> LifeTable:
     t0 = time.perf_counter()
     done: set[int] = set()
     if check_output(spec, out, resume, force):
