@@ -26,7 +26,7 @@ os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
 from flaptaichi.model import sampling  # noqa: E402
 from flaptaichi.model.config import load_config  # noqa: E402
 from flaptaichi.run import engine  # noqa: E402
-from flaptaichi.studies import life  # noqa: E402
+from flaptaichi.studies import life, wear_model  # noqa: E402
 
 PROBE = 8192
 
@@ -50,16 +50,16 @@ def main() -> None:
     flights = tuple(range(start, stop + 1, step))
     engine.init_taichi("cpu")
     config = load_config()
-    strokes = life.StrokeSettings.of(config)
+    strokes = wear_model.StrokeSettings.of(config)
     params = sampling.parameter_table(config, sampling.sample_inputs(config, 0, 0, PROBE))
     ones = np.ones((PROBE, 7))
-    fine = life.StrokeSettings.of(dataclasses.replace(config, wear_life=dataclasses.replace(
+    fine = wear_model.StrokeSettings.of(dataclasses.replace(config, wear_life=dataclasses.replace(
         config.wear_life, rate_assembly_increment_deg=config.motion.assembly_increment_deg)))
     for s in (strokes, fine):
-        life.wear_rates(params[:8], ones[:8], config, s)
+        wear_model.wear_rates(params[:8], ones[:8], config, s)
     engine.limit_state_chunk(params[:8], strokes.extension, strokes.limit_steps)
-    rate = median_time(lambda: life.wear_rates(params, ones, config, strokes), args.repeats) / PROBE
-    rate_fine = median_time(lambda: life.wear_rates(params, ones, config, fine), args.repeats) / PROBE
+    rate = median_time(lambda: wear_model.wear_rates(params, ones, config, strokes), args.repeats) / PROBE
+    rate_fine = median_time(lambda: wear_model.wear_rates(params, ones, config, fine), args.repeats) / PROBE
     limit = median_time(lambda: engine.limit_state_chunk(params, strokes.extension, strokes.limit_steps),
                         args.repeats) / PROBE
     block = config.wear_life.block_flights

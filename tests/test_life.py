@@ -14,7 +14,7 @@ from flaptaichi.model.layout import HINGES, O, P
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import run_nominal
-from flaptaichi.studies import life
+from flaptaichi.studies import life, life_table, wear_model
 
 FLIGHTS = (0, 40000, 80000, 120000)
 SAMPLES = 240
@@ -59,7 +59,7 @@ def test_wear_work_of_the_nominal_matches_a_trapezoid_of_its_trace(tmp_path, tai
 def test_default_coefficients_meet_the_service_goal(taichi_cpu, config):
     """The shipped K: with the unworn nominal's rates, 6 mm projected from hinge C and 6 mm of track wear at the
     service goal (docs/model.md, "Wear life"); the rule recomputed here, the config holds 4 digits."""
-    rule = life.service_goal_coefficients(config)
+    rule = wear_model.service_goal_coefficients(config)
     wl = config.wear_life
     assert wl.hinge_coefficient["C"].mean == pytest.approx(rule["hinge"], rel=1e-3)
     assert wl.track_coefficient.mean == pytest.approx(rule["track"], rel=1e-3)
@@ -93,7 +93,7 @@ def worn_file(tmp_path_factory, taichi_cpu, small_config):
 
 @pytest.fixture(scope="module")
 def worn(worn_file):
-    return life.read_table(worn_file)
+    return life_table.read_table(worn_file)
 
 
 def test_reliability_falls_with_flights(worn):
@@ -127,14 +127,14 @@ def test_projection_and_vector_agree_when_only_the_track_wears(tmp_path, taichi_
 def test_vector_model_offsets_each_hinge_by_its_wear_vector():
     base = np.zeros((1, len(P)))
     base[0, P["alpha"]] = np.radians(15.0)
-    state = life.WearState.zero(1)
+    state = wear_model.WearState.zero(1)
     state.hinge_vector[0, HINGES.index("C")] = [-0.001, -0.002]  # the flap pushes the carriage down and forward
     state.hinge_vector[0, HINGES.index("A")] = [0.003, 0.0]
     state.track_depth[0] = 0.004
-    vector = life.worn_parameters(base, state, "vector")
+    vector = wear_model.worn_parameters(base, state, "vector")
     assert vector[0, P["ex_C"]] == 0.001 and vector[0, P["ey_C"]] == 0.002 and vector[0, P["ex_A"]] == -0.003
     assert vector[0, P["w3"]] == -0.004
-    projection = life.worn_parameters(base, state, "projection")
+    projection = wear_model.worn_parameters(base, state, "projection")
     delta1 = 0.001 * np.sin(np.radians(15.0)) + 0.002 * np.cos(np.radians(15.0))  # on the inward track normal
     assert projection[0, P["w3"]] == pytest.approx(-(delta1 + 0.004), rel=1e-15)
     assert projection[0, P["ex_C"]] == 0.0
@@ -158,7 +158,7 @@ def test_chunking_and_resume_do_not_change_the_numbers(tmp_path, taichi_cpu, sma
     for name in whole.estimates:
         assert np.array_equal(whole.column(name, "failures"), resumed.column(name, "failures"))
     assert np.allclose(whole.mean_hinge_depth, resumed.mean_hinge_depth, rtol=1e-13, atol=0)
-    again = life.read_table(out)
+    again = life_table.read_table(out)
     assert np.array_equal(again.column("seizure", "failures"), resumed.column("seizure", "failures"))
     assert np.array_equal(again.mean_projected_wear, resumed.mean_projected_wear)
 
@@ -187,7 +187,7 @@ def test_life_command_writes_its_files(tmp_path):
     for suffix in (".h5", ".csv", ".md", ".png"):
         assert out.with_suffix(suffix).exists()
     lines = out.with_suffix(".csv").read_text().splitlines()
-    assert lines[0] == ",".join(life.CSV_COLUMNS) and len(lines) == 1 + 2 * 2
+    assert lines[0] == ",".join(life_table.CSV_COLUMNS) and len(lines) == 1 + 2 * 2
     assert "model evaluations" in result.stdout and "Clopper-Pearson" in result.stdout
 
 

@@ -508,7 +508,7 @@ LIFE_HINGE_COLOURS = {**HINGE_COLOURS, "O": "tab:gray", "A": "tab:orange", "E": 
 
 
 def fig_life(table: Any) -> Figure:
-    """Wear life (flaptaichi.studies.life.LifeTable): R versus flights for each limit state with its pointwise
+    """Wear life (flaptaichi.studies.life_table.LifeTable): R versus flights for each limit state with its pointwise
     Clopper-Pearson band and the target, and the mean wear depth per hinge, of the track and the projected Δ."""
     n = table.flights / 1e3
     fig = new_figure(14, 5.2)

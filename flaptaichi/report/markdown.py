@@ -26,7 +26,7 @@ from flaptaichi.report.figures_sensitivity import fig_sobol_indices
 from flaptaichi.report.markdown_sensitivity import sobol_table
 from flaptaichi.sensitivity.sobol import SobolIndices
 from flaptaichi.storage import life_file, sensitivity_file, store
-from flaptaichi.studies import convergence, curves, life, sweeps, wear
+from flaptaichi.studies import convergence, curves, life_table, sweeps, wear
 
 EXTRA_FORMATS = (store.SWEEP_FORMAT, sensitivity_file.FORMAT, life_file.FORMAT)  # files taken after the MC one
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
@@ -260,7 +260,7 @@ def _read_extra(path: str | Path) -> tuple[str, Any]:
     if kind == sensitivity_file.FORMAT:
         return kind, SobolIndices(**sensitivity_file.read_sobol(path)[0])
     if kind == life_file.FORMAT:
-        return kind, life.read_table(path)
+        return kind, life_table.read_table(path)
     raise store.StoreError(f"file {str(path)!r}: a {kind!r} file; the report takes {', '.join(EXTRA_FORMATS)} "
                            "files after the Monte Carlo result")
 

@@ -19,31 +19,28 @@ run resumes and the numbers do not depend on the chunk size.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from flaptaichi.model.config import Config, Limits, config_from_toml
-from flaptaichi.model.layout import HINGES, SET, STATUS, STROKES, O, P
+from flaptaichi.model.config import Config, Limits
+from flaptaichi.model.layout import STATUS, STROKES
 from flaptaichi.model.limit_states import LIMIT_STATES
-from flaptaichi.model.sampling import nominal_inputs, parameter_table, sample_inputs, wear_coefficients
+from flaptaichi.model.sampling import parameter_table, sample_inputs, wear_coefficients
 from flaptaichi.reliability import crude
-from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
+from flaptaichi.studies.life_table import LifeTable, write_table
+from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, WearState, wear_rates, worn_parameters
 
-MODELS = ("projection", "vector")
 METHODS = ("crude",)
-TRACK_WEAR_TARGET = 0.012  # m: Table 3's wear Δ, reached by the mean projected wear at the service goal
-N_HINGES = len(HINGES)
 
 
 @dataclass(frozen=True)
@@ -93,115 +90,6 @@ class LifeSpec:
                 "block": self.block_flights, "flights": list(self.flights)}
 
 
-# ------------------------------------------------------------------------------------------------ the wear model
-@dataclass
-class WearState:
-    """Accumulated wear of n samples: hinge depth (n, 6) m (the Archard depth, summed over strokes), hinge wear
-    vector (n, 6, 2) m (depth along each stroke's wear direction, summed), track depth (n,) m."""
-
-    hinge_depth: np.ndarray
-    hinge_vector: np.ndarray
-    track_depth: np.ndarray
-
-    @classmethod
-    def zero(cls, n: int) -> WearState:
-        return cls(np.zeros((n, N_HINGES)), np.zeros((n, N_HINGES, 2)), np.zeros(n))
-
-    def plus(self, rate: WearState, flights: float) -> WearState:
-        """This state after `flights` more flights at the per-flight `rate`."""
-        return WearState(self.hinge_depth + flights * rate.hinge_depth,
-                         self.hinge_vector + flights * rate.hinge_vector, self.track_depth + flights * rate.track_depth)
-
-    def projected(self, params: np.ndarray) -> np.ndarray:
-        """The paper's Δ = Δ1 + Δ2 (m): hinge C's wear vector on the track's inward normal -(sin α, cos α), plus
-        the track depth (docs/model.md, "Wear projection")."""
-        alpha = params[:, P["alpha"]]
-        e = self.hinge_vector[:, HINGES.index("C")]
-        return -(e[:, 0] * np.sin(alpha) + e[:, 1] * np.cos(alpha)) + self.track_depth
-
-
-def worn_parameters(base: np.ndarray, state: WearState, model: str) -> np.ndarray:
-    """Kernel parameter rows of the worn mechanisms: `projection` lowers w3 by Δ; `vector` moves every hinge's
-    clearance offset by minus its wear vector and lowers w3 by the track depth."""
-    params = base.copy()
-    if model == "projection":
-        params[:, P["w3"]] -= state.projected(base)
-        return params
-    for j, h in enumerate(HINGES):
-        params[:, P[f"ex_{h}"]] -= state.hinge_vector[:, j, 0]
-        params[:, P[f"ey_{h}"]] -= state.hinge_vector[:, j, 1]
-    params[:, P["w3"]] -= state.track_depth
-    return params
-
-
-@dataclass(frozen=True)
-class StrokeSettings:
-    """Kernel settings: the extension of the limit states, the two strokes of the wear-rate passes (assembled in
-    coarser crank steps), and the time steps of each."""
-
-    extension: engine.RunSettings
-    rate_extension: engine.RunSettings
-    rate_retraction: engine.RunSettings
-    rate_steps: int
-    limit_steps: int
-
-    @classmethod
-    def of(cls, config: Config) -> StrokeSettings:
-        """The configured extension for the limit states (motion.assembly_increment_deg), and both strokes for the
-        rate passes, assembled in wear_life.rate_assembly_increment_deg steps."""
-        extension = engine.run_settings(config)
-        retraction = engine.run_settings(config.with_values(stroke=STROKES[1]))
-        return cls(extension, _coarse(extension, config), _coarse(retraction, config), config.wear_life.rate_steps,
-                   config.time.steps)
-
-
-def _coarse(settings: engine.RunSettings, config: Config) -> engine.RunSettings:
-    array = settings.array.copy()
-    array[SET["assembly_increment"]] = math.radians(config.wear_life.rate_assembly_increment_deg)
-    return dataclasses.replace(settings, array=array)
-
-
-def wear_rates(params: np.ndarray, coefficients: np.ndarray, config: Config,
-               strokes: StrokeSettings) -> tuple[WearState, int]:
-    """Per-flight wear rates (m per flight, a WearState) of the mechanisms `params` with coefficients (n, 7),
-    from one full-stroke pass per stroke kind flown; NaN rates for a sample whose pass failed. Also returns the
-    number of stroke simulations run."""
-    life = config.wear_life
-    n = params.shape[0]
-    rate = WearState.zero(n)
-    hinge_factor = coefficients[:, :N_HINGES] / (2.0 * np.array([life.bushing_length[h] for h in HINGES]))
-    track_factor = coefficients[:, N_HINGES] / life.track_contact_area
-    runs = 0
-    for stroke, settings in ((STROKES[0], strokes.rate_extension), (STROKES[1], strokes.rate_retraction)):
-        count = life.strokes_per_flight[stroke]
-        if count == 0:
-            continue
-        result = engine.run_chunk(params, settings, strokes.rate_steps)
-        runs += n
-        out = np.where((result.status == STATUS["ok"])[:, None], result.outputs, np.nan)
-        work = np.stack([out[:, O[f"wear_work_{h}"]] for h in HINGES], axis=1)
-        direction = np.radians(np.stack([out[:, O[f"wear_direction_{h}_deg"]] for h in HINGES], axis=1))
-        depth = count * hinge_factor * work
-        rate.hinge_depth += depth
-        rate.hinge_vector += depth[:, :, None] * np.stack([np.cos(direction), np.sin(direction)], axis=-1)
-        rate.track_depth += count * track_factor * out[:, O["track_wear_work"]]
-    return rate, runs
-
-
-def service_goal_coefficients(config: Config) -> dict[str, float]:
-    """The mean wear coefficients (m^2/N) of the service-goal rule (docs/model.md, "Wear life"): with the unworn
-    nominal mechanism's per-flight wear rates, half of TRACK_WEAR_TARGET projected from hinge C (Δ1) and half
-    from the track (Δ2) at wear_life.service_goal_flights; every hinge gets hinge C's K."""
-    params = parameter_table(config, nominal_inputs(config))
-    ones = np.ones((1, N_HINGES + 1))
-    rate, _ = wear_rates(params, ones, config, StrokeSettings.of(config))
-    goal = config.wear_life.service_goal_flights
-    hinge_projected = WearState(rate.hinge_depth, rate.hinge_vector, np.zeros(1)).projected(params)[0]
-    return {"hinge": 0.5 * TRACK_WEAR_TARGET / (goal * hinge_projected),
-            "track": 0.5 * TRACK_WEAR_TARGET / (goal * rate.track_depth[0])}
-
-
-# ------------------------------------------------------------------------------------------------ one chunk
 @dataclass
 class LifeChunk:
     """Counts of one chunk at every flight count: failures (n_flights, n_limit_states), valid samples
@@ -264,139 +152,6 @@ def life_chunk(spec: LifeSpec, strokes: StrokeSettings, nominal_takeoff_deg: flo
         chunk.track_depth_sum[j] = now.track_depth[valid].sum()
         chunk.projected_sum[j] = now.projected(base)[valid].sum()
     return chunk
-
-
-# ------------------------------------------------------------------------------------------------ the table
-@dataclass(frozen=True)
-class Crossing:
-    """The flights at which R falls below a target: point estimate and the bounds from the pointwise interval
-    band (None where the curve does not cross within the flight counts; `before_first` if R(first) < target)."""
-
-    target: float
-    flights: float | None
-    low: float | None
-    high: float | None
-    before_first: bool = False
-
-    def text(self, last: int) -> str:
-        if self.before_first:
-            return f"R < {self.target:g} already at the first flight count"
-
-        def fmt(v: float | None) -> str:
-            return f"> {last:,}" if v is None else f"{v:,.0f}"
-
-        return f"R < {self.target:g} from {fmt(self.flights)} flights (band {fmt(self.low)} .. {fmt(self.high)})"
-
-
-def _first_crossing(flights: np.ndarray, values: np.ndarray, target: float) -> float | None:
-    """Linear interpolation of the first flight count where values fall below target (None if never)."""
-    below = np.flatnonzero(values < target)
-    if below.size == 0:
-        return None
-    j = int(below[0])
-    if j == 0:
-        return float(flights[0])
-    v0, v1 = values[j - 1], values[j]
-    return float(flights[j - 1] + (v0 - target) / (v0 - v1) * (flights[j] - flights[j - 1]))
-
-
-@dataclass
-class LifeTable:
-    """R(n) per limit state with Clopper-Pearson intervals and the mean wear per hinge vs n."""
-
-    flights: np.ndarray
-    estimates: dict[str, list[ReliabilityEstimate]]
-    mean_hinge_depth: np.ndarray          # (n_flights, 6), m
-    mean_track_depth: np.ndarray          # (n_flights,), m
-    mean_projected_wear: np.ndarray       # (n_flights,), m
-    evaluations: int
-    attrs: dict[str, Any] = field(default_factory=dict)
-
-    def column(self, name: str, what: str) -> np.ndarray:
-        """'reliability', 'ci_low', 'ci_high', 'failures', 'samples', 'unsimulated' of limit state `name` per
-        flight count (failures and samples as counted under limits.unsimulated)."""
-        get = {"reliability": lambda e: e.reliability, "ci_low": lambda e: e.reliability_interval[0],
-               "ci_high": lambda e: e.reliability_interval[1], "failures": lambda e: e.failures,
-               "samples": lambda e: e.samples, "unsimulated": lambda e: e.unsimulated}[what]
-        return np.array([get(e) for e in self.estimates[name]])
-
-    def crossing(self, name: str, target: float) -> Crossing:
-        r = self.column(name, "reliability")
-        if r[0] < target:
-            return Crossing(target, None, None, None, before_first=True)
-        return Crossing(target, _first_crossing(self.flights, r, target),
-                        _first_crossing(self.flights, self.column(name, "ci_low"), target),
-                        _first_crossing(self.flights, self.column(name, "ci_high"), target))
-
-    @property
-    def target(self) -> float:
-        return float(self.attrs.get("target", 0.999))
-
-    def _cells(self, row: dict[str, Any]) -> list[str]:
-        digits = max(5, math.ceil(math.log10(max(row["samples"], 10))))
-        return [str(row["flights"]), row["limit_state"],
-                *(f"{row[k]:.{digits}f}" for k in ("reliability", "ci_low", "ci_high")), str(row["failures"]),
-                str(row["samples"]), f"{row['mean_projected_wear_m']:.6f}"]
-
-    def csv_text(self) -> str:
-        return "\n".join([",".join(CSV_COLUMNS), *(",".join(self._cells(r)) for r in self.rows())]) + "\n"
-
-    def crossing_lines(self) -> list[str]:
-        last = int(self.flights[-1])
-        return [f"{name}: {self.crossing(name, self.target).text(last)}" for name in self.estimates]
-
-    def wear_header(self) -> list[str]:
-        return ["flights", *(f"hinge {h} (mm)" for h in HINGES), "track (mm)", "projected Δ (mm)"]
-
-    def wear_cells(self, j: int) -> list[str]:
-        values = [*self.mean_hinge_depth[j], self.mean_track_depth[j], self.mean_projected_wear[j]]
-        return [f"{int(self.flights[j])}", *(f"{1e3 * v:.3f}" for v in values)]
-
-    def markdown_text(self) -> str:
-        """R(n) per limit state, the target crossings and the mean wear per hinge."""
-        a = self.attrs
-        lines = [f"Wear life ({a.get('model', '?')} model, {a.get('method', 'crude')} Monte Carlo, "
-                 f"{a.get('samples', '?')} samples, seed {a.get('seed', '?')}, common random numbers; wear rates "
-                 f"updated every {a.get('block_flights', '?')} flights; {self.evaluations:,} model evaluations)", "",
-                 "| " + " | ".join(CSV_COLUMNS) + " |", "|" + "---|" * len(CSV_COLUMNS)]
-        lines += ["| " + " | ".join(self._cells(r)) + " |" for r in self.rows()]
-        lines += ["", *(f"- {line}" for line in self.crossing_lines()), "",
-                  "Mean wear depth over the valid samples (Archard depth per hinge, summed over strokes):", "",
-                  "| " + " | ".join(self.wear_header()) + " |", "|" + "---|" * len(self.wear_header())]
-        lines += ["| " + " | ".join(self.wear_cells(j)) + " |" for j in range(len(self.flights))]
-        return "\n".join(lines) + "\n"
-
-    def lines(self) -> list[str]:
-        """For the terminal: R(n) with interval, c.o.v. of Pf and failures per limit state, then the crossings."""
-        out = []
-        for name, ests in self.estimates.items():
-            out.append(f"{LIMIT_STATES[name].label}:")
-            for n, est in zip(self.flights, ests, strict=True):
-                cov = est.coefficient_of_variation
-                out.append(f"  n = {int(n):>7,} flights: {est.summary()}, c.o.v. of Pf "
-                           + ("n/a (no failure)" if cov is None else f"{100 * cov:.1f} %"))
-        out += self.crossing_lines()
-        j = len(self.flights) - 1
-        out.append(f"mean projected wear at {int(self.flights[j]):,} flights: "
-                   f"{1e3 * self.mean_projected_wear[j]:.3f} mm; {self.evaluations:,} model evaluations "
-                   "(stroke simulations and limit-state evaluations)")
-        return out
-
-    def rows(self) -> list[dict[str, Any]]:
-        """The CSV rows: one per flight count and limit state."""
-        out = []
-        for j, n in enumerate(self.flights):
-            for name, ests in self.estimates.items():
-                est = ests[j]
-                lo, hi = est.reliability_interval
-                out.append({"flights": int(n), "limit_state": name, "reliability": est.reliability, "ci_low": lo,
-                            "ci_high": hi, "failures": est.failures, "samples": est.samples,
-                            "mean_projected_wear_m": float(self.mean_projected_wear[j])})
-        return out
-
-
-CSV_COLUMNS = ("flights", "limit_state", "reliability", "ci_low", "ci_high", "failures", "samples",
-               "mean_projected_wear_m")
 
 
 def merge(spec: LifeSpec, chunks: list[LifeChunk], limits: Limits) -> LifeTable:
@@ -476,26 +231,3 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
     write_table(out, table)
     store.discard_checkpoint(out)
     return table
-
-
-def write_table(out: Path, table: LifeTable) -> None:
-    """The HDF5 file (storage.life_file) and PATH.csv, PATH.md beside it."""
-    columns = ("reliability", "ci_low", "ci_high", "failures", "samples", "unsimulated")
-    reliability = {name: {c: table.column(name, c) for c in columns} for name in table.estimates}
-    wear = {**{f"hinge_{h}": table.mean_hinge_depth[:, j] for j, h in enumerate(HINGES)},
-            "track": table.mean_track_depth, "projected": table.mean_projected_wear}
-    life_file.write_life(out, table.attrs, table.flights, reliability, wear)
-    store.write_text(out.with_suffix(".csv"), table.csv_text())
-    store.write_text(out.with_suffix(".md"), table.markdown_text())
-
-
-def read_table(path: str | Path) -> LifeTable:
-    """A life file back as a LifeTable (the estimates rebuilt from the stored counts)."""
-    attrs, flights, reliability, wear = life_file.read_life(path)
-    limits = config_from_toml(str(attrs["config_toml"])).limits
-    estimates = {name: [ReliabilityEstimate(int(k), int(n), confidence=limits.confidence, unsimulated=int(u),
-                                            unsimulated_policy=limits.unsimulated)
-                        for k, n, u in zip(cols["failures"], cols["samples"], cols["unsimulated"], strict=True)]
-                 for name, cols in reliability.items()}
-    hinges = np.stack([wear[f"hinge_{h}"] for h in HINGES], axis=1)
-    return LifeTable(flights, estimates, hinges, wear["track"], wear["projected"], int(attrs["evaluations"]), attrs)
