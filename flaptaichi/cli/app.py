@@ -305,3 +305,4 @@ def report(
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
+from flaptaichi.cli import reliability_command  # noqa: E402,F401  (registers the command)

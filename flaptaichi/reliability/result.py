@@ -44,7 +44,8 @@ class ProbabilityResult:
         return float(-norm.ppf(pf))
 
     def summary(self) -> str:
-        """One line: Pf with its interval, c.o.v. and evaluations, or why there is no number."""
+        """One line: Pf with its interval, c.o.v. and evaluations (and the method's note), or why there is no
+        number."""
         head = f"{self.limit_state} ({self.method})"
         if not self.converged or self.failure_probability is None:
             reason = self.message or "did not converge"
@@ -52,8 +53,9 @@ class ProbabilityResult:
         cov = "n/a" if self.coefficient_of_variation is None else f"{100 * self.coefficient_of_variation:.1f} %"
         interval = ("" if self.pf_lower is None or self.pf_upper is None
                     else f" [{_g(self.pf_lower)}, {_g(self.pf_upper)}] ({100 * self.confidence:g} %)")
+        note = f"; {self.message}" if self.message else ""
         return (f"{head}: Pf = {_g(self.failure_probability)}{interval}, c.o.v. {cov}, "
-                f"{self.evaluations:,} model evaluations")
+                f"{self.evaluations:,} model evaluations{note}")
 
     def attributes(self) -> dict[str, Any]:
         """The flat attributes of `/reliability/<limit state>` (None becomes NaN, as HDF5 has no null)."""

@@ -1,0 +1,109 @@
+"""`flaptaichi reliability`: one limit state's failure probability by crude MC, FORM, SORM, IS or subset simulation.
+
+Exit codes: 0 converged; 1 written but not converged (c.o.v. above the target at --max-evaluations, or no design
+point); 2 bad input, including a limit state that never failed within --max-evaluations (nothing written).
+"""
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from flaptaichi.cli.app import (
+    ConfigOption,
+    QuietOption,
+    SeedOption,
+    StepsOption,
+    ThreadsOption,
+    _config,
+    _threads,
+    app,
+    fail,
+    user_errors,
+)
+from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.model.limit_states import LIMIT_STATES
+
+METHOD_CHOICES = ("crude", "form", "sorm", "is", "subset")
+MAX_EVALUATIONS = 10**10
+
+
+def target_cov_value(text: str) -> float:
+    """--target-cov: a number in (0, 10]."""
+    value = number("--target-cov", text, 0.0, 10.0)
+    if value <= 0.0:
+        raise OptionError(f"--target-cov = {text!r}: must be a number in (0, 10.0]")
+    return value
+
+
+def samples_per_level_value(text: str) -> int:
+    """--samples-per-level: a multiple of 10 (p0 = 0.1), at least 20."""
+    value = count("--samples-per-level", text, 20, 10**8)
+    if value % 10:
+        raise OptionError(f"--samples-per-level = {text!r}: must be a multiple of 10 (p0 = 0.1)")
+    return value
+
+
+@app.command("reliability")
+@user_errors
+def reliability(
+    limit: str = typer.Option(..., "--limit", help="deflection_accuracy or seizure."),
+    method: str = typer.Option("subset", "--method", help="crude, form, sorm, is or subset."),
+    out: Path = typer.Option(..., "--out", help="Result file (HDF5)."),
+    target_cov: str = typer.Option("0.1", "--target-cov", help="Stop when the estimate's c.o.v. is this small."),
+    max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="Model evaluations at most."),
+    samples_per_level: str = typer.Option("2000", "--samples-per-level", help="Subset simulation: N per level."),
+    wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
+    mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
+    config: ConfigOption = None,
+    steps: StepsOption = None,
+    seed: SeedOption = "0",
+    threads: ThreadsOption = None,
+    resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
+    quiet: QuietOption = False,
+) -> None:
+    """Failure probability of one limit state with its interval, c.o.v. and model evaluations (HDF5 file)."""
+    from flaptaichi.reliability.estimate import estimate
+    from flaptaichi.run import engine
+    from flaptaichi.run.montecarlo import config_digest
+    from flaptaichi.storage import provenance, reliability_file, store
+
+    limit = choice("--limit", limit, tuple(LIMIT_STATES))
+    method = choice("--method", method, METHOD_CHOICES)
+    cov = target_cov_value(target_cov)
+    budget = count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS)
+    per_level = samples_per_level_value(samples_per_level)
+    n_seed = count("--seed", seed, 0, 2**63 - 1)
+    cfg = _config(config, mu, wear, steps)
+    n_threads = _threads(threads)
+    identity = {"format": reliability_file.FORMAT, "config_sha256": config_digest(cfg), "limit": limit,
+                "method": method, "seed": n_seed, "target_cov": cov, "max_evaluations": budget,
+                "samples_per_level": per_level, "steps": cfg.time.steps}
+    checkpoint = reliability_file.prepare(out, identity, resume, force)
+    engine.init_taichi("cpu", n_threads)
+    try:
+        result = estimate(cfg, limit, method, seed=n_seed, target_cov=cov, max_evaluations=budget,
+                          samples_per_level=per_level, checkpoint=checkpoint,
+                          progress=None if quiet else typer.echo)
+    except KeyboardInterrupt:
+        fail(f"interrupted: finished batches are kept in {store.partial_dir(out)}; "
+             "run the same command with --resume to finish", code=130)
+    if result.diagnostics.get("reason") == "no_failure":
+        store.discard_checkpoint(out)
+        fail(f"--max-evaluations = {max_evaluations!r}: the {limit} limit state never failed within "
+             f"{result.evaluations:,} evaluations ({method}: {result.message}); raise --max-evaluations or "
+             "use --method form")
+    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    attrs = {"config_toml": cfg.toml_text, "config_sha256": config_digest(cfg), "seed": n_seed,
+             "command": command, "mu": cfg.friction.mu, "wear": cfg.wear.delta, "steps": cfg.time.steps,
+             "target_cov": cov, "max_evaluations": budget, "git_commit": provenance.git_commit(),
+             "created": provenance.created(), **provenance.versions()}
+    reliability_file.write_result(out, result, attrs)
+    typer.echo(result.summary())
+    typer.echo(f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)")
+    if not result.converged:
+        raise typer.Exit(1)

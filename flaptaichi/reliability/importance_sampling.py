@@ -1,0 +1,102 @@
+"""Importance sampling centred at the FORM design point(s): a mixture of unit normals for several regions.
+
+Density q(u) = sum_k pi_k phi(u - u*_k), pi_k proportional to the components' FORM probabilities; exact weights
+w = phi(u) / q(u). Batches of a fixed size, each one model call, until the c.o.v. of the estimate reaches the
+target or the evaluation budget is spent. Estimate p = mean(1[g < 0] w), variance var(1[g < 0] w) / n, interval
+p +- z sqrt(variance): a normal approximation on the weighted estimator (lower end clipped at 0).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from scipy.special import logsumexp
+from scipy.stats import norm
+
+from flaptaichi.reliability.form import DesignPoint
+from flaptaichi.reliability.model import LimitFunction
+from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint, generator
+
+METHOD = "importance sampling"
+BATCH = 1000          # samples per batch (one model call, one checkpoint)
+MIN_FAILURES = 10     # failures needed before the c.o.v. claim is trusted as a stopping rule
+
+
+def mixture(points: list[DesignPoint]) -> tuple[np.ndarray, np.ndarray]:
+    """(centres (k, d), weights (k,)) of the sampling mixture from the design points."""
+    centres = np.array([p.u for p in points])
+    log_pf = np.array([norm.logsf(p.beta) for p in points])
+    return centres, np.exp(log_pf - logsumexp(log_pf))
+
+
+def draw(seed: int, batch: int, size: int, centres: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The `size` points (size, d) of batch `batch`: a mixture component, then a unit normal around its centre."""
+    gen = generator(seed, "importance_sampling", batch)
+    which = np.searchsorted(np.cumsum(weights), gen.random(size) * weights.sum(), side="right")
+    return centres[np.minimum(which, len(weights) - 1)] + gen.standard_normal((size, centres.shape[1]))
+
+
+def log_weights(u: np.ndarray, centres: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """log phi(u) - log q(u) per point."""
+    sq = ((u[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
+    return -0.5 * (u**2).sum(axis=1) - logsumexp(np.log(weights)[None, :] - 0.5 * sq, axis=1)
+
+
+def _statistics(values: np.ndarray, confidence: float) -> tuple[float, float, float, float]:
+    """(estimate, c.o.v., lower, upper) of the mean of the weighted indicators."""
+    n = values.size
+    p = float(values.mean())
+    std_error = float(values.std(ddof=1)) / math.sqrt(n) if n > 1 else math.inf
+    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    cov = std_error / p if p > 0 else math.inf
+    return p, cov, max(0.0, p - z * std_error), p + z * std_error
+
+
+def importance_sampling(g: LimitFunction, points: list[DesignPoint], *, seed: int, target_cov: float,
+                        max_evaluations: int, limit_state: str = "g", confidence: float = 0.95,
+                        batch: int = BATCH, checkpoint: Checkpoint | None = None,
+                        progress: Callable[[str], None] | None = None) -> ProbabilityResult:
+    """IS estimate of P(g < 0) around the design points; max_evaluations counts IS samples only."""
+    checkpoint = checkpoint or NoCheckpoint()
+    centres, weights = mixture(points)
+    parts: list[np.ndarray] = []
+    invalid = samples = index = 0
+    history: list[tuple[int, float, float, float]] = []
+    p = cov = math.nan
+    while samples < max_evaluations:
+        size = min(batch, max_evaluations - samples)
+        saved = checkpoint.load(index)
+        if saved is None:
+            u = draw(seed, index, batch, centres, weights)[:size]
+            before = g.invalid
+            values = np.where(g(u) < 0.0, np.exp(log_weights(u, centres, weights)), 0.0)
+            saved = {"values": values, "invalid": np.array(g.invalid - before)}
+            checkpoint.save(index, saved)
+        parts.append(saved["values"])
+        invalid += int(saved["invalid"])
+        samples += size
+        index += 1
+        values = np.concatenate(parts)
+        p, cov, lower, upper = _statistics(values, confidence)
+        history.append((samples, p, lower, upper))
+        failures = int(np.count_nonzero(values))
+        if progress:
+            progress(f"IS: {samples:,} samples, {failures} failures, Pf = {p:.4g}, c.o.v. {100 * cov:.1f} %")
+        if failures >= MIN_FAILURES and cov <= target_cov:
+            break
+    failures = int(np.count_nonzero(values))
+    converged = failures >= MIN_FAILURES and cov <= target_cov
+    diagnostics = {"centres_u": centres, "mixture_weights": weights, "failures": failures, "batch": batch,
+                   "invalid_evaluations": invalid, "history": np.array(history), "target_cov": target_cov,
+                   "interval": "normal approximation on the weighted estimator",
+                   "reason": "" if converged else ("no_failure" if failures == 0 else "cov_above_target")}
+    if converged:
+        return ProbabilityResult(limit_state, METHOD, p, lower, upper, cov, samples, confidence, True,
+                                 "interval: normal approximation on the weighted estimator", diagnostics)
+    message = (f"no failure in {samples:,} importance samples" if failures == 0 else
+               f"c.o.v. {100 * cov:.1f} % (from {failures} failures) above the target {100 * target_cov:g} % at "
+               f"max evaluations ({samples:,} samples); estimate so far {p:.4g}, not converged")
+    return ProbabilityResult(limit_state, METHOD, None, None, None, None, samples, confidence, False, message,
+                             diagnostics)

@@ -1,0 +1,133 @@
+"""Limit-state functions of standard-normal space u: the flap model and analytic ones behind one interface.
+
+A `LimitFunction` maps a batch of points u (n, d) to component margins G (n, k) in one call; the system fails
+where any component is negative (a series system): g(u) = min_k G_k(u). The deflection accuracy limit state has two
+components, [dtheta] - error and [dtheta] + error (error > +[dtheta] and error < -[dtheta]); seizure has one,
+[T] - T. Every estimator calls `components` or `__call__` once per batch and never one point at a time.
+Samples that did not simulate (status != 0) get margin -inf: failures (conservative), counted in `invalid`.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flaptaichi.model.config import Config
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.sampling import BLOCK, InputSpace, input_space, nominal_inputs, parameter_table
+from flaptaichi.reliability.streams import generator
+from flaptaichi.run import engine
+
+
+class LimitFunction:
+    """A batched limit state in u-space: `components(u) -> (n, k)` margins; counts model evaluations."""
+
+    dimension: int
+    n_components: int
+    names: tuple[str, ...]
+
+    def __init__(self) -> None:
+        self.evaluations = 0
+        self.invalid = 0
+
+    def _components(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(margins (n, k), valid (n,)) of the points u (n, d); one model call."""
+        raise NotImplementedError
+
+    def components(self, u: np.ndarray) -> np.ndarray:
+        """Component margins (n, k) of the points u (n, d), -inf where the model did not simulate."""
+        u = np.atleast_2d(np.asarray(u, dtype=float))
+        if u.shape[0] == 0:
+            return np.empty((0, self.n_components))
+        margins, valid = self._components(u)
+        self.evaluations += u.shape[0]
+        self.invalid += int(np.count_nonzero(~valid))
+        margins = np.where(valid[:, None], margins, -np.inf)
+        return margins
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        """System margin g(u) = min over components (n,)."""
+        return self.components(u).min(axis=1)
+
+    def standard_normals(self, seed: int, start: int, count: int) -> np.ndarray:
+        """Crude Monte Carlo points start .. start + count - 1 (count, d): sample i depends on (seed, i) only."""
+        first, last = start // BLOCK, (start + count - 1) // BLOCK
+        blocks = [generator(seed, "crude", block).standard_normal((BLOCK, self.dimension))
+                  for block in range(first, last + 1)]
+        offset = start - first * BLOCK
+        return np.concatenate(blocks)[offset:offset + count]
+
+
+@dataclass
+class AnalyticLimitFunction(LimitFunction):
+    """A limit state given as a NumPy function of u: margins(u (n, d)) -> (n,) or (n, k)."""
+
+    dimension: int
+    margins: Callable[[np.ndarray], np.ndarray]
+    n_components: int = 1
+    names: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        super().__init__()
+        self.names = self.names or tuple(f"u{i + 1}" for i in range(self.dimension))
+
+    def _components(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        g = np.asarray(self.margins(u), dtype=float).reshape(u.shape[0], -1)
+        return g, np.ones(u.shape[0], dtype=bool)
+
+
+class FlapLimitFunction(LimitFunction):
+    """The flap model's limit state `limit` ("deflection_accuracy" or "seizure") as a function of u.
+
+    One `engine.limit_state_chunk` call per batch, at `config.time.steps`; the take-off error is the take-off
+    deflection minus the nominal (unworn) mechanism's, computed once here (deg).
+    """
+
+    def __init__(self, config: Config, limit: str) -> None:
+        super().__init__()
+        self.config = config
+        self.limit = LIMIT_STATES[limit]
+        self.space: InputSpace = input_space(config)
+        self.dimension = self.space.dimension
+        self.names = self.space.names
+        self.steps = config.time.steps
+        self.settings = engine.run_settings(config)
+        self.n_components = 2 if self.limit.two_sided else 1
+        self.nominal_takeoff_deg = self._nominal_takeoff() if self.limit.two_sided else 0.0
+
+    def _nominal_takeoff(self) -> float:
+        nominal = self.config.with_values(wear=0.0)
+        params = parameter_table(nominal, nominal_inputs(nominal))
+        chunk = engine.limit_state_chunk(params, self.settings, self.steps, limit=self.limit.name)
+        if chunk.status[0] != 0:
+            raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(chunk.status[0])})")
+        return float(chunk.takeoff_deflection_deg[0])
+
+    def outputs(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the limit state's output: take-off error (deg) or seizure torque (N m), valid flags) of u (n, d)."""
+        params = parameter_table(self.config, self.space.to_inputs(u))
+        chunk = engine.limit_state_chunk(params, self.settings, self.steps, limit=self.limit.name)
+        if self.limit.two_sided:
+            values = chunk.takeoff_deflection_deg - self.nominal_takeoff_deg
+        else:
+            values = chunk.seizure_torque
+        return values, (chunk.status == 0) & np.isfinite(values)
+
+    def _components(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        values, valid = self.outputs(u)
+        threshold = self.limit.threshold(self.config.limits)
+        if self.limit.two_sided:  # margin_of(|error|) = [dtheta] - |error| = min of the two signed components
+            margins = np.stack([threshold - values, threshold + values], axis=1)
+        else:
+            margins = self.limit.margin_of(values, self.config.limits)[:, None]
+        return margins, valid
+
+    def standard_normals(self, seed: int, start: int, count: int) -> np.ndarray:
+        """The u of Monte Carlo samples start .. start + count - 1: the same draws as `flaptaichi mc`."""
+        return self.space.standard_normals(seed, start, count)
+
+    def to_physical(self, u: np.ndarray) -> dict[str, np.ndarray]:
+        """Physical inputs (m, deg, N) of the random dimensions at the points u."""
+        inputs = self.space.to_inputs(u)
+        return {name: inputs[name] for name in self.names}

@@ -1,0 +1,45 @@
+"""Random streams of the rare-event estimators and their checkpoint hook.
+
+Every draw comes from a counter-based Philox generator keyed by (seed, stage), with (replica, level, step) in
+the counter: no global state, so a draw depends on where it is used, never on what ran before it, on the thread
+count or on how the model evaluations were batched.
+"""
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+STAGE = {"crude": 1, "importance_sampling": 2, "subset": 3}
+
+
+def generator(seed: int, stage: str, *key: int) -> np.random.Generator:
+    """The generator of (seed, stage, key...) (at most three key integers, each < 2^64).
+
+    The stage goes into the upper half of Philox's 128-bit key, the key integers into the three upper counter
+    words; the generator advances the lowest counter word, so no two streams overlap.
+    """
+    if len(key) > 3:
+        raise ValueError(f"at most three key integers, got {len(key)}")
+    counter = [0, *(int(k) for k in key), *([0] * (3 - len(key)))]
+    return np.random.Generator(np.random.Philox(key=int(seed) + (STAGE[stage] << 64), counter=counter))
+
+
+class Checkpoint(Protocol):
+    """Where an estimator saves its state after each batch or level (`flaptaichi.storage.reliability_file`)."""
+
+    def load(self, index: int) -> dict[str, np.ndarray] | None:
+        ...
+
+    def save(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+        ...
+
+
+class NoCheckpoint:
+    """Keeps nothing: a run that cannot be resumed."""
+
+    def load(self, index: int) -> dict[str, np.ndarray] | None:
+        return None
+
+    def save(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+        return None

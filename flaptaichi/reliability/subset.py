@@ -1,0 +1,254 @@
+"""Subset simulation (Au & Beck 2001) with adaptive conditional sampling (Papaioannou et al. 2015).
+
+Level 0 is crude Monte Carlo with N samples; each next threshold b_j is the p0-quantile of the margins, and the
+N p0 samples below it seed as many Markov chains of length 1/p0. All chains advance in lockstep: one model call
+per MCMC step carries every chain's proposal. Proposal of the aCS: v = rho u + sigma xi per dimension, with
+sigma_i = min(1, lambda s_i) (s_i: the seeds' standard deviation) and rho_i = sqrt(1 - sigma_i^2), accepted when
+g(v) < b_j; lambda adapts after every step toward the acceptance rate 0.44. Pf = prod P_j; its c.o.v. is
+sqrt(sum delta_j^2) with delta_j^2 = (1 - P_j) / (N P_j) (1 + gamma_j), gamma_j from the chains' indicator
+correlation (Au & Beck 2001, eq. 27-29). Independent replicas are averaged until the target c.o.v. is met or the
+budget is spent. Interval: lognormal approximation from the c.o.v.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.stats import norm
+
+from flaptaichi.reliability.model import LimitFunction
+from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint, generator
+
+METHOD = "subset simulation"
+P0 = 0.1                  # conditional probability of each level
+SAMPLES_PER_LEVEL = 2000  # N
+TARGET_ACCEPTANCE = 0.44  # aCS target acceptance rate
+LAMBDA_START = 0.6        # aCS initial scaling
+MAX_LEVELS = 60           # p0^60 = 1e-60: a run that has not reached g = 0 by then stops
+LEVEL_KEYS = ("threshold", "probability", "gamma", "delta2", "acceptance", "samples", "evaluations")
+
+
+def chain_gamma(indicator: np.ndarray, p: float) -> float:
+    """Au & Beck's gamma of the indicator of one level, laid out (chain length, chains)."""
+    length, chains = indicator.shape
+    n = indicator.size
+    variance = p * (1.0 - p)
+    if variance == 0.0:
+        return 0.0
+    x = indicator.astype(float)
+    gamma = 0.0
+    for k in range(1, length):
+        r = float((x[:-k] * x[k:]).sum()) / (n - k * chains) - p * p
+        gamma += 2.0 * (1.0 - k * chains / n) * r / variance
+    return gamma
+
+
+@dataclass
+class SubsetState:
+    """Everything a run needs to continue: the current replica's population and levels, the finished replicas."""
+
+    replica: int = 0
+    u: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+    y: np.ndarray = field(default_factory=lambda: np.empty(0))
+    independent: bool = True
+    levels: list[list[float]] = field(default_factory=list)
+    finished: list[tuple[float, float, int]] = field(default_factory=list)  # (pf, c.o.v., evaluations) per replica
+    all_levels: list[list[float]] = field(default_factory=list)             # [replica, *LEVEL_KEYS] rows
+    evaluations: int = 0
+    invalid: int = 0
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {"replica": np.array(self.replica), "u": self.u, "y": self.y,
+                "independent": np.array(self.independent),
+                "levels": np.array(self.levels, dtype=float).reshape(-1, len(LEVEL_KEYS)),
+                "finished": np.array(self.finished, dtype=float).reshape(-1, 3),
+                "all_levels": np.array(self.all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1),
+                "evaluations": np.array(self.evaluations), "invalid": np.array(self.invalid)}
+
+    @classmethod
+    def from_arrays(cls, a: dict[str, np.ndarray]) -> SubsetState:
+        return cls(int(a["replica"]), a["u"], a["y"], bool(a["independent"]), a["levels"].tolist(),
+                   [(float(p), float(c), int(e)) for p, c, e in a["finished"]], a["all_levels"].tolist(),
+                   int(a["evaluations"]), int(a["invalid"]))
+
+
+class _Run:
+    """One subset simulation: replicas of levels of lockstep chains, checkpointed after every level."""
+
+    def __init__(self, g: LimitFunction, seed: int, n: int, max_evaluations: int, checkpoint: Checkpoint,
+                 progress: Callable[[str], None] | None) -> None:
+        self.g, self.seed, self.n, self.max_evaluations = g, seed, n, max_evaluations
+        self.chains = int(round(P0 * n))
+        self.length = n // self.chains
+        self.checkpoint, self.progress = checkpoint, progress
+        self.saves = 0
+
+    def evaluate(self, state: SubsetState, u: np.ndarray) -> np.ndarray:
+        before = self.g.invalid
+        y = self.g(u)
+        state.invalid += self.g.invalid - before
+        state.evaluations += u.shape[0]
+        return y
+
+    def save(self, state: SubsetState) -> None:
+        self.checkpoint.save(self.saves, state.to_arrays())
+        self.saves += 1
+
+    def restore(self) -> SubsetState | None:
+        state = None
+        while (arrays := self.checkpoint.load(self.saves)) is not None:
+            state = SubsetState.from_arrays(arrays)
+            self.saves += 1
+        return state
+
+    def start_replica(self, state: SubsetState) -> None:
+        state.u = generator(self.seed, "subset", state.replica, 0, 0).standard_normal((self.n, self.g.dimension))
+        state.y = self.evaluate(state, state.u)
+        state.independent, state.levels = True, []
+
+    def threshold(self, state: SubsetState) -> tuple[float, np.ndarray, bool]:
+        """(threshold, the samples below it, final level?) of the current population."""
+        ys = np.sort(state.y)
+        b = 0.5 * (ys[self.chains - 1] + ys[self.chains])
+        if b <= 0.0 or not math.isfinite(b):
+            return 0.0, state.y < 0.0, True
+        return b, state.y < b, False
+
+    def chains_below(self, state: SubsetState, b: float, level: int) -> float:
+        """Replace the population by lockstep aCS chains from the seeds below b; the mean acceptance rate,
+        or NaN if the budget ran out."""
+        order = np.argsort(state.y, kind="stable")[:self.chains]
+        current, y = state.u[order], state.y[order]
+        sigma_seeds = np.std(current, axis=0, ddof=1) if self.chains > 1 else np.ones(self.g.dimension)
+        lam, states, values, accepted = LAMBDA_START, [current], [y], []
+        for step in range(1, self.length):
+            if state.evaluations + self.chains > self.max_evaluations:
+                return math.nan
+            sigma = np.minimum(1.0, lam * sigma_seeds)
+            xi = generator(self.seed, "subset", state.replica, level, step).standard_normal(current.shape)
+            proposal = np.sqrt(1.0 - sigma**2) * current + sigma * xi
+            y_new = self.evaluate(state, proposal)
+            accept = y_new < b
+            current = np.where(accept[:, None], proposal, current)
+            y = np.where(accept, y_new, y)
+            states.append(current)
+            values.append(y)
+            rate = float(accept.mean())
+            accepted.append(rate)
+            lam = math.exp(math.log(lam) + (rate - TARGET_ACCEPTANCE) / math.sqrt(step))
+        state.u, state.y = np.concatenate(states), np.concatenate(values)  # step-major: (length, chains)
+        state.independent = False
+        return float(np.mean(accepted)) if accepted else math.nan
+
+    def level(self, state: SubsetState) -> str:
+        """Advance one level: 'final', 'next', 'budget' or 'levels' (too many levels)."""
+        b, below, final = self.threshold(state)
+        p = float(below.mean())
+        gamma = 0.0 if state.independent else chain_gamma(below.reshape(self.length, self.chains), p)
+        delta2 = (1.0 - p) / (self.n * p) * (1.0 + gamma) if p > 0 else math.inf
+        row = [b, p, gamma, delta2, math.nan, float(self.n), float(state.evaluations)]
+        if final:
+            state.levels.append(row)
+            return "final"
+        if len(state.levels) + 1 >= MAX_LEVELS:
+            return "levels"
+        row[4] = self.chains_below(state, b, len(state.levels) + 1)
+        state.levels.append(row)
+        if math.isnan(row[4]) and self.length > 1:
+            return "budget"
+        if self.progress:
+            self.progress(f"subset: replica {state.replica + 1}, level {len(state.levels)}: threshold {b:.4g}, "
+                          f"acceptance {row[4]:.2f}, {state.evaluations:,} evaluations")
+        return "next"
+
+    def finish_replica(self, state: SubsetState) -> None:
+        levels = np.array(state.levels)
+        pf = float(np.prod(levels[:, 1]))
+        state.finished.append((pf, math.sqrt(float(levels[:, 3].sum())), state.evaluations))
+        state.all_levels += [[state.replica, *row] for row in state.levels]
+        state.replica += 1
+
+
+def combined(finished: list[tuple[float, float, int]]) -> tuple[float, float]:
+    """(mean Pf, its c.o.v.) of independent replicas from each replica's estimate and c.o.v."""
+    pfs = np.array([f[0] for f in finished])
+    covs = np.array([f[1] for f in finished])
+    pf = float(pfs.mean())
+    std_error = math.sqrt(float(((covs * pfs) ** 2).sum())) / len(pfs)
+    return pf, (std_error / pf if pf > 0 else math.inf)
+
+
+def lognormal_interval(pf: float, cov: float, confidence: float) -> tuple[float, float]:
+    """pf exp(-+ z s) with s^2 = ln(1 + cov^2)."""
+    s = math.sqrt(math.log1p(cov * cov))
+    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    return pf * math.exp(-z * s), pf * math.exp(z * s)
+
+
+def subset_simulation(g: LimitFunction, *, seed: int, target_cov: float, max_evaluations: int,
+                      samples_per_level: int = SAMPLES_PER_LEVEL, limit_state: str = "g", confidence: float = 0.95,
+                      checkpoint: Checkpoint | None = None,
+                      progress: Callable[[str], None] | None = None) -> ProbabilityResult:
+    """Subset simulation estimate of P(g < 0): replicas until c.o.v. <= target_cov or max_evaluations."""
+    run = _Run(g, seed, samples_per_level, max_evaluations, checkpoint or NoCheckpoint(), progress)
+    state = run.restore() or SubsetState()
+    outcome = "next"
+    while True:
+        if not state.levels and state.u.size == 0:
+            cost = state.finished[-1][2] - (state.finished[-2][2] if len(state.finished) > 1 else 0) \
+                if state.finished else samples_per_level
+            if state.evaluations + cost > max_evaluations:
+                outcome = "budget"
+                break
+            run.start_replica(state)
+            run.save(state)
+        outcome = run.level(state)
+        if outcome == "final":
+            run.finish_replica(state)
+            state.u, state.y, state.levels = np.empty((0, 0)), np.empty(0), []
+            run.save(state)
+            if combined(state.finished)[1] <= target_cov:
+                break
+            continue
+        if outcome != "next":
+            break
+        run.save(state)
+    return _result(state, outcome, target_cov, max_evaluations, limit_state, confidence, samples_per_level)
+
+
+def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations: int, limit_state: str,
+            confidence: float, n: int) -> ProbabilityResult:
+    levels = np.array(state.all_levels + [[state.replica, *row] for row in state.levels],
+                      dtype=float).reshape(-1, len(LEVEL_KEYS) + 1)
+    diagnostics = {"level_keys": ["replica", *LEVEL_KEYS], "levels": levels, "p0": P0, "samples_per_level": n,
+                   "replicas": np.array(state.finished, dtype=float).reshape(-1, 3),
+                   "invalid_evaluations": state.invalid, "target_cov": target_cov,
+                   "interval": "lognormal approximation from the c.o.v."}
+    if state.finished:
+        pf, cov = combined(state.finished)
+        diagnostics["history"] = np.array([(f[2], *_history_point(state.finished[:i + 1], confidence))
+                                           for i, f in enumerate(state.finished)])
+        if cov <= target_cov:
+            return ProbabilityResult(limit_state, METHOD, pf, *lognormal_interval(pf, cov, confidence), cov,
+                                     state.evaluations, confidence, True,
+                                     f"{len(state.finished)} replica(s) of {n} samples per level; "
+                                     "interval: lognormal approximation from the c.o.v.",
+                                     {**diagnostics, "reason": ""})
+        message = (f"c.o.v. {100 * cov:.1f} % above the target {100 * target_cov:g} % at max evaluations "
+                   f"({state.evaluations:,}); estimate so far {pf:.4g}, not converged")
+        return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence, False,
+                                 message, {**diagnostics, "reason": "cov_above_target"})
+    reached = state.levels[-1][0] if state.levels else math.nan
+    why = "the level limit" if outcome == "levels" else f"max evaluations ({max_evaluations:,})"
+    message = (f"stopped at {why} before reaching the failure threshold: level {len(state.levels)}, "
+               f"intermediate threshold g = {reached:.4g} > 0")
+    return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence, False,
+                             message, {**diagnostics, "reason": "no_failure"})
+
+
+def _history_point(finished: list[tuple[float, float, int]], confidence: float) -> tuple[float, float, float]:
+    pf, cov = combined(finished)
+    return (pf, *lognormal_interval(pf, cov, confidence))

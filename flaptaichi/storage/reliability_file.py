@@ -1,0 +1,113 @@
+"""The HDF5 file of a reliability estimate (`flaptaichi reliability`) and its checkpoint directory.
+
+Layout (README "Rare events"): root attributes (format "flaptaichi-reliability", config, seed, command,
+provenance); group `/reliability/<limit state>` with the attributes of `ProbabilityResult.attributes()` plus
+`wall_time_s`; its subgroup `diagnostics` holds every array diagnostic as a dataset and every scalar or text one
+as an attribute (lists of names as JSON text). The file is written to PATH.tmp and renamed. While a run goes,
+each batch or level is saved atomically into PATH.partial/ (store.py's checkpoint protocol), beside run.json
+with the run's identity; `--resume` continues from there.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.storage import store
+from flaptaichi.storage.store import StoreError
+
+FORMAT = "flaptaichi-reliability"
+FORMAT_VERSION = 1
+
+
+class FileCheckpoint:
+    """The estimator's checkpoint in PATH.partial/ (state-NNNNNNN.npz files, atomic)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+
+    def load(self, index: int) -> dict[str, np.ndarray] | None:
+        return store.load_chunk(self.path, index)
+
+    def save(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+        store.save_chunk(self.path, index, arrays)
+
+
+def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> FileCheckpoint:
+    """Check the output path before any work and open (or continue) the checkpoint."""
+    partial = store.partial_dir(out)
+    if out.is_dir():
+        raise StoreError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'rel.h5')!r})")
+    if out.exists() and not force:
+        raise StoreError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
+    if partial.exists() and not force:
+        if not resume:
+            raise StoreError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; "
+                             "use --resume to finish it or --force to start again")
+        meta = store.read_checkpoint_meta(out)
+        for key, value in identity.items():
+            if meta.get(key) != value:
+                raise StoreError(f"--resume: {key} = {value!r} differs from the interrupted run's "
+                                 f"{meta.get(key)!r}; repeat its command line or use --force")
+        return FileCheckpoint(out)
+    store.discard_checkpoint(out)
+    store.start_checkpoint(out, identity)
+    return FileCheckpoint(out)
+
+
+def _split(diagnostics: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """(datasets, attributes) of a diagnostics dict."""
+    arrays, attrs = {}, {}
+    for key, value in diagnostics.items():
+        if isinstance(value, np.ndarray) and value.ndim > 0:
+            arrays[key] = value
+        elif isinstance(value, (list, tuple)):
+            attrs[key] = json.dumps(list(value))
+        elif value is None:
+            attrs[key] = math.nan
+        else:
+            attrs[key] = value.item() if isinstance(value, np.generic | np.ndarray) else value
+    return arrays, attrs
+
+
+def write_result(path: Path, result: ProbabilityResult, attrs: dict[str, Any]) -> Path:
+    """Write `result` into `/reliability/<limit state>` of a new file `path` (root attributes `attrs`)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with h5py.File(tmp, "w") as f:
+        f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, **attrs})
+        group = f.create_group(f"reliability/{result.limit_state}")
+        group.attrs.update({**result.attributes(), "wall_time_s": result.diagnostics.get("wall_time_s", math.nan)})
+        arrays, diag_attrs = _split(result.diagnostics)
+        sub = group.create_group("diagnostics")
+        sub.attrs.update(diag_attrs)
+        for key, values in arrays.items():
+            sub.create_dataset(key, data=values)
+    os.replace(tmp, path)
+    store.discard_checkpoint(path)
+    return path
+
+
+def read_result(path: str | Path) -> ProbabilityResult:
+    """The ProbabilityResult stored in a reliability file (diagnostics as arrays and attribute values)."""
+    with store.open_h5(path, FORMAT) as f:
+        name = next(iter(f["reliability"]))
+        group = f[f"reliability/{name}"]
+        a = dict(group.attrs)
+        diagnostics = {**dict(group["diagnostics"].attrs),
+                       **{key: ds[()] for key, ds in group["diagnostics"].items()}}
+
+    def value(key: str) -> float | None:
+        v = float(a[key])
+        return None if math.isnan(v) else v
+
+    return ProbabilityResult(name, str(a["method"]), value("failure_probability"), value("pf_lower"),
+                             value("pf_upper"), value("coefficient_of_variation"), int(a["evaluations"]),
+                             float(a["confidence"]), bool(a["converged"]), str(a["message"]), diagnostics)
