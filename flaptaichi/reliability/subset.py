@@ -173,12 +173,14 @@ class _Run:
 
 
 def combined(finished: list[tuple[float, float, int]]) -> tuple[float, float]:
-    """(mean Pf, its c.o.v.) of independent replicas from each replica's estimate and c.o.v."""
+    """(mean Pf, its c.o.v.) of R independent replicas: c.o.v. = sqrt(mean(c.o.v._r^2) / R).
+
+    The replicas' relative c.o.v.s are pooled (not their absolute errors, which scale with each noisy estimate),
+    so the stopping rule does not favour replicas that happened to estimate low.
+    """
     pfs = np.array([f[0] for f in finished])
     covs = np.array([f[1] for f in finished])
-    pf = float(pfs.mean())
-    std_error = math.sqrt(float(((covs * pfs) ** 2).sum())) / len(pfs)
-    return pf, (std_error / pf if pf > 0 else math.inf)
+    return float(pfs.mean()), math.sqrt(float((covs**2).mean()) / len(pfs))
 
 
 def lognormal_interval(pf: float, cov: float, confidence: float) -> tuple[float, float]:

@@ -1,0 +1,144 @@
+"""Rare-event estimators on analytic limit states with known failure probabilities (the same code as the flap
+model runs: every estimator takes a batched limit function of u)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+from scipy.stats import chi2, norm
+
+from flaptaichi.reliability.estimate import run_method
+from flaptaichi.reliability.form import bivariate_normal_cdf, form, series_probability
+from flaptaichi.reliability.model import AnalyticLimitFunction
+from flaptaichi.reliability.sorm import sorm
+
+D = 20
+DIRECTION = np.ones(D) / math.sqrt(D)
+BETAS = {"1e-3": float(-norm.ppf(1e-3)), "1e-6": float(-norm.ppf(1e-6)), "1e-9": float(-norm.ppf(1e-9))}
+
+
+def linear(beta: float) -> AnalyticLimitFunction:
+    return AnalyticLimitFunction(D, lambda u: beta - u @ DIRECTION)
+
+
+def two_sided(beta: float) -> AnalyticLimitFunction:
+    return AnalyticLimitFunction(D, lambda u: np.stack([beta - u @ DIRECTION, beta + u @ DIRECTION], 1), 2)
+
+
+def series(beta: float, rho: float) -> tuple[AnalyticLimitFunction, float]:
+    """Two linear components whose normals make correlation rho; exact P(A or B)."""
+    a = np.zeros(D)
+    a[0] = 1.0
+    b = np.zeros(D)
+    b[0], b[1] = rho, math.sqrt(1.0 - rho * rho)
+    g = AnalyticLimitFunction(D, lambda u: np.stack([beta - u @ a, beta - u @ b], 1), 2)
+    return g, 2.0 * norm.sf(beta) - bivariate_normal_cdf(-beta, -beta, rho)
+
+
+def parabolic(beta: float, kappa: float) -> tuple[AnalyticLimitFunction, float]:
+    """g = beta - u_n + kappa/2 sum u_i^2 (i < n); exact Pf = E[Phi(-beta - kappa/2 chi2_{n-1})]."""
+    g = AnalyticLimitFunction(D, lambda u: beta - u[:, -1] + 0.5 * kappa * (u[:, :-1] ** 2).sum(axis=1))
+    exact = integrate.quad(lambda s: chi2.pdf(s, D - 1) * norm.sf(beta + 0.5 * kappa * s), 0, np.inf,
+                           epsabs=0, epsrel=1e-10)[0]
+    return g, exact
+
+
+COV_FACTOR = 1.5  # how far a claimed c.o.v. may be off (checked by repetition below; Au & Beck's subset c.o.v.
+#                   ignores the correlation between levels and runs about 25 % low on these limit states)
+
+
+def within(result, exact: float, sigmas: float = 3.0 * COV_FACTOR) -> bool:
+    return abs(result.failure_probability - exact) <= sigmas * result.coefficient_of_variation * \
+        result.failure_probability
+
+
+@pytest.mark.parametrize("level", list(BETAS))
+def test_form_and_sorm_exact_on_a_linear_limit_state(level):
+    beta = BETAS[level]
+    result, (point,) = form(linear(beta))
+    assert result.failure_probability == pytest.approx(norm.sf(beta), rel=1e-6)
+    assert point.beta == pytest.approx(beta, rel=1e-8)
+    np.testing.assert_allclose(point.importance_factors, np.full(D, 1.0 / D), atol=1e-8)
+    assert sorm(linear(beta)).failure_probability == pytest.approx(norm.sf(beta), rel=1e-5)
+
+
+@pytest.mark.parametrize("level", list(BETAS))
+@pytest.mark.parametrize("method", ["is", "subset"])
+def test_sampling_estimators_on_a_linear_limit_state(level, method):
+    beta = BETAS[level]
+    result = run_method(linear(beta), method, seed=3, target_cov=0.1, max_evaluations=400_000)
+    assert result.converged and result.coefficient_of_variation <= 0.1
+    assert within(result, norm.sf(beta))
+
+
+def test_two_sided_linear_limit_state_finds_both_design_points():
+    beta = BETAS["1e-6"]
+    g = two_sided(beta)
+    result, points = form(g)
+    assert [p.beta for p in points] == pytest.approx([beta, beta], rel=1e-8)
+    assert points[0].alpha @ points[1].alpha == pytest.approx(-1.0)
+    assert result.failure_probability == pytest.approx(2 * norm.sf(beta), rel=1e-6)
+    for method in ("is", "subset"):
+        estimate = run_method(two_sided(beta), method, seed=5, target_cov=0.1, max_evaluations=400_000)
+        assert within(estimate, 2 * norm.sf(beta)), estimate.summary()
+    weights = run_method(two_sided(beta), "is", seed=5, target_cov=0.1,
+                         max_evaluations=100_000).diagnostics["mixture_weights"]
+    assert weights == pytest.approx([0.5, 0.5])
+
+
+def test_series_system_form_and_sampling():
+    g, exact = series(4.0, 0.5)
+    result, _ = form(g)
+    assert result.failure_probability == pytest.approx(exact, rel=1e-6)
+    lower, upper = result.diagnostics["ditlevsen_lower"], result.diagnostics["ditlevsen_upper"]
+    assert lower <= exact * (1 + 1e-9) and upper >= exact * (1 - 1e-9)
+    for method in ("is", "subset"):
+        estimate = run_method(series(4.0, 0.5)[0], method, seed=7, target_cov=0.1, max_evaluations=400_000)
+        assert within(estimate, exact), estimate.summary()
+
+
+def test_series_probability_bounds_for_three_components():
+    betas = np.array([3.0, 3.2, 3.5])
+    alphas = np.eye(3)  # independent components: P = 1 - prod(1 - p_i)
+    p = norm.sf(betas)
+    estimate, lower, upper = series_probability(p, betas, alphas)
+    exact = 1.0 - np.prod(1.0 - p)
+    assert lower <= exact <= upper and estimate == pytest.approx(exact, rel=1e-3)
+
+
+@pytest.mark.parametrize("beta", [BETAS["1e-6"], BETAS["1e-9"]])
+def test_sorm_on_a_parabolic_limit_state(beta):
+    kappa = 0.05
+    g, exact = parabolic(beta, kappa)
+    result = sorm(g)
+    np.testing.assert_allclose(result.diagnostics["curvatures"][0], np.full(D - 1, kappa), rtol=1e-4)
+    breitung = result.diagnostics["pf_breitung"]
+    assert breitung == pytest.approx(norm.sf(beta) * (1 + beta * kappa) ** (-(D - 1) / 2), rel=1e-6)
+    form_pf = result.diagnostics["pf_form"]
+    # SORM removes most of FORM's error; Hohenbichler-Rackwitz more than Breitung (asymptotic in beta)
+    assert abs(result.failure_probability - exact) < 0.2 * abs(form_pf - exact)
+    assert abs(result.failure_probability - exact) <= abs(breitung - exact)
+    assert result.failure_probability == pytest.approx(exact, rel=0.1)
+    sampled = run_method(parabolic(beta, kappa)[0], "is", seed=11, target_cov=0.1, max_evaluations=100_000)
+    assert within(sampled, exact), sampled.summary()
+
+
+def _spread(method: str, g_factory, exact: float, **kwargs) -> tuple[float, float]:
+    """(empirical c.o.v., mean claimed c.o.v.) over 30 seeds."""
+    results = [run_method(g_factory(), method, seed=seed, **kwargs) for seed in range(30)]
+    estimates = np.array([r.failure_probability for r in results])
+    claimed = np.array([r.coefficient_of_variation for r in results])
+    assert abs(estimates.mean() - exact) < 3 * estimates.std(ddof=1) / math.sqrt(30)
+    return float(estimates.std(ddof=1) / exact), float(claimed.mean())
+
+
+@pytest.mark.parametrize(("method", "level", "target"), [("is", "1e-6", 0.1), ("subset", "1e-3", 0.2),
+                                                         ("crude", "1e-3", 0.2)])
+def test_claimed_cov_matches_the_spread_over_30_seeds(method, level, target):
+    beta = BETAS[level]
+    empirical, claimed = _spread(method, lambda: linear(beta), norm.sf(beta), target_cov=target,
+                                 max_evaluations=200_000)
+    assert claimed <= target
+    assert claimed / 1.5 <= empirical <= 1.5 * claimed, (empirical, claimed)
