@@ -1,0 +1,80 @@
+"""`flaptaichi reliability`: the file it writes, same bits across thread counts, and one-line errors."""
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+from cli_helpers import assert_user_error, cli, cli_many
+
+SMALL = ("--steps", "40", "--quiet")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """The same subset run with 1 and 2 threads, and an IS run."""
+    d = tmp_path_factory.mktemp("rel")
+    common = ("reliability", "--limit", "deflection_accuracy", "--method", "subset", "--wear", "0.008",
+              "--samples-per-level", "500", "--target-cov", "0.3", "--max-evaluations", "2e4", *SMALL)
+    calls = [(*common, "--threads", "1", "--out", str(d / "t1.h5")),
+             (*common, "--threads", "2", "--out", str(d / "t2.h5")),
+             ("reliability", "--limit", "seizure", "--method", "is", "--wear", "0.012", "--mu", "0.16",
+              "--max-evaluations", "5000", *SMALL, "--out", str(d / "is.h5"))]
+    return d, cli_many(calls, timeout=300)
+
+
+def test_file_layout_and_summary(runs):
+    d, results = runs
+    for r in results:
+        assert r.returncode == 0, r.stderr
+    assert "Pf = " in results[2].stdout and "c.o.v." in results[2].stdout and "model evaluations" in results[2].stdout
+    with h5py.File(d / "is.h5") as f:
+        assert f.attrs["format"] == "flaptaichi-reliability"
+        g = f["reliability/seizure"]
+        for key in ("failure_probability", "coefficient_of_variation", "pf_lower", "pf_upper", "reliability",
+                    "method", "evaluations", "converged", "message", "wall_time_s"):
+            assert key in g.attrs, key
+        assert g.attrs["pf_lower"] < g.attrs["failure_probability"] < g.attrs["pf_upper"]
+        assert g.attrs["reliability"] == 1.0 - g.attrs["failure_probability"]
+        assert g.attrs["coefficient_of_variation"] <= 0.1
+        diag = g["diagnostics"]
+        assert diag["form_design_points_physical"].shape == (1, 22)
+        assert diag["form_importance_factors"][()].sum() == pytest.approx(1.0)
+
+
+def test_thread_count_does_not_change_a_bit(runs):
+    d, _ = runs
+    with h5py.File(d / "t1.h5") as a, h5py.File(d / "t2.h5") as b:
+        ga, gb = a["reliability/deflection_accuracy"], b["reliability/deflection_accuracy"]
+        assert ga.attrs["failure_probability"] == gb.attrs["failure_probability"]
+        np.testing.assert_array_equal(ga["diagnostics/levels"][()], gb["diagnostics/levels"][()])
+
+
+def test_refuses_to_overwrite(runs):
+    d, _ = runs
+    result = cli("reliability", "--limit", "seizure", "--method", "form", *SMALL, "--out", str(d / "is.h5"))
+    assert_user_error(result, "--force")
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (("--method", "mcmc"), ("--method", "'mcmc'", "subset")),
+    (("--target-cov", "0"), ("--target-cov", "(0")),
+    (("--target-cov", "-0.1"), ("--target-cov",)),
+    (("--limit", "flutter"), ("--limit", "seizure")),
+    (("--max-evaluations", "0"), ("--max-evaluations",)),
+    (("--samples-per-level", "1005"), ("--samples-per-level", "multiple of 10")),
+])
+def test_bad_input_is_one_line(tmp_path, args, words):
+    base = {"--limit": "seizure", "--method": "subset"}
+    for key, value in zip(args[::2], args[1::2], strict=True):
+        base[key] = value
+    flat = [x for kv in base.items() for x in kv]
+    result = cli("reliability", *flat, *SMALL, "--out", str(tmp_path / "x.h5"))
+    assert_user_error(result, *words)
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_a_limit_state_that_never_fails_within_the_budget(tmp_path):
+    result = cli("reliability", "--limit", "seizure", "--method", "subset", "--wear", "0.012", "--mu", "0.14",
+                 "--max-evaluations", "3000", "--samples-per-level", "500", *SMALL, "--out", str(tmp_path / "x.h5"))
+    assert_user_error(result, "never failed", "3,000", "threshold")
+    assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x.h5.partial").exists()
