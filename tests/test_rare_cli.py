@@ -4,6 +4,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
+
 from cli_helpers import assert_user_error, cli, cli_many
 
 SMALL = ("--steps", "40", "--quiet")

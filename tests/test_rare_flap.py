@@ -22,7 +22,8 @@ def worn(small_config, taichi_cpu):
 
 @pytest.fixture(scope="module")
 def crude(worn):
-    return estimate(worn, "deflection_accuracy", "crude", seed=1, target_cov=0.1, max_evaluations=40_000)
+    """The reference: crude MC to a 3 % c.o.v. (about 3e5 limit-state evaluations, a few seconds)."""
+    return estimate(worn, "deflection_accuracy", "crude", seed=1, target_cov=0.03, max_evaluations=1_000_000)
 
 
 def agree(a, b, sigmas: float = 3.0 * COV_FACTOR) -> bool:
@@ -44,11 +45,12 @@ def test_sampling_estimators_agree_with_crude(worn, crude, method):
 
 
 def test_form_and_sorm_near_the_sampled_value(worn, crude):
-    """The take-off error is nearly linear in u here: FORM and SORM within 20 % of crude MC, both design points."""
+    """The take-off error is nearly linear in u here: FORM and SORM within 15 % of crude MC (3 crude standard
+    errors are 9 %; the rest allows for the curvature FORM ignores), both design points."""
     form = estimate(worn, "deflection_accuracy", "form")
     sorm = estimate(worn, "deflection_accuracy", "sorm")
     for result in (form, sorm):
-        assert result.failure_probability == pytest.approx(crude.failure_probability, rel=0.2)
+        assert result.failure_probability == pytest.approx(crude.failure_probability, rel=0.15)
     beta = form.diagnostics["beta"]
     assert len(beta) == 2 and beta[0] < beta[1]  # wear lowers w3: the positive-error side dominates
     factors = form.diagnostics["importance_factors"]
@@ -105,6 +107,7 @@ def test_openturns_form_and_subset_agree_with_the_native_ones(small_config, worn
     ot.RandomGenerator.SetSeed(3)
     reference = ot.SubsetSampling(event(g))
     reference.setBlockSize(2000)
+    reference.setMaximumOuterSampling(1)  # N = 2000 per level (the default outer sampling multiplies it by 1e4)
     reference.setConditionalProbability(0.1)
     before = g.evaluations
     reference.run()

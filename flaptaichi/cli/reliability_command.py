@@ -25,18 +25,11 @@ from flaptaichi.cli.app import (
     user_errors,
 )
 from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.model import constraints
 from flaptaichi.model.limit_states import LIMIT_STATES
 
 METHOD_CHOICES = ("crude", "form", "sorm", "is", "subset")
 MAX_EVALUATIONS = 10**10
-
-
-def target_cov_value(text: str) -> float:
-    """--target-cov: a number in (0, 10]."""
-    value = number("--target-cov", text, 0.0, 10.0)
-    if value <= 0.0:
-        raise OptionError(f"--target-cov = {text!r}: must be a number in (0, 10.0]")
-    return value
 
 
 def samples_per_level_value(text: str) -> int:
@@ -74,7 +67,7 @@ def reliability(
 
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     method = choice("--method", method, METHOD_CHOICES)
-    cov = target_cov_value(target_cov)
+    cov = number("--target-cov", target_cov, constraints.TARGET_COV)
     budget = count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS)
     per_level = samples_per_level_value(samples_per_level)
     n_seed = count("--seed", seed, 0, 2**63 - 1)

@@ -6,19 +6,22 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Range:
-    """low <= v <= high (v < high when high_open)."""
+    """low <= v <= high (low < v when low_open, v < high when high_open)."""
 
     low: float
     high: float
     high_open: bool = False
+    low_open: bool = False
 
     def contains(self, value: float) -> bool:
-        return self.low <= value and (value < self.high if self.high_open else value <= self.high)
+        above = self.low < value if self.low_open else self.low <= value
+        return above and (value < self.high if self.high_open else value <= self.high)
 
     def text(self) -> str:
-        return f"[{self.low}, {self.high}{')' if self.high_open else ']'}"
+        return f"{'(' if self.low_open else '['}{self.low}, {self.high}{')' if self.high_open else ']'}"
 
 
 MU = Range(0.0, 1.0, high_open=True)      # friction.mu, --mu, sweep friction --values
 WEAR = Range(0.0, 0.1)                    # wear.delta (m), --wear, sweep wear --values
 STEPS = Range(4, 1_000_000)              # time.steps, --steps
+TARGET_COV = Range(0.0, 10.0, low_open=True)  # reliability --target-cov (a c.o.v. of 0 is never reached)
