@@ -1,11 +1,15 @@
-"""`flaptaichi reliability`: the file it writes, same bits across thread counts, and one-line errors."""
+"""`flaptaichi reliability`: the file it writes, same bits across thread counts, one-line errors, resume."""
 from __future__ import annotations
+
+import signal
+import time
 
 import h5py
 import numpy as np
 import pytest
 
-from cli_helpers import assert_user_error, cli, cli_many
+from cli_helpers import assert_user_error, cli, cli_background, cli_many
+from flaptaichi.storage.store import partial_dir
 
 SMALL = ("--steps", "40", "--quiet")
 
@@ -79,3 +83,32 @@ def test_a_limit_state_that_never_fails_within_the_budget(tmp_path):
                  "--max-evaluations", "3000", "--samples-per-level", "500", *SMALL, "--out", str(tmp_path / "x.h5"))
     assert_user_error(result, "never failed", "3,000", "threshold")
     assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x.h5.partial").exists()
+
+
+def test_killed_run_resumes_to_the_uninterrupted_numbers(tmp_path, small_config, taichi_cpu):
+    """kill -9 part-way through a subset run (a few seconds); --resume finishes it with the numbers of a run that
+    was never interrupted (the same estimator, in this process)."""
+    from flaptaichi.reliability.estimate import estimate
+
+    path = tmp_path / "killed.h5"
+    args = ["reliability", "--limit", "seizure", "--method", "subset", "--wear", "0.012", "--mu", "0.16",
+            "--samples-per-level", "500", "--target-cov", "0.1", "--max-evaluations", "1e6", "--threads", "1",
+            "--seed", "5", *SMALL]
+    proc = cli_background(*args, "--out", str(path))
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(partial_dir(path).glob("chunk-*.npz"))) < 2 and proc.poll() is None:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL and not path.exists(), "the run should be killed part-way"
+    done = cli(*args, "--out", str(path), "--resume")
+    assert done.returncode == 0, done.stderr
+    whole = estimate(small_config.with_values(wear=0.012, mu=0.16), "seizure", "subset", seed=5, target_cov=0.1,
+                     max_evaluations=10**6, samples_per_level=500)
+    with h5py.File(path) as f:
+        g = f["reliability/seizure"]
+        assert g.attrs["failure_probability"] == whole.failure_probability
+        assert g.attrs["coefficient_of_variation"] == whole.coefficient_of_variation
+        assert g.attrs["evaluations"] == whole.evaluations
+        np.testing.assert_array_equal(g["diagnostics/levels"][()], whole.diagnostics["levels"])
+    assert not partial_dir(path).exists()

@@ -51,7 +51,9 @@ def crude_monte_carlo(g: LimitFunction, *, seed: int, target_cov: float, max_eva
     converged = failures > 0 and est.coefficient_of_variation <= target_cov
     message = result.message if failures == 0 else (
         "" if converged else f"c.o.v. {100 * est.coefficient_of_variation:.1f} % above the target "
-        f"{100 * target_cov:g} % at max evaluations ({samples:,}); estimate so far {est.failure_probability:.4g}")
+        f"{100 * target_cov:g} % at max evaluations ({samples:,}): not converged")
+    if not converged:
+        diagnostics["unconverged_estimate"] = est.failure_probability  # for diagnosis, never printed as a result
     diagnostics["reason"] = "" if converged else ("no_failure" if failures == 0 else "cov_above_target")
     return ProbabilityResult(limit_state, result.method, est.failure_probability if converged else None,
                              *(est.pf_interval if converged else (None, None)),

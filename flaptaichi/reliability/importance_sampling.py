@@ -97,6 +97,7 @@ def importance_sampling(g: LimitFunction, points: list[DesignPoint], *, seed: in
                                  "interval: normal approximation on the weighted estimator", diagnostics)
     message = (f"no failure in {samples:,} importance samples" if failures == 0 else
                f"c.o.v. {100 * cov:.1f} % (from {failures} failures) above the target {100 * target_cov:g} % at "
-               f"max evaluations ({samples:,} samples); estimate so far {p:.4g}, not converged")
+               f"max evaluations ({samples:,} samples): not converged")
+    diagnostics["unconverged_estimate"] = p  # kept in the file for diagnosis, never printed as a result
     return ProbabilityResult(limit_state, METHOD, None, None, None, None, samples, confidence, False, message,
                              diagnostics)

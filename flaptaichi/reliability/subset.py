@@ -4,7 +4,8 @@ Level 0 is crude Monte Carlo with N samples; each next threshold b_j is the p0-q
 N p0 samples below it seed as many Markov chains of length 1/p0. All chains advance in lockstep: one model call
 per MCMC step carries every chain's proposal. Proposal of the aCS: v = rho u + sigma xi per dimension, with
 sigma_i = min(1, lambda s_i) (s_i: the seeds' standard deviation) and rho_i = sqrt(1 - sigma_i^2), accepted when
-g(v) < b_j; lambda adapts after every step toward the acceptance rate 0.44. Pf = prod P_j; its c.o.v. is
+g(v) < b_j; lambda adapts after every step toward the acceptance rate 0.44 and carries over from one level to
+the next (it starts each replica at LAMBDA_START). Pf = prod P_j; its c.o.v. is
 sqrt(sum delta_j^2) with delta_j^2 = (1 - P_j) / (N P_j) (1 + gamma_j), gamma_j from the chains' indicator
 correlation (Au & Beck 2001, eq. 27-29). Independent replicas are averaged until the target c.o.v. is met or the
 budget is spent. Interval: lognormal approximation from the c.o.v.
@@ -59,6 +60,7 @@ class SubsetState:
     all_levels: list[list[float]] = field(default_factory=list)             # [replica, *LEVEL_KEYS] rows
     evaluations: int = 0
     invalid: int = 0
+    scale: float = LAMBDA_START                                             # aCS lambda of the next level
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"replica": np.array(self.replica), "u": self.u, "y": self.y,
@@ -66,13 +68,14 @@ class SubsetState:
                 "levels": np.array(self.levels, dtype=float).reshape(-1, len(LEVEL_KEYS)),
                 "finished": np.array(self.finished, dtype=float).reshape(-1, 3),
                 "all_levels": np.array(self.all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1),
-                "evaluations": np.array(self.evaluations), "invalid": np.array(self.invalid)}
+                "evaluations": np.array(self.evaluations), "invalid": np.array(self.invalid),
+                "scale": np.array(self.scale)}
 
     @classmethod
     def from_arrays(cls, a: dict[str, np.ndarray]) -> SubsetState:
         return cls(int(a["replica"]), a["u"], a["y"], bool(a["independent"]), a["levels"].tolist(),
                    [(float(p), float(c), int(e)) for p, c, e in a["finished"]], a["all_levels"].tolist(),
-                   int(a["evaluations"]), int(a["invalid"]))
+                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]))
 
 
 class _Run:
@@ -107,7 +110,7 @@ class _Run:
     def start_replica(self, state: SubsetState) -> None:
         state.u = generator(self.seed, "subset", state.replica, 0, 0).standard_normal((self.n, self.g.dimension))
         state.y = self.evaluate(state, state.u)
-        state.independent, state.levels = True, []
+        state.independent, state.levels, state.scale = True, [], LAMBDA_START
 
     def threshold(self, state: SubsetState) -> tuple[float, np.ndarray, bool]:
         """(threshold, the samples below it, final level?) of the current population."""
@@ -123,7 +126,7 @@ class _Run:
         order = np.argsort(state.y, kind="stable")[:self.chains]
         current, y = state.u[order], state.y[order]
         sigma_seeds = np.std(current, axis=0, ddof=1) if self.chains > 1 else np.ones(self.g.dimension)
-        lam, states, values, accepted = LAMBDA_START, [current], [y], []
+        lam, states, values, accepted = state.scale, [current], [y], []
         for step in range(1, self.length):
             if state.evaluations + self.chains > self.max_evaluations:
                 return math.nan
@@ -139,6 +142,7 @@ class _Run:
             rate = float(accept.mean())
             accepted.append(rate)
             lam = math.exp(math.log(lam) + (rate - TARGET_ACCEPTANCE) / math.sqrt(step))
+        state.scale = lam
         state.u, state.y = np.concatenate(states), np.concatenate(values)  # step-major: (length, chains)
         state.independent = False
         return float(np.mean(accepted)) if accepted else math.nan
@@ -240,7 +244,8 @@ def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations
                                      "interval: lognormal approximation from the c.o.v.",
                                      {**diagnostics, "reason": ""})
         message = (f"c.o.v. {100 * cov:.1f} % above the target {100 * target_cov:g} % at max evaluations "
-                   f"({state.evaluations:,}); estimate so far {pf:.4g}, not converged")
+                   f"({state.evaluations:,}): not converged")
+        diagnostics["unconverged_estimate"] = pf  # kept in the file for diagnosis, never printed as a result
         return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence, False,
                                  message, {**diagnostics, "reason": "cov_above_target"})
     reached = state.levels[-1][0] if state.levels else math.nan
