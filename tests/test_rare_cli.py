@@ -86,24 +86,24 @@ def test_a_limit_state_that_never_fails_within_the_budget(tmp_path):
 
 
 def test_killed_run_resumes_to_the_uninterrupted_numbers(tmp_path, small_config, taichi_cpu):
-    """kill -9 part-way through a subset run (a few seconds); --resume finishes it with the numbers of a run that
-    was never interrupted (the same estimator, in this process)."""
+    """kill -9 once the first state is on disk; --resume finishes the run with the numbers of a run that was never
+    interrupted (the same estimator, in this process). Mid-run states: tests/test_rare_resume.py."""
     from flaptaichi.reliability.estimate import estimate
 
     path = tmp_path / "killed.h5"
     args = ["reliability", "--limit", "seizure", "--method", "subset", "--wear", "0.012", "--mu", "0.16",
-            "--samples-per-level", "500", "--target-cov", "0.1", "--max-evaluations", "1e6", "--threads", "1",
+            "--samples-per-level", "500", "--target-cov", "0.2", "--max-evaluations", "1e6", "--threads", "1",
             "--seed", "5", *SMALL]
     proc = cli_background(*args, "--out", str(path))
     deadline = time.time() + 240
-    while time.time() < deadline and len(list(partial_dir(path).glob("chunk-*.npz"))) < 2 and proc.poll() is None:
+    while time.time() < deadline and not list(partial_dir(path).glob("chunk-*.npz")) and proc.poll() is None:
         time.sleep(0.005)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL and not path.exists(), "the run should be killed part-way"
     done = cli(*args, "--out", str(path), "--resume")
     assert done.returncode == 0, done.stderr
-    whole = estimate(small_config.with_values(wear=0.012, mu=0.16), "seizure", "subset", seed=5, target_cov=0.1,
+    whole = estimate(small_config.with_values(wear=0.012, mu=0.16), "seizure", "subset", seed=5, target_cov=0.2,
                      max_evaluations=10**6, samples_per_level=500)
     with h5py.File(path) as f:
         g = f["reliability/seizure"]

@@ -22,14 +22,14 @@ def limit() -> AnalyticLimitFunction:
 
 
 class Interrupting(reliability_file.FileCheckpoint):
-    """Saves like the file checkpoint, then stops the run after `after` saves."""
+    """The file checkpoint writing every state it is offered; stops the run after `after` of them."""
 
     def __init__(self, path, after: int) -> None:
-        super().__init__(path)
+        super().__init__(path, interval=0.0)
         self.after = after
 
-    def save(self, index, arrays) -> None:
-        super().save(index, arrays)
+    def save(self, arrays) -> None:
+        super().save(arrays)
         self.after -= 1
         if self.after == 0:
             raise KeyboardInterrupt
@@ -74,3 +74,14 @@ def test_file_round_trip(tmp_path):
     assert back.coefficient_of_variation == result.coefficient_of_variation
     assert back.evaluations == result.evaluations and back.method == result.method
     np.testing.assert_array_equal(back.diagnostics["levels"], result.diagnostics["levels"])
+
+
+def test_state_written_at_most_once_per_interval_and_on_flush(tmp_path):
+    out = tmp_path / "r.h5"
+    checkpoint = reliability_file.prepare(out, IDENTITY, False, False)
+    checkpoint.interval = 3600.0
+    checkpoint.save({"level": np.array(1)})  # the first state is written at once
+    checkpoint.save({"level": np.array(2)})  # within the interval: kept in memory only
+    assert int(reliability_file.FileCheckpoint(out).load()["level"]) == 1
+    checkpoint.flush()  # what Ctrl-C does before the command exits
+    assert int(reliability_file.FileCheckpoint(out).load()["level"]) == 2

@@ -83,7 +83,8 @@ def reliability(
                           samples_per_level=per_level, checkpoint=checkpoint,
                           progress=None if quiet else typer.echo)
     except KeyboardInterrupt:
-        fail(f"interrupted: finished batches are kept in {store.partial_dir(out)}; "
+        checkpoint.flush()
+        fail(f"interrupted: the run so far is kept in {store.partial_dir(out)}; "
              "run the same command with --resume to finish", code=130)
     if result.diagnostics.get("reason") == "no_failure":
         store.discard_checkpoint(out)

@@ -25,26 +25,25 @@ def crude_monte_carlo(g: LimitFunction, *, seed: int, target_cov: float, max_eva
                       progress: Callable[[str], None] | None = None) -> ProbabilityResult:
     """Pf = failures / samples, batches of `batch` samples until c.o.v. <= target_cov or max_evaluations."""
     checkpoint = checkpoint or NoCheckpoint()
+    saved = checkpoint.load()
     failures = samples = invalid = 0
     history: list[tuple[int, float, float, float]] = []
-    index = 0
-    while samples < max_evaluations:
+    if saved is not None:
+        failures, samples, invalid = int(saved["failures"]), int(saved["samples"]), int(saved["invalid"])
+        history = [tuple(h) for h in saved["history"].tolist()]
+    est = ReliabilityEstimate(failures, samples, confidence=confidence) if samples else None
+    while samples < max_evaluations and not (failures > 0 and est.coefficient_of_variation <= target_cov):
         count = min(batch, max_evaluations - samples)
-        saved = checkpoint.load(index)
-        if saved is None:
-            before = g.invalid
-            failed = g(g.standard_normals(seed, samples, count)) < 0.0
-            saved = {"failures": np.array(np.count_nonzero(failed)), "invalid": np.array(g.invalid - before)}
-            checkpoint.save(index, saved)
-        failures, invalid, samples = failures + int(saved["failures"]), invalid + int(saved["invalid"]), \
-            samples + count
+        before = g.invalid
+        failures += int(np.count_nonzero(g(g.standard_normals(seed, samples, count)) < 0.0))
+        invalid += g.invalid - before
+        samples += count
         est = ReliabilityEstimate(failures, samples, confidence=confidence)
         history.append((samples, est.failure_probability, *est.pf_interval))
+        checkpoint.save({"failures": np.array(failures), "samples": np.array(samples),
+                         "invalid": np.array(invalid), "history": np.array(history)})
         if progress:
             progress(f"crude: {samples:,} samples, {failures} failures")
-        index += 1
-        if failures > 0 and est.coefficient_of_variation <= target_cov:
-            break
     result = as_result(limit_state, est)
     diagnostics = {**result.diagnostics, "invalid_evaluations": invalid, "batch": batch,
                    "history": np.array(history), "target_cov": target_cov}

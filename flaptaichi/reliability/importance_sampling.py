@@ -44,11 +44,12 @@ def log_weights(u: np.ndarray, centres: np.ndarray, weights: np.ndarray) -> np.n
     return -0.5 * (u**2).sum(axis=1) - logsumexp(np.log(weights)[None, :] - 0.5 * sq, axis=1)
 
 
-def _statistics(values: np.ndarray, confidence: float) -> tuple[float, float, float, float]:
-    """(estimate, c.o.v., lower, upper) of the mean of the weighted indicators."""
-    n = values.size
-    p = float(values.mean())
-    std_error = float(values.std(ddof=1)) / math.sqrt(n) if n > 1 else math.inf
+def _statistics(n: int, total: float, total_squares: float,
+                confidence: float) -> tuple[float, float, float, float]:
+    """(estimate, c.o.v., lower, upper) of the mean of n weighted indicators from their sum and sum of squares."""
+    p = total / n
+    variance = max(0.0, (total_squares - total * p) / (n - 1)) if n > 1 else math.inf
+    std_error = math.sqrt(variance / n)
     z = float(norm.ppf(0.5 + 0.5 * confidence))
     cov = std_error / p if p > 0 else math.inf
     return p, cov, max(0.0, p - z * std_error), p + z * std_error
@@ -61,32 +62,35 @@ def importance_sampling(g: LimitFunction, points: list[DesignPoint], *, seed: in
     """IS estimate of P(g < 0) around the design points; max_evaluations counts IS samples only."""
     checkpoint = checkpoint or NoCheckpoint()
     centres, weights = mixture(points)
-    parts: list[np.ndarray] = []
-    invalid = samples = index = 0
+    saved = checkpoint.load()
+    samples = index = failures = invalid = 0
+    total = total_squares = 0.0
     history: list[tuple[int, float, float, float]] = []
-    p = cov = math.nan
-    while samples < max_evaluations:
+    if saved is not None:
+        samples, index, failures, invalid = (int(saved[k]) for k in ("samples", "batches", "failures", "invalid"))
+        total, total_squares = float(saved["total"]), float(saved["total_squares"])
+        history = [tuple(h) for h in saved["history"].tolist()]
+    p = cov = lower = upper = math.nan
+    if samples:
+        p, cov, lower, upper = _statistics(samples, total, total_squares, confidence)
+    while samples < max_evaluations and not (failures >= MIN_FAILURES and cov <= target_cov):
         size = min(batch, max_evaluations - samples)
-        saved = checkpoint.load(index)
-        if saved is None:
-            u = draw(seed, index, batch, centres, weights)[:size]
-            before = g.invalid
-            values = np.where(g(u) < 0.0, np.exp(log_weights(u, centres, weights)), 0.0)
-            saved = {"values": values, "invalid": np.array(g.invalid - before)}
-            checkpoint.save(index, saved)
-        parts.append(saved["values"])
-        invalid += int(saved["invalid"])
+        u = draw(seed, index, batch, centres, weights)[:size]
+        before = g.invalid
+        values = np.where(g(u) < 0.0, np.exp(log_weights(u, centres, weights)), 0.0)
+        invalid += g.invalid - before
+        total += float(values.sum())
+        total_squares += float((values * values).sum())
+        failures += int(np.count_nonzero(values))
         samples += size
         index += 1
-        values = np.concatenate(parts)
-        p, cov, lower, upper = _statistics(values, confidence)
+        p, cov, lower, upper = _statistics(samples, total, total_squares, confidence)
         history.append((samples, p, lower, upper))
-        failures = int(np.count_nonzero(values))
+        checkpoint.save({"samples": np.array(samples), "batches": np.array(index), "failures": np.array(failures),
+                         "invalid": np.array(invalid), "total": np.array(total),
+                         "total_squares": np.array(total_squares), "history": np.array(history)})
         if progress:
             progress(f"IS: {samples:,} samples, {failures} failures, Pf = {p:.4g}, c.o.v. {100 * cov:.1f} %")
-        if failures >= MIN_FAILURES and cov <= target_cov:
-            break
-    failures = int(np.count_nonzero(values))
     converged = failures >= MIN_FAILURES and cov <= target_cov
     diagnostics = {"centres_u": centres, "mixture_weights": weights, "failures": failures, "batch": batch,
                    "invalid_evaluations": invalid, "history": np.array(history), "target_cov": target_cov,

@@ -26,20 +26,25 @@ def generator(seed: int, stage: str, *key: int) -> np.random.Generator:
 
 
 class Checkpoint(Protocol):
-    """Where an estimator saves its state after each batch or level (`flaptaichi.storage.reliability_file`)."""
+    """Where an estimator keeps its state (`flaptaichi.storage.reliability_file`).
 
-    def load(self, index: int) -> dict[str, np.ndarray] | None:
+    After every batch or level the estimator offers its whole state (fresh arrays, never changed afterwards) to
+    `save`, which may write it or skip it; `load` returns the latest state written (None: start afresh). Every
+    state is complete, so a run resumed from any of them gives the numbers of a run that was never interrupted.
+    """
+
+    def load(self) -> dict[str, np.ndarray] | None:
         ...
 
-    def save(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+    def save(self, arrays: dict[str, np.ndarray]) -> None:
         ...
 
 
 class NoCheckpoint:
     """Keeps nothing: a run that cannot be resumed."""
 
-    def load(self, index: int) -> dict[str, np.ndarray] | None:
+    def load(self) -> dict[str, np.ndarray] | None:
         return None
 
-    def save(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+    def save(self, arrays: dict[str, np.ndarray]) -> None:
         return None

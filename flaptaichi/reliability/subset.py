@@ -87,7 +87,6 @@ class _Run:
         self.chains = int(round(P0 * n))
         self.length = n // self.chains
         self.checkpoint, self.progress = checkpoint, progress
-        self.saves = 0
 
     def evaluate(self, state: SubsetState, u: np.ndarray) -> np.ndarray:
         before = self.g.invalid
@@ -97,15 +96,11 @@ class _Run:
         return y
 
     def save(self, state: SubsetState) -> None:
-        self.checkpoint.save(self.saves, state.to_arrays())
-        self.saves += 1
+        self.checkpoint.save(state.to_arrays())
 
     def restore(self) -> SubsetState | None:
-        state = None
-        while (arrays := self.checkpoint.load(self.saves)) is not None:
-            state = SubsetState.from_arrays(arrays)
-            self.saves += 1
-        return state
+        arrays = self.checkpoint.load()
+        return None if arrays is None else SubsetState.from_arrays(arrays)
 
     def start_replica(self, state: SubsetState) -> None:
         state.u = generator(self.seed, "subset", state.replica, 0, 0).standard_normal((self.n, self.g.dimension))

@@ -4,14 +4,16 @@ Layout (README "Rare events"): root attributes (format "flaptaichi-reliability",
 provenance); group `/reliability/<limit state>` with the attributes of `ProbabilityResult.attributes()` plus
 `wall_time_s`; its subgroup `diagnostics` holds every array diagnostic as a dataset and every scalar or text one
 as an attribute (lists of names as JSON text). The file is written to PATH.tmp and renamed. While a run goes,
-each batch or level is saved atomically into PATH.partial/ (store.py's checkpoint protocol), beside run.json
-with the run's identity; `--resume` continues from there.
+the estimator's whole state is kept atomically in PATH.partial/state (store.py's checkpoint files), beside
+run.json with the run's identity, at most once every CHECKPOINT_INTERVAL_S seconds and on Ctrl-C; `--resume`
+continues from there (a kill -9 loses at most the last interval's work).
 """
 from __future__ import annotations
 
 import json
 import math
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -24,19 +26,32 @@ from flaptaichi.storage.store import StoreError
 
 FORMAT = "flaptaichi-reliability"
 FORMAT_VERSION = 1
+CHECKPOINT_INTERVAL_S = 2.0   # the state is written at most this often (s): a save costs an fsync
+STATE = 0                     # the checkpoint file index of the (single, latest) state
 
 
 class FileCheckpoint:
-    """The estimator's checkpoint in PATH.partial/ (state-NNNNNNN.npz files, atomic)."""
+    """The estimator's latest state in PATH.partial/ (one atomic .npz), written at most once per `interval` s;
+    `flush` writes a state offered since the last write (on Ctrl-C)."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, interval: float = CHECKPOINT_INTERVAL_S) -> None:
         self.path = Path(path)
+        self.interval = interval
+        self.written = -math.inf
+        self.pending: dict[str, np.ndarray] | None = None
 
-    def load(self, index: int) -> dict[str, np.ndarray] | None:
-        return store.load_chunk(self.path, index)
+    def load(self) -> dict[str, np.ndarray] | None:
+        return store.load_chunk(self.path, STATE)
 
-    def save(self, index: int, arrays: dict[str, np.ndarray]) -> None:
-        store.save_chunk(self.path, index, arrays)
+    def save(self, arrays: dict[str, np.ndarray]) -> None:
+        self.pending = arrays
+        if time.monotonic() - self.written >= self.interval:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.pending is not None:
+            store.save_chunk(self.path, STATE, self.pending)
+            self.pending, self.written = None, time.monotonic()
 
 
 def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> FileCheckpoint:
