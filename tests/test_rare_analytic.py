@@ -135,7 +135,7 @@ def _spread(method: str, g_factory, exact: float, **kwargs) -> tuple[float, floa
 
 
 @pytest.mark.parametrize(("method", "level", "target"), [("is", "1e-6", 0.1), ("subset", "1e-3", 0.2),
-                                                         ("crude", "1e-3", 0.2)])
+                                                         ("subset", "1e-6", 0.2), ("crude", "1e-3", 0.2)])
 def test_claimed_cov_matches_the_spread_over_30_seeds(method, level, target):
     beta = BETAS[level]
     empirical, claimed = _spread(method, lambda: linear(beta), norm.sf(beta), target_cov=target,
