@@ -171,13 +171,14 @@ def run_case(case: Case, args, model: Clock, kernel: Clock) -> None:
             print(agreement(f"{a} vs {b}", (done[a].failure_probability, standard_error(done[a])),
                             (done[b].failure_probability, standard_error(done[b]))))
     reference = args.crude.get(case.name)
+    pf = None
     if reference is not None:
         pf, se, n = crude_reference(reference, case.limit)
         print(f"  crude reference {reference}: Pf = {pf:.4g}, c.o.v. {100 * se / pf:.1f} %, {n:,} samples")
         for k in sampled:
             print(agreement(f"{k} vs crude", (done[k].failure_probability, standard_error(done[k])), (pf, se)))
     if args.out:
-        write_report(case, results, args.out)
+        write_report(case, results, args.out, pf)
 
 
 def sustained(args, model: Clock) -> None:
@@ -198,13 +199,14 @@ def sustained(args, model: Clock) -> None:
                       f"{raw:,.0f}", f"{rate / raw:.2f}", f"{100 * (1 - model.seconds / wall):.0f} %"))
 
 
-def write_report(case: Case, results: dict, out: Path) -> None:
+def write_report(case: Case, results: dict, out: Path, reference: float | None) -> None:
     from flaptaichi.report.figures_rare import convergence_figure, design_point_table, estimates_table
 
     out.mkdir(parents=True, exist_ok=True)
-    sampled = [results[m] for m in ("crude", "is", "subset (1e6)", "subset") if m in results]
-    convergence_figure(sampled, title=f"{case.name}: Pf vs model evaluations").savefig(out / f"{case.name}.png",
-                                                                                      dpi=120)
+    subset = "subset (1e6)" if "subset (1e6)" in results else "subset"  # the same replicas, carried further
+    sampled = [results[m] for m in ("crude", "is", subset) if m in results]
+    figure = convergence_figure(sampled, reference=reference, title=f"{case.name}: Pf vs model evaluations")
+    figure.savefig(out / f"{case.name}.png", dpi=120)
     tables = [f"# {case.name}\n", estimates_table(list(results.values()))]
     if results["form"].converged:
         tables += ["", design_point_table(results["form"])]

@@ -46,7 +46,7 @@ def parabolic(beta: float, kappa: float) -> tuple[AnalyticLimitFunction, float]:
 
 
 COV_FACTOR = 1.5  # how far a claimed c.o.v. may be off (checked by repetition below; Au & Beck's subset c.o.v.
-#                   ignores the correlation between levels and runs about 25 % low on these limit states)
+#                   ignores the correlation between levels and ran up to 15 % low on these limit states)
 
 
 def within(result, exact: float, sigmas: float = 3.0 * COV_FACTOR) -> bool:
@@ -142,3 +142,23 @@ def test_claimed_cov_matches_the_spread_over_30_seeds(method, level, target):
                                  max_evaluations=200_000)
     assert claimed <= target
     assert claimed / 1.5 <= empirical <= 1.5 * claimed, (empirical, claimed)
+
+
+def test_convergence_figure_and_tables_show_each_estimate():
+    from flaptaichi.report.figures_rare import convergence_figure, design_point_table, estimates_table
+
+    beta = BETAS["1e-3"]
+    g = AnalyticLimitFunction(D, lambda u: beta - u @ DIRECTION, names=tuple(f"x{i}" for i in range(D)))
+    results = [run_method(g, method, seed=2, target_cov=0.1, max_evaluations=100_000)
+               for method in ("crude", "is", "subset")]
+    figure = convergence_figure(results, reference=norm.sf(beta))
+    ax = figure.axes[0]
+    for result in results:  # the curve of each method is its history: (evaluations, Pf) after each step
+        line = next(x for x in ax.get_lines() if x.get_label() == result.method)
+        np.testing.assert_array_equal(line.get_xdata(), result.diagnostics["history"][:, 0])
+        np.testing.assert_array_equal(line.get_ydata(), result.diagnostics["history"][:, 1])
+    assert ax.get_xscale() == ax.get_yscale() == "log"
+    table = estimates_table(results)
+    assert all(f"{r.failure_probability:.4g}" in table for r in results)
+    design = design_point_table(results[1])  # IS carries FORM's design point: beta and the factors 1/D each
+    assert f"{beta:.4f}" in design and f"x0 {1 / D:.3f}" in design

@@ -28,7 +28,9 @@ def convergence_figure(results: Sequence[ProbabilityResult], reference: float | 
         n, pf, lower, upper = history[keep].T
         colour = COLOURS.get(result.method)
         ax.plot(n, pf, marker="o", ms=3, color=colour, label=f"{result.method}")
-        ax.fill_between(n, np.maximum(lower, pf * 1e-3), upper, color=colour, alpha=0.2)
+        lower = np.maximum(lower, pf * 1e-3)  # a lower end at 0 has no place on a log axis
+        ax.fill_between(n, lower, upper, color=colour, alpha=0.2)
+        ax.errorbar(n[-1:], pf[-1:], yerr=[pf[-1:] - lower[-1:], upper[-1:] - pf[-1:]], color=colour, capsize=3)
     if reference is not None:
         ax.axhline(reference, color="k", lw=0.8, ls="--", label=f"reference {reference:.3g}")
     ax.set_xscale("log")
