@@ -78,6 +78,15 @@ def test_bad_input_is_one_line(tmp_path, args, words):
     assert not (tmp_path / "x.h5").exists()
 
 
+@pytest.mark.parametrize(("args", "words"), [
+    (("--method", "mcmc"), ("--method", "'mcmc'", "subset")),
+    (("--method", "is", "--scheduler", "local:2"), ("--scheduler", "--method crude")),
+])
+def test_sweep_bad_method_is_one_line(tmp_path, args, words):
+    result = cli("sweep", "wear", "--values", "0", *args, *SMALL, "--out", str(tmp_path / "s.h5"))
+    assert_user_error(result, *words)
+
+
 def test_a_limit_state_that_never_fails_within_the_budget(tmp_path):
     result = cli("reliability", "--limit", "seizure", "--method", "subset", "--wear", "0.012", "--mu", "0.14",
                  "--max-evaluations", "3000", "--samples-per-level", "500", *SMALL, "--out", str(tmp_path / "x.h5"))

@@ -117,3 +117,24 @@ def test_openturns_form_and_subset_agree_with_the_native_ones(small_config, worn
     mine = subset_simulation(g, seed=3, target_cov=1.0, max_evaluations=20_000)
     sd = mine.coefficient_of_variation * mine.failure_probability
     assert abs(mine.failure_probability - ot_pf) <= 3.0 * COV_FACTOR * math.hypot(sd, ot_sd)
+
+
+def test_sweep_by_importance_sampling_gives_every_point_and_reuses_finished_ones(tmp_path, small_config, taichi_cpu):
+    """Table 2 by IS at wear 0 (where 1e5 crude samples see no failure) and 0.008: the points are the direct
+    estimates, Pf grows with wear, and a second run reads the finished points instead of recomputing them."""
+    from flaptaichi.studies.rare_sweep import run_rare_sweep
+    from flaptaichi.studies.sweeps import point_file
+
+    out = tmp_path / "wear.h5"
+    table = run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
+    direct = [estimate(small_config.with_values(wear=w), "deflection_accuracy", "is", seed=3) for w in (0.0, 0.008)]
+    assert [p.result.failure_probability for p in table.points] == [d.failure_probability for d in direct]
+    assert all(p.result.converged and p.result.coefficient_of_variation <= 0.1 for p in table.points)
+    assert table.points[0].result.failure_probability < 1e-4 < table.points[1].result.failure_probability
+    assert [p.paper for p in table.points] == [0.99995, 0.9809]  # the paper's Table 2 at mu = 0.05
+    stamp = point_file(out, "wear", 0.0).stat().st_mtime_ns
+    again = run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
+    assert point_file(out, "wear", 0.0).stat().st_mtime_ns == stamp
+    assert [p.result.failure_probability for p in again.points] == [d.failure_probability for d in direct]
+    lines = out.with_suffix(".csv").read_text().splitlines()
+    assert lines[0].startswith("value,failure_probability,pf_lower,pf_upper") and len(lines) == 3

@@ -233,17 +233,24 @@ def wear_projection(
                f"run flaptaichi mc --wear {w.delta:.6f})")
 
 
+SWEEP_METHODS = ("crude", "is", "subset")
 sweep_app = typer.Typer(no_args_is_help=True, help="Parameter sweeps: Table 2 (wear) and Table 3 (friction).")
 app.add_typer(sweep_app, name="sweep")
 
 
 def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
-                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str) -> None:
+                       threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str,
+                       rare: dict[str, str]) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.cli.options import value_range
     from flaptaichi.studies import sweeps
 
     vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
+    if choice("--method", rare["method"], SWEEP_METHODS) != "crude":
+        if scheduler is not None:
+            fail(f"--scheduler {scheduler}: only with --method crude (the rare-event estimators run in process)")
+        _run_rare_sweep(parameter, vals, cfg, seed, out, threads, quiet, force, rare)
+        return
     n = count("--samples", samples, 1, MAX_SAMPLES)
     path = out if out is not None else sweeps.default_out(parameter)
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
@@ -260,6 +267,31 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     except TaskFailed as exc:  # a chunk failed for good on the cluster
         fail(f"{exc}; finished points and chunks are kept in {sweeps.points_dir(path)}; "
              "fix the cause and run the same command again to finish", code=1)
+    for line in table.lines():
+        typer.echo(line)
+    typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
+
+
+def _run_rare_sweep(parameter: str, values: list[float], cfg, seed: str, out: Optional[Path],
+                    threads: Optional[str], quiet: bool, force: bool, rare: dict[str, str]) -> None:
+    """A sweep by importance sampling or subset simulation (studies.rare_sweep)."""
+    from flaptaichi.cli.reliability_command import MAX_EVALUATIONS, samples_per_level_value
+    from flaptaichi.run import engine
+    from flaptaichi.studies import rare_sweep, sweeps
+
+    kwargs = {"seed": count("--seed", seed, 0, 2**63 - 1),
+              "target_cov": number("--target-cov", rare["target_cov"], constraints.TARGET_COV),
+              "max_evaluations": count("--max-evaluations", rare["max_evaluations"], 1, MAX_EVALUATIONS),
+              "samples_per_level": samples_per_level_value(rare["samples_per_level"])}
+    path = out if out is not None else sweeps.default_out(parameter)
+    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    engine.init_taichi("cpu", _threads(threads))
+    try:
+        table = rare_sweep.run_rare_sweep(parameter, values, cfg, rare["method"], out=path, force=force,
+                                          command=command, progress=None if quiet else typer.echo, **kwargs)
+    except KeyboardInterrupt:
+        fail(f"interrupted: finished points and the running point's state are kept in {sweeps.points_dir(path)}; "
+             "run the same command again to finish", code=130)
     for line in table.lines():
         typer.echo(line)
     typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
@@ -286,10 +318,18 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         force: bool = typer.Option(False, "--force", help="Recompute every point and overwrite the sweep."),
         scheduler: SchedulerOption = None,
         only: OnlyOption = "all",
+        method: str = typer.Option("crude", "--method", help="crude (one MC per value), is or subset (a "
+                                   "rare-event estimate per value; --samples, --chunk and --only do not apply)."),
+        target_cov: str = typer.Option("0.1", "--target-cov", help="With --method is|subset: the c.o.v. to reach."),
+        max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="With --method is|subset: model "
+                                            "evaluations per point at most."),
+        samples_per_level: str = typer.Option("2000", "--samples-per-level", help="With --method subset: N."),
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
+        rare = {"method": method, "target_cov": target_cov, "max_evaluations": max_evaluations,
+                "samples_per_level": samples_per_level}
         _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
-                           threads, quiet, force, scheduler, only)
+                           threads, quiet, force, scheduler, only, rare)
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",

@@ -62,8 +62,7 @@ def reliability(
     """Failure probability of one limit state with its interval, c.o.v. and model evaluations (HDF5 file)."""
     from flaptaichi.reliability.estimate import estimate
     from flaptaichi.run import engine
-    from flaptaichi.run.montecarlo import config_digest
-    from flaptaichi.storage import provenance, reliability_file, store
+    from flaptaichi.storage import reliability_file, store
 
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     method = choice("--method", method, METHOD_CHOICES)
@@ -73,9 +72,7 @@ def reliability(
     n_seed = count("--seed", seed, 0, 2**63 - 1)
     cfg = _config(config, mu, wear, steps)
     n_threads = _threads(threads)
-    identity = {"format": reliability_file.FORMAT, "config_sha256": config_digest(cfg), "limit": limit,
-                "method": method, "seed": n_seed, "target_cov": cov, "max_evaluations": budget,
-                "samples_per_level": per_level, "steps": cfg.time.steps}
+    identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
     checkpoint = reliability_file.prepare(out, identity, resume, force)
     engine.init_taichi("cpu", n_threads)
     try:
@@ -92,11 +89,7 @@ def reliability(
              f"{result.evaluations:,} evaluations ({method}: {result.message}); raise --max-evaluations or "
              "use --method form")
     command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    attrs = {"config_toml": cfg.toml_text, "config_sha256": config_digest(cfg), "seed": n_seed,
-             "command": command, "mu": cfg.friction.mu, "wear": cfg.wear.delta, "steps": cfg.time.steps,
-             "target_cov": cov, "max_evaluations": budget, "git_commit": provenance.git_commit(),
-             "created": provenance.created(), **provenance.versions()}
-    reliability_file.write_result(out, result, attrs)
+    reliability_file.write_result(out, result, reliability_file.run_attributes(cfg, identity, command))
     typer.echo(result.summary())
     typer.echo(f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)")
     if not result.converged:

@@ -20,11 +20,13 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi.model.config import Config
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.storage import store
+from flaptaichi.storage import provenance, store
 from flaptaichi.storage.store import StoreError
 
 FORMAT = "flaptaichi-reliability"
+SWEEP_FORMAT = "flaptaichi-reliability-sweep"
 FORMAT_VERSION = 1
 CHECKPOINT_INTERVAL_S = 2.0   # the state is written at most this often (s): a save costs an fsync
 STATE = 0                     # the checkpoint file index of the (single, latest) state
@@ -52,6 +54,34 @@ class FileCheckpoint:
         if self.pending is not None:
             store.save_chunk(self.path, STATE, self.pending)
             self.pending, self.written = None, time.monotonic()
+
+
+def identity(config: Config, limit: str, method: str, seed: int, target_cov: float, max_evaluations: int,
+             samples_per_level: int) -> dict[str, Any]:
+    """What makes two reliability runs the same run (compared on --resume and when a sweep reuses a point)."""
+    from flaptaichi.run.montecarlo import config_digest
+
+    return {"format": FORMAT, "config_sha256": config_digest(config), "limit": limit, "method": method,
+            "seed": seed, "target_cov": target_cov, "max_evaluations": max_evaluations,
+            "samples_per_level": samples_per_level, "steps": config.time.steps}
+
+
+def run_attributes(config: Config, run: dict[str, Any], command: str) -> dict[str, Any]:
+    """Root attributes of a reliability file: the run's identity, the config as TOML, mu, wear, provenance."""
+    return {**{k: v for k, v in run.items() if k != "format"}, "config_toml": config.toml_text,
+            "command": command, "mu": config.friction.mu, "wear": config.wear.delta,
+            "git_commit": provenance.git_commit(), "created": provenance.created(), **provenance.versions()}
+
+
+def matches(path: Path, run: dict[str, Any]) -> bool:
+    """True if `path` is a complete reliability file of the run `run`; StoreError if of another run."""
+    with store.open_h5(path, FORMAT) as f:
+        attrs = dict(f.attrs)
+    for key, value in run.items():
+        if key != "format" and attrs.get(key) != value:
+            raise StoreError(f"{str(path)!r}: {key} = {attrs.get(key)!r} differs from this run's {value!r}; "
+                             "use --force to recompute or another --out")
+    return True
 
 
 def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> FileCheckpoint:
@@ -126,3 +156,21 @@ def read_result(path: str | Path) -> ProbabilityResult:
     return ProbabilityResult(name, str(a["method"]), value("failure_probability"), value("pf_lower"),
                              value("pf_upper"), value("coefficient_of_variation"), int(a["evaluations"]),
                              float(a["confidence"]), bool(a["converged"]), str(a["message"]), diagnostics)
+
+
+def write_sweep(path: Path, columns: dict[str, list], attrs: dict[str, Any]) -> Path:
+    """A rare-event sweep file: one dataset per column over `/value` (a dimension scale); None is NaN."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with h5py.File(tmp, "w") as f:
+        f.attrs.update({"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs,
+                        "created": provenance.created(), **provenance.versions()})
+        value = f.create_dataset("value", data=np.asarray(columns["value"], dtype=float))
+        value.make_scale("value")
+        for key, values in columns.items():
+            if key != "value":
+                data = np.array([math.nan if v is None else v for v in values], dtype=float)
+                f.create_dataset(key, data=data).dims[0].attach_scale(value)
+    os.replace(tmp, path)
+    return path
