@@ -162,3 +162,15 @@ def test_convergence_figure_and_tables_show_each_estimate():
     assert all(f"{r.failure_probability:.4g}" in table for r in results)
     design = design_point_table(results[1])  # IS carries FORM's design point: beta and the factors 1/D each
     assert f"{beta:.4f}" in design and f"x0 {1 / D:.3f}" in design
+
+
+def test_importance_sampling_where_the_origin_fails():
+    """beta < 0 (Pf = 0.84): sampling around the design point would give weights without bound; IS samples that
+    component around the origin and stays a probability."""
+    result = run_method(linear(-1.0), "is", seed=4, target_cov=0.02, max_evaluations=100_000)
+    assert result.diagnostics["centres_u"].tolist() == [[0.0] * D]
+    assert result.converged and result.pf_upper <= 1.0
+    assert within(result, norm.sf(-1.0))
+    always = run_method(linear(-6.0), "is", seed=4, target_cov=0.1,
+                        max_evaluations=10_000)  # Pf = 1 - 1e-9, every sample fails: an exact interval, not [1, 1]
+    assert always.failure_probability == 1.0 and always.pf_lower < 1.0 == always.pf_upper

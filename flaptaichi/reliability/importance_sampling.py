@@ -1,9 +1,12 @@
 """Importance sampling centred at the FORM design point(s): a mixture of unit normals for several regions.
 
-Density q(u) = sum_k pi_k phi(u - u*_k), pi_k proportional to the components' FORM probabilities; exact weights
+Density q(u) = sum_k pi_k phi(u - c_k), c_k the design point u*_k of component k (the origin where that
+component fails at the origin), pi_k proportional to the components' FORM probabilities; exact weights
 w = phi(u) / q(u). Batches of a fixed size, each one model call, until the c.o.v. of the estimate reaches the
 target or the evaluation budget is spent. Estimate p = mean(1[g < 0] w), variance var(1[g < 0] w) / n, interval
-p +- z sqrt(variance): a normal approximation on the weighted estimator (lower end clipped at 0).
+p +- z sqrt(variance): a normal approximation on the weighted estimator (lower end clipped at 0). Where every
+centre is the origin the weights are all 1 (crude Monte Carlo): the interval is then Clopper-Pearson's, which
+stays honest when every sample fails.
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ from scipy.special import logsumexp
 from scipy.stats import norm
 
 from flaptaichi.reliability.form import DesignPoint
+from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.reliability.model import LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint, generator
@@ -25,8 +29,13 @@ MIN_FAILURES = 10     # failures needed before the c.o.v. claim is trusted as a 
 
 
 def mixture(points: list[DesignPoint]) -> tuple[np.ndarray, np.ndarray]:
-    """(centres (k, d), weights (k,)) of the sampling mixture from the design points."""
-    centres = np.array([p.u for p in points])
+    """(centres (k, d), weights (k,)) of the sampling mixture from the design points.
+
+    A component whose failure set holds the origin (beta <= 0) is sampled around the origin: centred at its
+    design point, the weight phi(u) / phi(u - u*) would be unbounded inside the failure set (a heavy-tailed,
+    useless estimator); around the origin it is crude Monte Carlo, which needs few samples there (Pf >= 1/2).
+    """
+    centres = np.array([p.u if p.beta > 0.0 else np.zeros_like(p.u) for p in points])
     log_pf = np.array([norm.logsf(p.beta) for p in points])
     return centres, np.exp(log_pf - logsumexp(log_pf))
 
@@ -96,9 +105,12 @@ def importance_sampling(g: LimitFunction, points: list[DesignPoint], *, seed: in
                    "invalid_evaluations": invalid, "history": np.array(history), "target_cov": target_cov,
                    "interval": "normal approximation on the weighted estimator",
                    "reason": "" if converged else ("no_failure" if failures == 0 else "cov_above_target")}
+    if converged and not centres.any():
+        lower, upper = ReliabilityEstimate(failures, samples, confidence=confidence).pf_interval
+        diagnostics["interval"] = "Clopper-Pearson (every centre at the origin: crude Monte Carlo)"
     if converged:
         return ProbabilityResult(limit_state, METHOD, p, lower, upper, cov, samples, confidence, True,
-                                 "interval: normal approximation on the weighted estimator", diagnostics)
+                                 f"interval: {diagnostics['interval']}", diagnostics)
     message = (f"no failure in {samples:,} importance samples" if failures == 0 else
                f"c.o.v. {100 * cov:.1f} % (from {failures} failures) above the target {100 * target_cov:g} % at "
                f"max evaluations ({samples:,} samples): not converged")
