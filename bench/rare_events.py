@@ -6,7 +6,7 @@ c.o.v., the model evaluations, the wall time, the evaluations per second the est
 wall time spent inside the kernel, and whether the case's budget target was met; then the agreement of IS and
 subset (in combined standard errors) and, where given, with a crude Monte Carlo reference file of
 `flaptaichi mc --only limit-states --store none` (the same failure fraction over the same limit state). The raw
-kernel rate is measured on one large batch of the case's own configuration in the same run.
+model rate is the median of three 65,536-point calls of the case's own configuration in the same run.
 
     python bench/rare_events.py                                      # every case, seed 0
     python bench/rare_events.py --crude deflection-5e-6=results/crude-deflection-1e7.h5 --out results/rare
@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import statistics
 import tempfile
 import time
 from dataclasses import dataclass
@@ -95,14 +96,17 @@ def case_config(case: Case, steps: int | None):
     return config.with_values(wear=case.wear, mu=case.mu, steps=steps)
 
 
-def raw_rate(config, limit: str) -> float:
-    """Limit-state kernel evaluations per second on one RAW_BATCH call (after a warm-up call)."""
+def raw_rate(config, limit: str, repeats: int = 3) -> float:
+    """Model evaluations per second on one RAW_BATCH call, the median of `repeats` (after a warm-up call)."""
     g = FlapLimitFunction(config, limit)
     u = np.random.default_rng(0).standard_normal((RAW_BATCH, g.dimension))
     g(u[:16])
-    t = time.perf_counter()
-    g(u)
-    return RAW_BATCH / (time.perf_counter() - t)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        g(u)
+        times.append(time.perf_counter() - t)
+    return RAW_BATCH / statistics.median(times)
 
 
 def standard_error(result) -> float:

@@ -56,9 +56,22 @@ def sobol_file(tmp_path_factory, taichi_cpu, small_config):
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory, mc_file, sweep_files, sobol_file):
+def rare_files(tmp_path_factory, taichi_cpu, small_config):
+    """IS and subset estimates of deflection accuracy at 8 mm of wear, as `flaptaichi reliability` writes them."""
+    from flaptaichi.reliability.estimate import estimate
+    from flaptaichi.storage import reliability_file
+
+    root = tmp_path_factory.mktemp("rare")
+    cfg = small_config.with_values(wear=0.008)
+    results = [estimate(cfg, "deflection_accuracy", m, seed=1, target_cov=0.2, max_evaluations=20_000,
+                        samples_per_level=500) for m in ("is", "subset")]
+    return [reliability_file.write_result(root / f"{r.method}.h5", r, {"seed": 1}) for r in results], results
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory, mc_file, sweep_files, sobol_file, rare_files):
     out = tmp_path_factory.mktemp("out") / "report"
-    return report.write_report(mc_file, [*sweep_files, sobol_file[0]], out)
+    return report.write_report(mc_file, [*sweep_files, sobol_file[0], *rare_files[0]], out)
 
 
 def test_every_figure_is_a_sensible_png(written):
@@ -102,6 +115,18 @@ def test_sensitivity_section_ranks_the_file_s_indices(written, sobol_file):
     for row, i in zip(rows, order, strict=False):
         assert row[2].strip().removesuffix(" (group)") == res.factors[i]
         assert row[4].strip().startswith(f"{res.total[i, 0]:.3f} [")
+
+
+def test_rare_events_section_shows_each_file_s_estimate(written, rare_files):
+    """One P_f-versus-evaluations figure for the limit state, each file's P_f and evaluations (read back), and the
+    design points IS started from."""
+    _paths, results = rare_files
+    section = written.read_text().split("## Rare events", 1)[1].split("\n## ", 1)[0]
+    assert "](rare_deflection_accuracy.png)" in written.read_text()
+    for r in results:
+        assert f"| {r.method} | {r.failure_probability:.4g} |" in section and f"{r.evaluations:,}" in section
+    beta = results[0].diagnostics["form_beta"]
+    assert "Design points (importance sampling)" in section and f"{beta[0]:.4f}" in section
 
 
 def test_plots_leave_no_pyplot_figures(written):

@@ -346,7 +346,8 @@ _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2:
 def report(
     file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
     sweeps: Optional[list[Path]] = typer.Argument(
-        None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity)."),
+        None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity), "
+        "reliability files (flaptaichi reliability)."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
     """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result, its sweeps

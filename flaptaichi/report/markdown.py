@@ -1,7 +1,8 @@
 """`flaptaichi report`: the paper's figures 4-10 and a Markdown report from a Monte Carlo result and its sweeps.
 
 `write_report(mc_file, extra_files, out_dir)` reads the Monte Carlo result (storage.store.read_mc) and any further
-result files, each recognised by its `format` attribute (EXTRA_FORMATS: sweeps, Sobol' sensitivity files), runs the
+result files, each recognised by its `format` attribute (EXTRA_FORMATS: sweeps, Sobol' sensitivity files,
+reliability files: a "Rare events" section), runs the
 studies (convergence, error curves, force families, wear projection), draws each figure with flaptaichi.report
 and writes `report.md` beside the PNGs. Every comparison value below is
 quoted from the paper or from docs/model.md's prototype ("reference") for the reader; none enters a computation.
@@ -9,7 +10,7 @@ quoted from the paper or from docs/model.md's prototype ("reference") for the re
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,14 +21,17 @@ from flaptaichi.model import paper
 from flaptaichi.model.config import Limits
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.report import figures as plots
+from flaptaichi.report.figures_rare import convergence_figure, design_point_table, estimates_table
 from flaptaichi.report.figures_sensitivity import fig_sobol_indices
 from flaptaichi.report.markdown_sensitivity import sobol_table
 from flaptaichi.sensitivity.sobol import SobolIndices
-from flaptaichi.storage import sensitivity_file, store
+from flaptaichi.storage import reliability_file, sensitivity_file, store
 from flaptaichi.studies import convergence, curves, sweeps, wear
 
-EXTRA_FORMATS = (store.SWEEP_FORMAT, sensitivity_file.FORMAT)  # result files the report takes after the MC one
+# result files the report takes after the MC one
+EXTRA_FORMATS = (store.SWEEP_FORMAT, sensitivity_file.FORMAT, reliability_file.FORMAT)
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
 
 
@@ -249,13 +253,34 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
     return wear.projection_for(channels, config, hinge_wear, track_wear)
 
 
+def _rare_sections(results: Sequence[ProbabilityResult], emit: Callable[[str, str, Any], None]) -> list[str]:
+    """"Rare events": per limit state, P_f versus model evaluations of every reliability file (one figure), the
+    estimates and each design-point search's beta, P_f and importance factors."""
+    if not results:
+        return []
+    sections = ["## Rare events", "",
+                "Reliability files (`flaptaichi reliability`): each estimate with its interval, c.o.v. and model "
+                "evaluations, or why there is none.", ""]
+    for limit in dict.fromkeys(r.limit_state for r in results):
+        group = [r for r in results if r.limit_state == limit]
+        emit(f"rare_{limit}", f"Rare events — {limit}: P_f versus model evaluations", convergence_figure(group))
+        sections += [f"### {limit}", "", estimates_table(group), ""]
+        for r in group:
+            if "beta" in r.diagnostics or "form_beta" in r.diagnostics:
+                sections += [f"Design points ({r.method}):", "", design_point_table(r), ""]
+    return sections
+
+
 def _read_extra(path: str | Path) -> tuple[str, Any]:
-    """(format, contents) of a further result file of the report: a SweepTable or a SobolIndices."""
+    """(format, contents) of a further result file of the report: a SweepTable, a SobolIndices or a
+    ProbabilityResult."""
     kind = store.file_format(path)
     if kind == store.SWEEP_FORMAT:
         return kind, sweeps.read_sweep(path)
     if kind == sensitivity_file.FORMAT:
         return kind, SobolIndices(**sensitivity_file.read_sobol(path)[0])
+    if kind == reliability_file.FORMAT:
+        return kind, reliability_file.read_result(path)
     raise store.StoreError(f"file {str(path)!r}: a {kind!r} file; the report takes {', '.join(EXTRA_FORMATS)} "
                            "files after the Monte Carlo result")
 
@@ -268,6 +293,7 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
     extras = [_read_extra(path) for path in extra_files]  # every input is checked before writing
     tables = [content for kind, content in extras if kind == store.SWEEP_FORMAT]
     sobol = [content for kind, content in extras if kind == sensitivity_file.FORMAT]
+    rare = [content for kind, content in extras if kind == reliability_file.FORMAT]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rel = reliabilities(result)
@@ -315,6 +341,8 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
             emit(f"sensitivity_{j + 1}_{output}", f"Sensitivity — Sobol' indices of {output}",
                  fig_sobol_indices(res, k))
             sections += [f"### {output}", "", sobol_table(res, k, top=SENSITIVITY_TOP)]
+
+    sections += _rare_sections(rare, emit)
 
     lines = ["# flaptaichi report", "",
              f"Monte Carlo result `{result.path}`" + (f" and {len(extras)} further file(s): " +
