@@ -2,8 +2,9 @@
 
 For each case it runs FORM, SORM, importance sampling and subset simulation on the flap model's limit-state kernel
 (`flaptaichi.reliability.estimate`, the code behind `flaptaichi reliability`) and prints, per method: Pf, its
-c.o.v., the model evaluations, the wall time, the evaluations per second the estimator sustains, the share of the
-wall time spent inside the kernel, and whether the case's budget target was met; then the agreement of IS and
+c.o.v., the model evaluations, the wall time, the evaluations per second the estimator sustains, the shares of the
+wall time spent in the model call (u -> margins) and in the kernel launch, and whether the case's budget target
+was met; then the agreement of IS and
 subset (in combined standard errors) and, where given, with a crude Monte Carlo reference file of
 `flaptaichi mc --only limit-states --store none` (the same failure fraction over the same limit state). The raw
 model rate is the median of three 65,536-point calls of the case's own configuration in the same run.
