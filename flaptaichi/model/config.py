@@ -111,7 +111,14 @@ class Numerics:
 
 @dataclass(frozen=True)
 class Friction:
+    """Track friction: mu is the mean; with mu_cov > 0 each sample draws mu ~ N(mu, (mu_cov mu)^2)."""
+
     mu: float
+    mu_cov: float = 0.0
+
+    @property
+    def sigma(self) -> float:
+        return self.mu_cov * self.mu
 
 
 @dataclass(frozen=True)
@@ -223,7 +230,7 @@ SCHEMA: dict[str, Any] = {
         "project": (bool, _any),
         "integrator": (str, lambda v: None if v in INTEGRATORS else f"must be one of {', '.join(INTEGRATORS)}"),
     },
-    "friction": {"mu": (float, _within(constraints.MU))},
+    "friction": {"mu": (float, _within(constraints.MU)), "mu_cov": (float, _in_range(0.0, 0.2))},
     "wear": {"delta": (float, _within(constraints.WEAR))},
     "limits": {
         "deflection_error_deg": (float, _positive),
@@ -340,7 +347,8 @@ def _to_raw(config: Config) -> dict[str, Any]:
     return raw
 
 
-def _toml_value(value: Any) -> str:
+def toml_value(value: Any) -> str:
+    """A TOML literal for a scalar, list or (inline) table value."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
@@ -348,8 +356,8 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
 
 
 def to_toml(config: Config) -> str:
@@ -357,7 +365,7 @@ def to_toml(config: Config) -> str:
     lines = ["# flaptaichi effective configuration"]
     for section, table in _to_raw(config).items():
         lines.append(f"\n[{section}]")
-        lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
+        lines.extend(f"{key} = {toml_value(value)}" for key, value in table.items())
     return "\n".join(lines) + "\n"
 
 
@@ -388,6 +396,11 @@ def config_from_toml(text: str) -> Config:
         raise ConfigError(f"config: recorded TOML: not valid ({exc})") from None
     base, _ = _read_toml(default_config_path())
     return dataclasses.replace(parse_config(_merge(base, raw)), toml_text=text)
+
+
+def read_layer(path: str | Path) -> dict[str, Any]:
+    """The keys a user's TOML file sets (not merged with the shipped file); ConfigError if unreadable."""
+    return _read_toml(Path(path))[0]
 
 
 def load_config(path: str | Path | None = None) -> Config:
