@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from flaptaichi.model import sampling
+from flaptaichi.model.config import to_toml
 from flaptaichi.model.layout import STATUS, O, P, X
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reference import numpy_model as reference
@@ -91,14 +92,24 @@ def test_seizure_limit_state_is_one_sided_and_strict(config):
 
 
 # ------------------------------------------------------------------------------------------------ counting
-def test_reliabilities_count_only_samples_that_simulated(config):
-    """Samples with status != 0 are left out of both counts, NaN outputs or not."""
+def with_unsimulated(config, policy: str):
+    """`config` with limits.unsimulated = policy (and its TOML text to match)."""
+    changed = dataclasses.replace(config, limits=dataclasses.replace(config.limits, unsimulated=policy))
+    return dataclasses.replace(changed, toml_text=to_toml(changed))
+
+
+@pytest.mark.parametrize("policy, expected", [("exclude", (2, 5)), ("fail", (2 + 5, 10))])
+def test_reliabilities_count_samples_that_did_not_simulate_as_the_config_says(config, policy, expected):
+    """Samples with status != 0 are left out of both counts ("exclude") or are failures ("fail", the default),
+    NaN outputs or not; the valid ones count by their outputs alone."""
     status = np.array([0, 0, 0, 0, 0, 1, 2, 3, 4, 4])
     err = np.array([2.0, -2.0, 0.1, -0.3, 1.5, np.nan, 5.0, np.nan, -3.0, np.nan])
     torque = np.array([9.5, 3.0, 4.0, 12.0, 8.0, np.nan, 20.0, np.nan, 30.0, np.nan])
-    rel = reliabilities({"takeoff_deflection_error_deg": err, "seizure_torque": torque}, status, config)
-    assert (rel["deflection_accuracy"].failures, rel["deflection_accuracy"].samples) == (2, 5)
-    assert (rel["seizure"].failures, rel["seizure"].samples) == (2, 5)
+    rel = reliabilities({"takeoff_deflection_error_deg": err, "seizure_torque": torque}, status,
+                        with_unsimulated(config, policy))
+    assert (rel["deflection_accuracy"].failures, rel["deflection_accuracy"].samples) == expected
+    assert (rel["seizure"].failures, rel["seizure"].samples) == expected
+    assert rel["seizure"].unsimulated == 5
 
 
 def _doctor(status: np.ndarray, takeoff: np.ndarray, torque: np.ndarray) -> None:
@@ -135,8 +146,8 @@ def failing_engine(monkeypatch):
 
 @pytest.mark.parametrize("only", ["all", "limit-states"])
 def test_the_mc_job_counts_only_samples_that_simulated(tmp_path, taichi_cpu, small_config, failing_engine, only):
-    """The job's own chunk-by-chunk counts (written to the file) leave out samples with status != 0, whatever
-    their outputs, and equal the count over the stored samples."""
+    """The job's own chunk-by-chunk counts (written to the file) count samples with status != 0 as failures
+    whatever their outputs (never by them), and equal the count over the stored samples."""
     spec = RunSpec(small_config, samples=60, seed=2, chunk=25, family=0, threads=2, only=only)
     summary = run_mc(spec, tmp_path / "doctored.h5")
     rows = np.arange(60) % 25  # row within its chunk
@@ -144,8 +155,9 @@ def test_the_mc_job_counts_only_samples_that_simulated(tmp_path, taichi_cpu, sma
     n_ok, expect_failures = int(np.count_nonzero(ok)), int(np.count_nonzero(ok & (rows % 6 == 1)))
     assert summary.ok == n_ok and 0 < expect_failures < n_ok < 60
     deflection, seizure = summary.reliability["deflection_accuracy"], summary.reliability["seizure"]
-    assert (deflection.failures, deflection.samples) == (expect_failures, n_ok)
-    assert (seizure.failures, seizure.samples) == (0, n_ok)  # unworn, mu = 0.05: T far below [T]
+    unsimulated = 60 - n_ok  # limits.unsimulated = "fail" (the default): each is a failure
+    assert (deflection.failures, deflection.samples) == (expect_failures + unsimulated, 60)
+    assert (seizure.failures, seizure.samples) == (unsimulated, 60)  # unworn, mu = 0.05: T far below [T]
     stored = store.read_mc(tmp_path / "doctored.h5")
     np.testing.assert_array_equal(stored.status == 0, ok)
     again = reliabilities(stored.outputs, stored.status, small_config)

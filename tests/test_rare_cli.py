@@ -67,6 +67,8 @@ def test_refuses_to_overwrite(runs):
     (("--limit", "flutter"), ("--limit", "seizure")),
     (("--max-evaluations", "0"), ("--max-evaluations",)),
     (("--samples-per-level", "1005"), ("--samples-per-level", "multiple of 10")),
+    (("--method", "is", "--samples-per-level", "500"), ("--samples-per-level", "does not apply")),
+    (("--method", "form", "--target-cov", "0.2"), ("--target-cov", "does not apply", "--method form")),
 ])
 def test_bad_input_is_one_line(tmp_path, args, words):
     base = {"--limit": "seizure", "--method": "subset"}
@@ -80,7 +82,9 @@ def test_bad_input_is_one_line(tmp_path, args, words):
 
 @pytest.mark.parametrize(("args", "words"), [
     (("--method", "mcmc"), ("--method", "'mcmc'", "subset")),
-    (("--method", "is", "--scheduler", "local:2"), ("--scheduler", "--method crude")),
+    (("--method", "is", "--scheduler", "local:2"), ("--scheduler", "does not apply", "--method is")),
+    (("--method", "subset", "--samples", "1e4"), ("--samples", "does not apply")),
+    (("--target-cov", "0.2"), ("--target-cov", "does not apply", "--method crude")),
 ])
 def test_sweep_bad_method_is_one_line(tmp_path, args, words):
     result = cli("sweep", "wear", "--values", "0", *args, *SMALL, "--out", str(tmp_path / "s.h5"))

@@ -22,6 +22,7 @@ from flaptaichi.cli.app import (
     _threads,
     app,
     fail,
+    refuse_unused,
     user_errors,
 )
 from flaptaichi.cli.options import OptionError, choice, count, number
@@ -43,6 +44,7 @@ def samples_per_level_value(text: str) -> int:
 @app.command("reliability")
 @user_errors
 def reliability(
+    ctx: typer.Context,
     limit: str = typer.Option(..., "--limit", help="deflection_accuracy or seizure."),
     method: str = typer.Option("subset", "--method", help="crude, form, sorm, is or subset."),
     out: Path = typer.Option(..., "--out", help="Result file (HDF5)."),
@@ -66,6 +68,11 @@ def reliability(
 
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     method = choice("--method", method, METHOD_CHOICES)
+    if method in ("form", "sorm"):
+        refuse_unused(ctx, ("target_cov", "max_evaluations", "samples_per_level", "seed"),
+                      f"with --method {method} (no sampling: a design-point search)")
+    elif method != "subset":
+        refuse_unused(ctx, ("samples_per_level",), f"with --method {method} (subset simulation only)")
     cov = number("--target-cov", target_cov, constraints.TARGET_COV)
     budget = count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS)
     per_level = samples_per_level_value(samples_per_level)

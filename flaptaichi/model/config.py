@@ -20,8 +20,11 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
+from flaptaichi.display import shown, shown_path
 from flaptaichi.model import constraints
 from flaptaichi.model.layout import HINGES, INTEGRATORS
+
+UNSIMULATED = ("fail", "exclude")  # limits.unsimulated
 
 
 class ConfigError(ValueError):
@@ -132,6 +135,7 @@ class Limits:
     seizure_torque: float
     seizure_window_deg: tuple[float, float]
     confidence: float
+    unsimulated: str = "fail"  # a sample that did not simulate: a failure ("fail") or left out of R ("exclude")
 
 
 @dataclass(frozen=True)
@@ -237,12 +241,13 @@ SCHEMA: dict[str, Any] = {
         "seizure_torque": (float, _positive),
         "seizure_window_deg": (list, None),
         "confidence": (float, _in_range(0.0, 1.0, lo_open=True, hi_open=True)),
+        "unsimulated": (str, lambda v: None if v in UNSIMULATED else f"must be one of {', '.join(UNSIMULATED)}"),
     },
 }
 
 
 def _fail(key: str, value: Any, allowed: str) -> ConfigError:
-    return ConfigError(f"config: {key} = {value!r}: {allowed}")
+    return ConfigError(f"config: {key} = {shown(value)}: {allowed}")
 
 
 def _scalar(key: str, value: Any, kind: type, check: Check | None) -> Any:
@@ -326,7 +331,8 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
         friction=Friction(**v["friction"]),
         wear=Wear(**v["wear"]),
         limits=Limits(deflection_error_deg=limits["deflection_error_deg"], seizure_torque=limits["seizure_torque"],
-                      seizure_window_deg=(lo, hi), confidence=limits["confidence"]),
+                      seizure_window_deg=(lo, hi), confidence=limits["confidence"],
+                      unsimulated=limits["unsimulated"]),
         toml_text=toml_text,
     )
 
@@ -374,26 +380,32 @@ def default_config_path() -> Path:
     return Path(str(resources.files("flaptaichi.configs").joinpath("flap_mechanism.toml")))
 
 
+def _parse_toml(text: str, where: str) -> dict[str, Any]:
+    """The TOML `text` as a mapping (ConfigError, one line, if it is not valid or nests too deeply)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config: {where}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"config: {where}: nests arrays or tables too deeply to be a configuration") from None
+
+
 def _read_toml(path: Path) -> tuple[dict[str, Any], str]:
+    if path.exists() and not path.is_dir() and not path.is_file():
+        raise ConfigError(f"config: file {shown_path(path)}: is not a regular file (a FIFO, device or socket)")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError(f"config: file {str(path)!r}: does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"config: file {str(path)!r}: cannot be read ({exc.__class__.__name__})") from None
-    try:
-        return tomllib.loads(text), text
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config: file {str(path)!r}: not valid TOML ({exc})") from None
+    return _parse_toml(text, f"file {shown_path(path)}"), text
 
 
 def config_from_toml(text: str) -> Config:
     """The configuration recorded as TOML text (a result file's config_toml). Keys that a newer version added
     take their shipped values, so files written before the addition still open."""
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config: recorded TOML: not valid ({exc})") from None
+    raw = _parse_toml(text, "recorded TOML")
     base, _ = _read_toml(default_config_path())
     return dataclasses.replace(parse_config(_merge(base, raw)), toml_text=text)
 

@@ -25,3 +25,4 @@ MU = Range(0.0, 1.0, high_open=True)      # friction.mu, --mu, sweep friction --
 WEAR = Range(0.0, 0.1)                    # wear.delta (m), --wear, sweep wear --values
 STEPS = Range(4, 1_000_000)              # time.steps, --steps
 TARGET_COV = Range(0.0, 10.0, low_open=True)  # reliability --target-cov (a c.o.v. of 0 is never reached)
+WORKER_TIMEOUT = Range(0.1, 86_400)     # --worker-timeout (s)

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.util
 import logging
 import re
 import threading
+import time
 import uuid
 from collections.abc import Iterator
 from typing import Any
@@ -22,14 +24,18 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.cli.options import OptionError
+from flaptaichi.display import shown
 from flaptaichi.run.montecarlo import NominalRun, RunError, RunSpec
 
 INSTALL_HINT = "pip install 'flaptaichi[cluster]'"
 MAX_LOCAL_WORKERS = 256
 RETRIES = 3
 CONNECT_TIMEOUT_S = 30
+WORKER_TIMEOUT_S = 120.0  # --worker-timeout: a run with no Dask worker for this long ends (finished chunks kept)
+POLL_S = 0.2              # how often a waiting client looks for finished chunks and live workers
 _LOCAL = re.compile(r"^local:(\d+)$")
-_ADDRESS = re.compile(r"^(tcp|tls|ucx)://[^\s/]+$")
+_ADDRESS = re.compile(r"^(tcp|tls|ucx)://([^\s/:\[\]]+|\[[0-9A-Fa-f:.]+\])(?::(\d{1,5}))?$")
+MAX_PORT = 65535
 
 
 class ClusterError(RunError):
@@ -45,11 +51,27 @@ def parse_scheduler(text: str) -> str:
     match = _LOCAL.match(text)
     if match and 1 <= int(match.group(1)) <= MAX_LOCAL_WORKERS:
         return text
-    if not match and _ADDRESS.match(text):
+    address = None if match else _ADDRESS.match(text)
+    if address and (address.group(3) is None or 1 <= int(address.group(3)) <= MAX_PORT):
         return text
-    raise OptionError(f"--scheduler = {text!r}: must be local:N with 1 <= N <= {MAX_LOCAL_WORKERS} "
+    raise OptionError(f"--scheduler = {shown(text)}: must be local:N with 1 <= N <= {MAX_LOCAL_WORKERS} "
                       "(a local cluster of N worker processes) or a Dask scheduler address "
-                      "tcp://HOST:PORT, tls://HOST:PORT or ucx://HOST:PORT")
+                      "tcp://HOST:PORT, tls://HOST:PORT or ucx://HOST:PORT (PORT 1 to 65535)")
+
+
+def check_transport(text: str) -> None:
+    """ClusterError (one line) if the address's transport cannot work here: tls:// without a TLS configuration
+    in the Dask config (distributed.comm.tls), ucx:// without UCX installed. Needs Dask (require_dask first)."""
+    if text.startswith("tls://"):
+        import dask
+
+        tls = dask.config.get("distributed.comm.tls", {}) or {}
+        if not (tls.get("ca-file") and (tls.get("client") or {}).get("cert")):
+            raise ClusterError(f"--scheduler = {shown(text)}: tls:// needs a TLS security configuration "
+                               "(distributed.comm.tls.ca-file and client.cert in the Dask config)")
+    if text.startswith("ucx://") and not any(importlib.util.find_spec(m) for m in ("ucp", "distributed_ucxx")):
+        raise ClusterError(f"--scheduler = {shown(text)}: ucx:// needs UCX (ucx-py or distributed-ucxx), which "
+                           "is not installed")
 
 
 def require_dask() -> None:
@@ -102,19 +124,20 @@ class DaskSource:
     close() (or leaving a `with` block) closes what this object opened.
     """
 
-    def __init__(self, scheduler: Any, retries: int = RETRIES):
+    def __init__(self, scheduler: Any, retries: int = RETRIES, worker_timeout: float = WORKER_TIMEOUT_S):
         require_dask()
         if isinstance(scheduler, str):
             parse_scheduler(scheduler)
         self.scheduler = scheduler
         self.retries = retries
+        self.worker_timeout = worker_timeout
         self._client: Any = None
         self._stack = contextlib.ExitStack()
 
     def __call__(self, spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[dict[str, np.ndarray]]:
         if not indices:
             return
-        yield from _run_tasks(self.client(), spec, nominal, indices, self.retries)
+        yield from _run_tasks(self.client(), spec, nominal, indices, self.retries, self.worker_timeout)
 
     def client(self) -> Any:
         """The distributed.Client, connecting (or starting the local cluster) on first use."""
@@ -152,21 +175,46 @@ class DaskSource:
         self.close()
 
 
-def dask_source(scheduler: Any, retries: int = RETRIES) -> DaskSource:
+def dask_source(scheduler: Any, retries: int = RETRIES, worker_timeout: float = WORKER_TIMEOUT_S) -> DaskSource:
     """The ChunkSource of --scheduler (see DaskSource)."""
-    return DaskSource(scheduler, retries)
+    return DaskSource(scheduler, retries, worker_timeout)
+
+
+class NoWorkers(TaskFailed):
+    """The cluster had no worker for longer than the worker timeout."""
+
+
+def _completed(client: Any, futures: dict[Any, int], worker_timeout: float) -> Iterator[Any]:
+    """The futures as they complete; NoWorkers once the cluster has been without any worker for `worker_timeout` s
+    in all since the last chunk completed (so workers that keep dying and coming back end the run too)."""
+    from distributed import as_completed
+
+    pending = as_completed(list(futures))
+    without_workers_s = 0.0
+    while not pending.is_empty():
+        batch = pending.next_batch(block=False)
+        if batch:
+            yield from batch
+            without_workers_s = 0.0
+            continue
+        started = time.monotonic()
+        workers = client.nthreads()
+        time.sleep(POLL_S)
+        if not workers:
+            without_workers_s += time.monotonic() - started
+            if without_workers_s > worker_timeout:
+                raise NoWorkers(f"no Dask worker for {worker_timeout:g} s ({len(futures)} chunks not done; "
+                                "see --worker-timeout)")
 
 
 def _run_tasks(client: Any, spec: RunSpec, nominal: NominalRun, indices: list[int],
-               retries: int) -> Iterator[dict[str, np.ndarray]]:
-    from distributed import as_completed
-
+               retries: int, worker_timeout: float = WORKER_TIMEOUT_S) -> Iterator[dict[str, np.ndarray]]:
     task_spec, task_nominal = worker_threads(spec), slim_nominal(nominal)
     run = uuid.uuid4().hex[:12]
     futures = {client.submit(run_chunk_task, task_spec, task_nominal, index, key=f"flaptaichi-chunk-{run}-{index}",
                              pure=False, retries=retries): index for index in indices}
     try:
-        for future in as_completed(futures):
+        for future in _completed(client, futures, worker_timeout):
             index = futures.pop(future)
             try:
                 # result() also waits for a result recomputed because its worker died after finishing it
