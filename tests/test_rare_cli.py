@@ -91,6 +91,15 @@ def test_sweep_bad_method_is_one_line(tmp_path, args, words):
     assert_user_error(result, *words)
 
 
+def test_a_config_that_excludes_unsimulated_samples_is_refused(tmp_path):
+    layer = tmp_path / "exclude.toml"
+    layer.write_text('[limits]\nunsimulated = "exclude"\n')
+    result = cli("reliability", "--limit", "seizure", "--method", "form", "--config", str(layer), *SMALL,
+                 "--out", str(tmp_path / "x.h5"))
+    assert_user_error(result, "limits.unsimulated", "'exclude'", "'fail'")
+    assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x.h5.partial").exists()
+
+
 def test_a_limit_state_that_never_fails_within_the_budget(tmp_path):
     result = cli("reliability", "--limit", "seizure", "--method", "subset", "--wear", "0.012", "--mu", "0.14",
                  "--max-evaluations", "3000", "--samples-per-level", "500", *SMALL, "--out", str(tmp_path / "x.h5"))

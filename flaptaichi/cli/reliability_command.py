@@ -63,6 +63,7 @@ def reliability(
 ) -> None:
     """Failure probability of one limit state with its interval, c.o.v. and model evaluations (HDF5 file)."""
     from flaptaichi.reliability.estimate import estimate
+    from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
     from flaptaichi.storage import reliability_file, store
 
@@ -79,6 +80,7 @@ def reliability(
     n_seed = count("--seed", seed, 0, 2**63 - 1)
     cfg = _config(config, mu, wear, steps)
     n_threads = _threads(threads)
+    check_config(cfg)  # before the checkpoint exists
     identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
     checkpoint = reliability_file.prepare(out, identity, resume, force)
     engine.init_taichi("cpu", n_threads)

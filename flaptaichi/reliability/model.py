@@ -4,7 +4,8 @@ A `LimitFunction` maps a batch of points u (n, d) to component margins G (n, k) 
 where any component is negative (a series system): g(u) = min_k G_k(u). The deflection accuracy limit state has two
 components, [dtheta] - error and [dtheta] + error (error > +[dtheta] and error < -[dtheta]); seizure has one,
 [T] - T. Every estimator calls `components` or `__call__` once per batch and never one point at a time.
-Samples that did not simulate (status != 0) get margin -inf: failures (conservative), counted in `invalid`.
+Samples that did not simulate (status != 0) get margin -inf: failures (conservative, `limits.unsimulated = "fail"`;
+a config that excludes them is refused), counted in `invalid`.
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flaptaichi.model.config import Config
+from flaptaichi.model.config import Config, ConfigError
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import BLOCK, InputSpace, input_space, nominal_inputs, parameter_table
 from flaptaichi.reliability.streams import generator
@@ -77,6 +78,13 @@ class AnalyticLimitFunction(LimitFunction):
         return g, np.ones(u.shape[0], dtype=bool)
 
 
+def check_config(config: Config) -> None:
+    """ConfigError unless the config counts samples that do not simulate as failures, as these estimators do."""
+    if config.limits.unsimulated != "fail":
+        raise ConfigError(f"limits.unsimulated = {config.limits.unsimulated!r}: the rare-event estimators count a "
+                          "sample that does not simulate as a failure; allowed here: 'fail'")
+
+
 class FlapLimitFunction(LimitFunction):
     """The flap model's limit state `limit` ("deflection_accuracy" or "seizure") as a function of u.
 
@@ -86,6 +94,7 @@ class FlapLimitFunction(LimitFunction):
 
     def __init__(self, config: Config, limit: str) -> None:
         super().__init__()
+        check_config(config)
         self.config = config
         self.limit = LIMIT_STATES[limit]
         self.space: InputSpace = input_space(config)

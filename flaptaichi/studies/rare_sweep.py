@@ -17,6 +17,7 @@ from typing import Any
 
 from flaptaichi.model.config import Config
 from flaptaichi.reliability.estimate import estimate
+from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import reliability_file, store
 from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
@@ -93,6 +94,7 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter {parameter!r}: allowed {', '.join(PARAMETERS)}")
+    check_config(config)
     out = Path(out)
     limit = PARAMETERS[parameter]["limit_state"]
     if force:
