@@ -66,6 +66,7 @@ def reliability(
     from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
     from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage.lock import output_lock
 
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     method = choice("--method", method, METHOD_CHOICES)
@@ -82,24 +83,25 @@ def reliability(
     n_threads = _threads(threads)
     check_config(cfg)  # before the checkpoint exists
     identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
-    checkpoint = reliability_file.prepare(out, identity, resume, force)
-    engine.init_taichi("cpu", n_threads)
-    try:
-        result = estimate(cfg, limit, method, seed=n_seed, target_cov=cov, max_evaluations=budget,
-                          samples_per_level=per_level, checkpoint=checkpoint,
-                          progress=None if quiet else typer.echo)
-    except KeyboardInterrupt:
-        checkpoint.flush()
-        fail(f"interrupted: the run so far is kept in {store.partial_dir(out)}; "
-             "run the same command with --resume to finish", code=130)
-    if result.diagnostics.get("reason") == "no_failure":
-        store.discard_checkpoint(out)
-        fail(f"--max-evaluations = {max_evaluations!r}: the {limit} limit state never failed within "
-             f"{result.evaluations:,} evaluations ({method}: {result.message}); raise --max-evaluations or "
-             "use --method form")
-    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    reliability_file.write_result(out, result, reliability_file.run_attributes(cfg, identity, command))
-    typer.echo(result.summary())
-    typer.echo(f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)")
-    if not result.converged:
-        raise typer.Exit(1)
+    with output_lock(out):  # one writer per output, as mc
+        checkpoint = reliability_file.prepare(out, identity, resume, force)
+        engine.init_taichi("cpu", n_threads)
+        try:
+            result = estimate(cfg, limit, method, seed=n_seed, target_cov=cov, max_evaluations=budget,
+                              samples_per_level=per_level, checkpoint=checkpoint,
+                              progress=None if quiet else typer.echo)
+        except KeyboardInterrupt:
+            checkpoint.flush()
+            fail(f"interrupted: the run so far is kept in {store.partial_dir(out)}; "
+                 "run the same command with --resume to finish", code=130)
+        if result.diagnostics.get("reason") == "no_failure":
+            store.discard_checkpoint(out)
+            fail(f"--max-evaluations = {max_evaluations!r}: the {limit} limit state never failed within "
+                 f"{result.evaluations:,} evaluations ({method}: {result.message}); raise --max-evaluations or "
+                 "use --method form")
+        command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+        reliability_file.write_result(out, result, reliability_file.run_attributes(cfg, identity, command))
+        typer.echo(result.summary())
+        typer.echo(f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)")
+        if not result.converged:
+            raise typer.Exit(1)

@@ -20,6 +20,7 @@ from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import reliability_file, store
+from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
 
 COLUMNS = ("value", "failure_probability", "pf_lower", "pf_upper", "coefficient_of_variation", "evaluations",
@@ -99,15 +100,16 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     limit = PARAMETERS[parameter]["limit_state"]
     if force:
         store.discard(out)
-    points_dir(out).mkdir(parents=True, exist_ok=True)
     points = []
-    for value in values:
-        cfg = point_config(parameter, value, config)
-        result = _point(cfg, limit, method, seed, target_cov, max_evaluations, samples_per_level,
-                        point_file(out, parameter, value), force, command, progress)
-        points.append(RarePoint(float(value), result, paper_value(parameter, value, cfg)))
-        if progress:
-            progress(f"{parameter} = {value:g}: {result.summary()}")
+    with output_lock(out):  # one writer per sweep, as the crude sweeps
+        points_dir(out).mkdir(parents=True, exist_ok=True)
+        for value in values:
+            cfg = point_config(parameter, value, config)
+            result = _point(cfg, limit, method, seed, target_cov, max_evaluations, samples_per_level,
+                            point_file(out, parameter, value), force, command, progress)
+            points.append(RarePoint(float(value), result, paper_value(parameter, value, cfg)))
+            if progress:
+                progress(f"{parameter} = {value:g}: {result.summary()}")
     attrs = {"parameter": parameter, "limit_state": limit, "method": method, "seed": seed, "target_cov": target_cov,
              "max_evaluations": max_evaluations, "samples_per_level": samples_per_level,
              "config_toml": config.toml_text, "command": command}
