@@ -303,6 +303,7 @@ def wear_projection(
                f"run flaptaichi mc --wear {w.delta:.6f})")
 
 
+SWEEP_METHODS = ("crude", "is", "subset")
 sweep_app = typer.Typer(no_args_is_help=True, help="Parameter sweeps: Table 2 (wear) and Table 3 (friction).")
 app.add_typer(sweep_app, name="sweep")
 
@@ -336,6 +337,33 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
 
 
+def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Optional[Path], threads: Optional[str],
+                    quiet: bool, force: bool, rare: dict[str, str]) -> None:
+    """A sweep by importance sampling or subset simulation (studies.rare_sweep)."""
+    from flaptaichi.cli.options import value_range
+    from flaptaichi.cli.reliability_command import MAX_EVALUATIONS, samples_per_level_value
+    from flaptaichi.run import engine
+    from flaptaichi.studies import rare_sweep, sweeps
+
+    vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
+    kwargs = {"seed": count("--seed", seed, 0, 2**63 - 1),
+              "target_cov": number("--target-cov", rare["target_cov"], constraints.TARGET_COV),
+              "max_evaluations": count("--max-evaluations", rare["max_evaluations"], 1, MAX_EVALUATIONS),
+              "samples_per_level": samples_per_level_value(rare["samples_per_level"])}
+    path = out if out is not None else sweeps.default_out(parameter)
+    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    engine.init_taichi("cpu", _threads(threads))
+    try:
+        table = rare_sweep.run_rare_sweep(parameter, vals, cfg, rare["method"], out=path, force=force,
+                                          command=command, progress=None if quiet else typer.echo, **kwargs)
+    except KeyboardInterrupt:
+        fail(f"interrupted: finished points and the running point's state are kept in {sweeps.points_dir(path)}; "
+             "run the same command again to finish", code=130)
+    for line in table.lines():
+        typer.echo(line)
+    typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
+
+
 def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_help: str, values_help: str,
                     doc: str) -> None:
     """`flaptaichi sweep PARAMETER`: the options of both sweeps, the held value (`--mu` or `--wear`) named by
@@ -359,10 +387,28 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         scheduler: SchedulerOption = None,
         worker_timeout: WorkerTimeoutOption = "120",
         only: OnlyOption = "all",
+        method: str = typer.Option("crude", "--method", help="crude (one MC per value), is or subset (a "
+                                   "rare-event estimate per value; --samples, --chunk and --only do not apply)."),
+        target_cov: str = typer.Option("0.1", "--target-cov", help="With --method is|subset: the c.o.v. to reach."),
+        max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="With --method is|subset: model "
+                                            "evaluations per point at most."),
+        samples_per_level: str = typer.Option("2000", "--samples-per-level", help="With --method subset: N."),
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
-        _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
-                           threads, quiet, force, scheduler, only, _worker_timeout(ctx, worker_timeout, scheduler))
+        method = choice("--method", method, SWEEP_METHODS)
+        if method == "crude":
+            refuse_unused(ctx, ("target_cov", "max_evaluations", "samples_per_level"),
+                          "with --method crude (they set the rare-event estimators)")
+            _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
+                               threads, quiet, force, scheduler, only, _worker_timeout(ctx, worker_timeout, scheduler))
+            return
+        refuse_unused(ctx, ("samples", "chunk", "only", "scheduler", "worker_timeout")
+                      + (("samples_per_level",) if method == "is" else ()),
+                      f"with --method {method} (a rare-event estimate per point, in this process)")
+        rare = {"method": method, "target_cov": target_cov, "max_evaluations": max_evaluations,
+                "samples_per_level": samples_per_level}
+        _run_rare_sweep(parameter, values, _config(config, steps=steps, **held), seed, out, threads, quiet, force,
+                        rare)
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",
@@ -380,7 +426,7 @@ def report(
     file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
     sweeps: Optional[list[Path]] = typer.Argument(
         None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity), "
-        "life files (flaptaichi life)."),
+        "reliability files (flaptaichi reliability), life files (flaptaichi life)."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
 ) -> None:
     """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result, its sweeps
@@ -389,6 +435,11 @@ def report(
 
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
-from flaptaichi.cli import calibrate_command, life, sensitivity_command  # noqa: E402,F401  (register their commands)
+from flaptaichi.cli import (  # noqa: E402,F401  (register their commands)
+    calibrate_command,
+    life,
+    reliability_command,
+    sensitivity_command,
+)
 
 life.register(app, user_errors, _config, fail)
