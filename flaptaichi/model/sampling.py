@@ -218,16 +218,26 @@ WEAR_COEFFICIENT_NAMES: tuple[str, ...] = (*(f"K_{h}" for h in HINGES), "K_track
 WEAR_STREAM = 1  # Philox counter lane of the wear coefficients (lane 0: the mechanism inputs)
 
 
-def wear_coefficients(config: Config, seed: int, start: int, count: int) -> np.ndarray:
-    """Archard coefficients K (m^2/N) of samples start .. start + count - 1, (count, 7) in WEAR_COEFFICIENT_NAMES
-    order: lognormal, median and c.o.v. from config.wear_life, independent per hinge and track. Drawn from their
-    own Philox lane keyed by (seed, block), so sample i's mechanism inputs are those of `sample_inputs`."""
-    life = config.wear_life
-    laws = [life.hinge_coefficient[h] for h in HINGES] + [life.track_coefficient]
+def wear_normals(seed: int, start: int, count: int) -> np.ndarray:
+    """The standard normals (count, 7) behind the wear coefficients of samples start .. start + count - 1: their own
+    Philox lane keyed by (seed, block), so sample i's mechanism inputs are those of `sample_inputs`."""
     first, last = start // BLOCK, (start + count - 1) // BLOCK
     z = np.concatenate([np.random.Generator(np.random.Philox(key=seed, counter=[0, 0, WEAR_STREAM, block]))
-                        .standard_normal((BLOCK, len(laws))) for block in range(first, last + 1)])
-    z = z[start - first * BLOCK:start - first * BLOCK + count]
+                        .standard_normal((BLOCK, len(WEAR_COEFFICIENT_NAMES))) for block in range(first, last + 1)])
+    return z[start - first * BLOCK:start - first * BLOCK + count]
+
+
+def coefficients_of(config: Config, z: np.ndarray) -> np.ndarray:
+    """Archard coefficients K (m^2/N), (n, 7) in WEAR_COEFFICIENT_NAMES order, of standard normals z (n, 7):
+    lognormal, median and c.o.v. from config.wear_life, independent per hinge and track."""
+    life = config.wear_life
+    laws = [life.hinge_coefficient[h] for h in HINGES] + [life.track_coefficient]
     median = np.array([law.median for law in laws])
     sigma = np.array([law.sigma_log for law in laws])
     return median * np.exp(sigma * z)
+
+
+def wear_coefficients(config: Config, seed: int, start: int, count: int) -> np.ndarray:
+    """Archard coefficients K (m^2/N) of samples start .. start + count - 1, (count, 7): `coefficients_of` their
+    `wear_normals`."""
+    return coefficients_of(config, wear_normals(seed, start, count))

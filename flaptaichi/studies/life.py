@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.model.config import Config, Limits
-from flaptaichi.model.layout import STATUS, STROKES
+from flaptaichi.model.layout import STROKES
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import parameter_table, sample_inputs, wear_coefficients
 from flaptaichi.reliability import crude
@@ -38,7 +38,7 @@ from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.life_table import LifeTable, write_table
-from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, WearState, wear_rates, worn_parameters
+from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, life_history
 
 METHODS = ("crude",)
 
@@ -127,30 +127,18 @@ def life_chunk(spec: LifeSpec, strokes: StrokeSettings, nominal_takeoff_deg: flo
     n_f, n_ls = len(spec.flights), len(spec.limit_states)
     chunk = LifeChunk(index, np.zeros((n_f, n_ls), dtype=np.int64), np.zeros(n_f, dtype=np.int64),
                       np.zeros((n_f, N_HINGES)), np.zeros(n_f), np.zeros(n_f), 0, 0)
-    block = spec.block_flights
-    state, block_start = WearState.zero(count), 0
-    rate, runs = wear_rates(base, coefficients, config, strokes)
-    chunk.stroke_runs += runs
-    for j, flights in enumerate(spec.flights):
-        while flights > block_start + block:
-            state, block_start = state.plus(rate, block), block_start + block
-            rate, runs = wear_rates(worn_parameters(base, state, spec.model), coefficients, config, strokes)
-            chunk.stroke_runs += runs
-        now = state.plus(rate, flights - block_start)
-        params = worn_parameters(base, now, spec.model)
-        finite = np.all(np.isfinite(params), axis=1)
-        fast = engine.limit_state_chunk(np.where(finite[:, None], params, base), strokes.extension,
-                                        strokes.limit_steps, spec.limit)
-        chunk.limit_runs += count
-        valid = (fast.status == STATUS["ok"]) & finite
-        outputs = {"takeoff_deflection_error_deg": fast.takeoff_deflection_deg - nominal_takeoff_deg,
-                   "seizure_torque": fast.seizure_torque}
+    history = life_history(base, coefficients, config, spec.model, spec.block_flights, spec.flights, strokes,
+                           spec.limit, nominal_takeoff_deg)
+    for j, point in enumerate(history):
+        valid = point.valid
         for m, name in enumerate(spec.limit_states):
-            chunk.failures[j, m] = np.count_nonzero(LIMIT_STATES[name].failed(outputs, config) & valid)
+            chunk.failures[j, m] = np.count_nonzero(LIMIT_STATES[name].failed(point.outputs, config) & valid)
         chunk.valid[j] = np.count_nonzero(valid)
-        chunk.hinge_depth_sum[j] = now.hinge_depth[valid].sum(axis=0)
-        chunk.track_depth_sum[j] = now.track_depth[valid].sum()
-        chunk.projected_sum[j] = now.projected(base)[valid].sum()
+        chunk.hinge_depth_sum[j] = point.wear.hinge_depth[valid].sum(axis=0)
+        chunk.track_depth_sum[j] = point.wear.track_depth[valid].sum()
+        chunk.projected_sum[j] = point.wear.projected(base)[valid].sum()
+        chunk.stroke_runs = point.stroke_runs
+        chunk.limit_runs += count
     return chunk
 
 

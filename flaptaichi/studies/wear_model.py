@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,3 +125,46 @@ def service_goal_coefficients(config: Config) -> dict[str, float]:
     hinge_projected = WearState(rate.hinge_depth, rate.hinge_vector, np.zeros(1)).projected(params)[0]
     return {"hinge": 0.5 * TRACK_WEAR_TARGET / (goal * hinge_projected),
             "track": 0.5 * TRACK_WEAR_TARGET / (goal * rate.track_depth[0])}
+
+
+@dataclass
+class LifePoint:
+    """n mechanisms after some flights: their wear, the limit-state outputs of the worn geometry
+    (`takeoff_deflection_error_deg` against the unworn nominal, deg; `seizure_torque`, N m), which of them
+    simulated, and the stroke simulations run so far for the wear rates."""
+
+    wear: WearState
+    outputs: dict[str, np.ndarray]
+    valid: np.ndarray
+    stroke_runs: int
+
+
+def life_history(base: np.ndarray, coefficients: np.ndarray, config: Config, model: str, block: int,
+                 flights: tuple[int, ...], strokes: StrokeSettings, limit: str,
+                 nominal_takeoff_deg: float) -> Iterator[LifePoint]:
+    """The wear life of the mechanisms `base` (parameter rows) with wear coefficients (n, 7): one LifePoint per
+    flight count of the ascending `flights`. The rates are computed on the worn geometry at each block start that
+    a later flight count needs (none for flight count 0); within a block the wear grows linearly."""
+    state, block_start, rate, runs = WearState.zero(base.shape[0]), 0, None, 0
+
+    def rates_now(state: WearState) -> WearState:
+        nonlocal runs
+        rate, stroke_runs = wear_rates(worn_parameters(base, state, model), coefficients, config, strokes)
+        runs += stroke_runs
+        return rate
+
+    for n in flights:
+        while n > block_start + block:
+            state = state.plus(rate if rate is not None else rates_now(state), block)
+            block_start, rate = block_start + block, None
+        now = state
+        if n > block_start:
+            rate = rate if rate is not None else rates_now(state)
+            now = state.plus(rate, n - block_start)
+        params = worn_parameters(base, now, model)
+        finite = np.all(np.isfinite(params), axis=1)
+        fast = engine.limit_state_chunk(np.where(finite[:, None], params, base), strokes.extension,
+                                        strokes.limit_steps, limit)
+        outputs = {"takeoff_deflection_error_deg": fast.takeoff_deflection_deg - nominal_takeoff_deg,
+                   "seizure_torque": fast.seizure_torque}
+        yield LifePoint(now, outputs, (fast.status == STATUS["ok"]) & finite, runs)
