@@ -16,7 +16,6 @@ from flaptaichi.run.montecarlo import MAX_SAMPLES
 
 FLIGHTS = constraints.Range(0, 1e8)
 TARGET = constraints.Range(0.0, 1.0, high_open=True)
-RARE_EVENT = ("is", "subset")
 
 
 def flight_counts(text: str) -> tuple[int, ...]:
@@ -35,7 +34,11 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
     def life(
         flights: str = typer.Option("0:120000:10000", "--flights", help="Flight counts: START:STOP:STEP or a,b,c."),
         limit: str = typer.Option("both", "--limit", help="both, deflection_accuracy or seizure."),
-        method: str = typer.Option("crude", "--method", help="crude (common random numbers across n)."),
+        method: str = typer.Option("crude", "--method", help="crude (common random numbers across n); is or subset "
+                                   "add a rare-event estimate at every flight count (the table's R)."),
+        target_cov: str = typer.Option("0.1", "--target-cov", help="is, subset: stop at this c.o.v. of Pf ..."),
+        max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="... or after this many model "
+                                            "evaluations, per flight count and limit state."),
         samples: str = typer.Option("1e5", "--samples", help="Samples (mechanisms) followed over their life."),
         model: str = typer.Option("projection", "--model", help="projection (the paper's Δ lowers w3) or vector "
                                   "(each hinge's wear vector offsets that hinge, the track wear lowers w3)."),
@@ -58,16 +61,15 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
         from flaptaichi.report.figures import fig_life, save
         from flaptaichi.studies import life as study
 
-        method = choice("--method", method, (*study.METHODS, *RARE_EVENT))
-        if method in RARE_EVENT:
-            raise OptionError(f"--method = {method!r}: the rare-event estimators are not in this version; "
-                              f"allowed: {', '.join(study.METHODS)}")
+        method = choice("--method", method, study.METHODS)
         spec = study.LifeSpec(
             config_of(config, mu, None), flight_counts(flights), count("--samples", samples, 1, MAX_SAMPLES),
             seed=count("--seed", seed, 0, 2**63 - 1), model=choice("--model", model, study.MODELS),
             limit=choice("--limit", limit, LIMIT_SELECTIONS), chunk=count("--chunk", chunk, 1, 10**7),
             block=None if block is None else count("--block", block, 1, 10**7),
-            threads=None if threads is None else count("--threads", threads, 1, 1024))
+            threads=None if threads is None else count("--threads", threads, 1, 1024), method=method,
+            target_cov=number("--target-cov", target_cov, constraints.TARGET_COV),
+            max_evaluations=count("--max-evaluations", max_evaluations, 1, MAX_SAMPLES))
         level = number("--target", target, TARGET)
         command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         study.check_output(spec, out, resume, force)

@@ -515,17 +515,20 @@ def fig_life(table: Any) -> Figure:
     ax, wx = fig.subplots(1, 2)
     for name in table.estimates:
         colour = LIFE_COLOURS.get(name, "0.3")
-        ax.fill_between(n, table.column(name, "ci_low"), table.column(name, "ci_high"), color=colour, alpha=0.25)
-        ax.plot(n, table.column(name, "reliability"), "o-", color=colour, lw=1.8,
+        ax.fill_between(n, table.primary(name, "ci_low"), table.primary(name, "ci_high"), color=colour, alpha=0.25)
+        ax.plot(n, table.primary(name, "reliability"), "o-", color=colour, lw=1.8,
                 label=f"{LIMIT_STATES[name].label} (95 % band)")
+        if name in table.rare:
+            ax.plot(n, table.column(name, "reliability"), ":", color=colour, lw=1.0,
+                    label=f"{LIMIT_STATES[name].label}, crude Monte Carlo")
     ax.axhline(table.target, color="0.3", ls="--", lw=1.0, label=f"target R = {table.target:g}")
     ax.set_xlabel("flights (thousands)")
     ax.set_ylabel("reliability R (–)")
     ax.set_ylim(-0.03, 1.03)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
-    ax.set_title(f"R(n), {table.attrs.get('model', '')} model, {int(table.attrs.get('samples', 0)):,} samples, "
-                 "common random numbers", fontsize=10)
+    ax.set_title(f"R(n), {table.attrs.get('model', '')} model, {table.attrs.get('method', 'crude')}, "
+                 f"{int(table.attrs.get('samples', 0)):,} samples, common random numbers", fontsize=10)
     for j, h in enumerate("OABCDE"):
         wx.plot(n, 1e3 * table.mean_hinge_depth[:, j], "-", lw=1.5, label=f"hinge {h}",
                 color=LIFE_HINGE_COLOURS[h])

@@ -8,14 +8,16 @@ file is never half-written.
 """
 from __future__ import annotations
 
+import math
 import os
+import time
 from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
 
-from flaptaichi.storage import provenance
+from flaptaichi.storage import provenance, store
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, open_h5
 
 FORMAT = "flaptaichi-life"
@@ -24,8 +26,11 @@ RELIABILITY_UNITS = {"reliability": "1", "ci_low": "1", "ci_high": "1", "failure
 
 
 def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
-               reliability: dict[str, dict[str, np.ndarray]], wear: dict[str, np.ndarray]) -> Path:
-    """Write a life file; `reliability` is limit state -> column -> (n_flights,), `wear` name -> (n_flights,) m."""
+               reliability: dict[str, dict[str, np.ndarray]], wear: dict[str, np.ndarray],
+               rare: dict[str, dict[str, np.ndarray]] | None = None) -> Path:
+    """Write a life file; `reliability` (crude) and `rare` (a rare-event method's estimates: failure_probability,
+    pf_lower, pf_upper, coefficient_of_variation, evaluations, converged) are limit state -> column ->
+    (n_flights,), `wear` name -> (n_flights,) m."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -40,6 +45,10 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
                     ds = group.create_dataset(column, data=np.asarray(values))
                     ds.attrs["units"] = RELIABILITY_UNITS[column]
                     ds.dims[0].attach_scale(scale)
+            for name, columns in (rare or {}).items():
+                group = f.create_group(f"rare/{name}")
+                for column, values in columns.items():
+                    group.create_dataset(column, data=np.asarray(values)).dims[0].attach_scale(scale)
             for name, values in wear.items():
                 ds = f.create_dataset(f"wear/{name}", data=np.asarray(values, dtype=float))
                 ds.attrs["units"] = "m"
@@ -55,11 +64,45 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
 
 
 def read_life(path: str | Path) -> tuple[dict[str, Any], np.ndarray, dict[str, dict[str, np.ndarray]],
-                                         dict[str, np.ndarray]]:
-    """(attrs, flights, reliability, wear) of a life file, as write_life took them."""
+                                         dict[str, np.ndarray], dict[str, dict[str, np.ndarray]]]:
+    """(attrs, flights, reliability, wear, rare) of a life file, as write_life took them ({} without rare)."""
     with open_h5(path, FORMAT) as f:
         try:
             reliability = {name: {c: g[c][()] for c in g} for name, g in f["reliability"].items()}
-            return dict(f.attrs), f["flights"][()], reliability, {n: f["wear"][n][()] for n in f["wear"]}
+            rare = {name: {c: g[c][()] for c in g} for name, g in f["rare"].items()} if "rare" in f else {}
+            return dict(f.attrs), f["flights"][()], reliability, {n: f["wear"][n][()] for n in f["wear"]}, rare
         except KeyError as exc:
             raise StoreError(f"file {str(path)!r}: incomplete flaptaichi life file ({exc})") from None
+
+
+RARE_STATE = 10**6   # checkpoint file indices of the rare-event estimates: state 2k, finished result 2k + 1
+CHECKPOINT_INTERVAL_S = 2.0
+
+
+class EstimateCheckpoint:
+    """The state of rare-event estimate k of a life run in PATH.partial/ (reliability.streams.Checkpoint),
+    written at most every CHECKPOINT_INTERVAL_S; `flush` writes a pending state (on Ctrl-C)."""
+
+    def __init__(self, path: Path, k: int) -> None:
+        self.path, self.index = Path(path), RARE_STATE + 2 * k
+        self.written, self.pending = -math.inf, None
+
+    def load(self) -> dict[str, np.ndarray] | None:
+        return store.load_chunk(self.path, self.index)
+
+    def save(self, arrays: dict[str, np.ndarray]) -> None:
+        self.pending = arrays
+        if time.monotonic() - self.written >= CHECKPOINT_INTERVAL_S:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.pending is not None:
+            store.save_chunk(self.path, self.index, self.pending)
+            self.pending, self.written = None, time.monotonic()
+
+    def finished(self) -> dict[str, np.ndarray] | None:
+        """The finished estimate's numbers, if this run already has them."""
+        return store.load_chunk(self.path, self.index + 1)
+
+    def finish(self, arrays: dict[str, np.ndarray]) -> None:
+        store.save_chunk(self.path, self.index + 1, arrays)

@@ -33,14 +33,18 @@ from flaptaichi.model.layout import STROKES
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import parameter_table, sample_inputs, wear_coefficients
 from flaptaichi.reliability import crude
+from flaptaichi.reliability.estimate import run_method
+from flaptaichi.reliability.model import check_config
+from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
-from flaptaichi.studies.life_table import LifeTable, write_table
+from flaptaichi.studies.life_limit import LifeLimitFunction
+from flaptaichi.studies.life_table import RARE_COLUMNS, LifeTable, nan_if_none, write_table
 from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, life_history
 
-METHODS = ("crude",)
+METHODS = ("crude", "is", "subset")  # crude: the chunks alone; is, subset: a rare-event estimate per point too
 
 
 @dataclass(frozen=True)
@@ -56,8 +60,15 @@ class LifeSpec:
     chunk: int = 4096
     block: int | None = None
     threads: int | None = None
+    method: str = "crude"
+    target_cov: float = 0.1         # rare-event methods: stop at this c.o.v. of Pf ...
+    max_evaluations: int = 100_000  # ... or after this many model evaluations, per flight count and limit state
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise RunError(f"--method {self.method!r}: allowed {', '.join(METHODS)}")
+        if self.method != "crude":
+            check_config(self.config)
         if self.model not in MODELS:
             raise RunError(f"--model {self.model!r}: allowed {', '.join(MODELS)}")
         if self.limit not in engine.LIMIT_SELECTIONS:
@@ -87,7 +98,8 @@ class LifeSpec:
     def identity(self) -> dict[str, Any]:
         return {"format": life_file.FORMAT, "config_sha256": config_digest(self.config), "samples": self.samples,
                 "seed": self.seed, "chunk": self.chunk, "model": self.model, "limit": self.limit,
-                "block": self.block_flights, "flights": list(self.flights)}
+                "block": self.block_flights, "flights": list(self.flights), "method": self.method,
+                "target_cov": self.target_cov, "max_evaluations": self.max_evaluations}
 
 
 @dataclass
@@ -209,9 +221,13 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
                 progress(spec.chunk_range(index)[1])
     chunks = [LifeChunk.from_arrays(arrays) for _, arrays in store.iter_chunks(out, spec.n_chunks)]
     table = merge(spec, chunks, spec.config.limits)
+    if spec.method != "crude":
+        table.rare = rare_estimates(spec, out)
+        table.evaluations += sum(r.evaluations for results in table.rare.values() for r in results)
     table.attrs = {
         "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config), "seed": spec.seed,
-        "samples": spec.samples, "chunk": spec.chunk, "model": spec.model, "method": METHODS[0],
+        "samples": spec.samples, "chunk": spec.chunk, "model": spec.model, "method": spec.method,
+        "target_cov": spec.target_cov, "max_evaluations": spec.max_evaluations,
         "limit": spec.limit, "block_flights": spec.block_flights, "rate_steps": spec.config.wear_life.rate_steps,
         "steps": spec.config.time.steps, "mu": spec.config.friction.mu, "evaluations": table.evaluations,
         "nominal_takeoff_deflection_deg": nominal_takeoff, "wall_time_s": time.perf_counter() - t0,
@@ -219,3 +235,30 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
     write_table(out, table)
     store.discard_checkpoint(out)
     return table
+
+
+def rare_estimates(spec: LifeSpec, out: Path) -> dict[str, list[ProbabilityResult]]:
+    """The rare-event estimate (spec.method) of each limit state at each flight count, on the life's limit function
+    of u (studies.life_limit); each kept in PATH.partial/ when finished and resumed from its state if interrupted."""
+    results: dict[str, list[ProbabilityResult]] = {name: [] for name in spec.limit_states}
+    for j, flights in enumerate(spec.flights):
+        for m, name in enumerate(spec.limit_states):
+            checkpoint = life_file.EstimateCheckpoint(out, j * len(spec.limit_states) + m)
+            done = checkpoint.finished()
+            if done is None:
+                g = LifeLimitFunction(spec.config, name, flights, spec.model, spec.block_flights)
+                try:
+                    result = run_method(g, spec.method, seed=spec.seed, target_cov=spec.target_cov,
+                                        max_evaluations=spec.max_evaluations, limit_state=name,
+                                        confidence=spec.config.limits.confidence, checkpoint=checkpoint)
+                except KeyboardInterrupt:
+                    checkpoint.flush()
+                    raise
+                done = {key: np.array(nan_if_none(getattr(result, key))) for key in RARE_COLUMNS}
+                done["message"] = np.array(result.message)
+                checkpoint.finish(done)
+            results[name].append(ProbabilityResult(
+                name, spec.method, *(None if np.isnan(done[k]) else float(done[k]) for k in RARE_COLUMNS[:4]),
+                evaluations=int(done["evaluations"]), confidence=spec.config.limits.confidence,
+                converged=bool(done["converged"]), message=str(done["message"])))
+    return results

@@ -13,6 +13,7 @@ from flaptaichi.model.config import config_from_toml
 from flaptaichi.model.layout import HINGES
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import ReliabilityEstimate
+from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import life_file, store
 
 CSV_COLUMNS = ("flights", "limit_state", "reliability", "ci_low", "ci_high", "failures", "samples",
@@ -54,7 +55,8 @@ def _first_crossing(flights: np.ndarray, values: np.ndarray, target: float) -> f
 
 @dataclass
 class LifeTable:
-    """R(n) per limit state with Clopper-Pearson intervals and the mean wear per hinge vs n."""
+    """R(n) per limit state with Clopper-Pearson intervals and the mean wear per hinge vs n; with a rare-event
+    method also its estimate per flight count and limit state (`rare`), which is then the table's R."""
 
     flights: np.ndarray
     estimates: dict[str, list[ReliabilityEstimate]]
@@ -63,6 +65,7 @@ class LifeTable:
     mean_projected_wear: np.ndarray       # (n_flights,), m
     evaluations: int
     attrs: dict[str, Any] = field(default_factory=dict)
+    rare: dict[str, list[ProbabilityResult]] = field(default_factory=dict)
 
     def column(self, name: str, what: str) -> np.ndarray:
         """'reliability', 'ci_low', 'ci_high', 'failures', 'samples', 'unsimulated' of limit state `name` per
@@ -72,20 +75,30 @@ class LifeTable:
                "samples": lambda e: e.samples, "unsimulated": lambda e: e.unsimulated}[what]
         return np.array([get(e) for e in self.estimates[name]])
 
+    def primary(self, name: str, what: str) -> np.ndarray:
+        """'reliability', 'ci_low' or 'ci_high' of the table's estimate: the rare-event one where there is one
+        (NaN where it did not converge), else crude."""
+        if name not in self.rare:
+            return self.column(name, what)
+        get = {"reliability": lambda r: r.failure_probability, "ci_low": lambda r: r.pf_upper,
+               "ci_high": lambda r: r.pf_lower}[what]
+        return np.array([1.0 - get(r) if r.converged and get(r) is not None else math.nan for r in self.rare[name]])
+
     def crossing(self, name: str, target: float) -> Crossing:
-        r = self.column(name, "reliability")
+        r = self.primary(name, "reliability")
         if r[0] < target:
             return Crossing(target, None, None, None, before_first=True)
         return Crossing(target, _first_crossing(self.flights, r, target),
-                        _first_crossing(self.flights, self.column(name, "ci_low"), target),
-                        _first_crossing(self.flights, self.column(name, "ci_high"), target))
+                        _first_crossing(self.flights, self.primary(name, "ci_low"), target),
+                        _first_crossing(self.flights, self.primary(name, "ci_high"), target))
 
     @property
     def target(self) -> float:
         return float(self.attrs.get("target", 0.999))
 
     def _cells(self, row: dict[str, Any]) -> list[str]:
-        digits = max(5, math.ceil(math.log10(max(row["samples"], 10))))
+        rare = row["failures"] == ""  # a rare-event estimate: R to 8 digits, samples = its model evaluations
+        digits = 8 if rare else max(5, math.ceil(math.log10(max(row["samples"], 10))))
         return [str(row["flights"]), row["limit_state"],
                 *(f"{row[k]:.{digits}f}" for k in ("reliability", "ci_low", "ci_high")), str(row["failures"]),
                 str(row["samples"]), f"{row['mean_projected_wear_m']:.6f}"]
@@ -95,7 +108,15 @@ class LifeTable:
 
     def crossing_lines(self) -> list[str]:
         last = int(self.flights[-1])
-        return [f"{name}: {self.crossing(name, self.target).text(last)}" for name in self.estimates]
+        out = []
+        for name in self.estimates:
+            missing = self.flights[np.isnan(self.primary(name, "reliability"))]
+            if missing.size:
+                out.append(f"{name}: no crossing reported: no {self.attrs.get('method', '')} estimate at "
+                           f"{', '.join(f'{int(n):,}' for n in missing)} flights")
+            else:
+                out.append(f"{name}: {self.crossing(name, self.target).text(last)}")
+        return out
 
     def wear_header(self) -> list[str]:
         return ["flights", *(f"hinge {h} (mm)" for h in HINGES), "track (mm)", "projected Δ (mm)"]
@@ -112,6 +133,11 @@ class LifeTable:
                  f"updated every {a.get('block_flights', '?')} flights; {self.evaluations:,} model evaluations)", "",
                  "| " + " | ".join(CSV_COLUMNS) + " |", "|" + "---|" * len(CSV_COLUMNS)]
         lines += ["| " + " | ".join(self._cells(r)) + " |" for r in self.rows()]
+        if self.rare:
+            lines += ["", f"The table's R is the {a.get('method', '')} estimate (failures left empty, samples = "
+                      "its model evaluations); per estimate:", ""]
+            for results in self.rare.values():
+                lines += [f"- n = {int(n):,}: {r.summary()}" for n, r in zip(self.flights, results, strict=True)]
         lines += ["", *(f"- {line}" for line in self.crossing_lines()), "",
                   "Mean wear depth over the valid samples (Archard depth per hinge, summed over strokes):", "",
                   "| " + " | ".join(self.wear_header()) + " |", "|" + "---|" * len(self.wear_header())]
@@ -127,6 +153,8 @@ class LifeTable:
                 cov = est.coefficient_of_variation
                 out.append(f"  n = {int(n):>7,} flights: {est.summary()}, c.o.v. of Pf "
                            + ("n/a (no failure)" if cov is None else f"{100 * cov:.1f} %"))
+            for n, r in zip(self.flights, self.rare.get(name, ()), strict=False):
+                out.append(f"  n = {int(n):>7,} flights: {r.summary()}")
         out += self.crossing_lines()
         j = len(self.flights) - 1
         out.append(f"mean projected wear at {int(self.flights[j]):,} flights: "
@@ -140,9 +168,11 @@ class LifeTable:
         for j, n in enumerate(self.flights):
             for name, ests in self.estimates.items():
                 est = ests[j]
-                lo, hi = est.reliability_interval
-                out.append({"flights": int(n), "limit_state": name, "reliability": est.reliability, "ci_low": lo,
-                            "ci_high": hi, "failures": est.failures, "samples": est.samples,
+                rare = self.rare.get(name)
+                out.append({"flights": int(n), "limit_state": name,
+                            **{k: float(self.primary(name, k)[j]) for k in ("reliability", "ci_low", "ci_high")},
+                            "failures": "" if rare else est.failures,
+                            "samples": rare[j].evaluations if rare else est.samples,
                             "mean_projected_wear_m": float(self.mean_projected_wear[j])})
         return out
 
@@ -153,18 +183,34 @@ def write_table(out: Path, table: LifeTable) -> None:
     reliability = {name: {c: table.column(name, c) for c in columns} for name in table.estimates}
     wear = {**{f"hinge_{h}": table.mean_hinge_depth[:, j] for j, h in enumerate(HINGES)},
             "track": table.mean_track_depth, "projected": table.mean_projected_wear}
-    life_file.write_life(out, table.attrs, table.flights, reliability, wear)
+    rare = {name: {key: np.array([nan_if_none(getattr(r, key)) for r in results]) for key in RARE_COLUMNS}
+            for name, results in table.rare.items()}
+    life_file.write_life(out, table.attrs, table.flights, reliability, wear, rare)
     store.write_text(out.with_suffix(".csv"), table.csv_text())
     store.write_text(out.with_suffix(".md"), table.markdown_text())
 
 
 def read_table(path: str | Path) -> LifeTable:
     """A life file back as a LifeTable (the estimates rebuilt from the stored counts)."""
-    attrs, flights, reliability, wear = life_file.read_life(path)
+    attrs, flights, reliability, wear, rare = life_file.read_life(path)
     limits = config_from_toml(str(attrs["config_toml"])).limits
     estimates = {name: [ReliabilityEstimate(int(k), int(n), confidence=limits.confidence, unsimulated=int(u),
                                             unsimulated_policy=limits.unsimulated)
                         for k, n, u in zip(cols["failures"], cols["samples"], cols["unsimulated"], strict=True)]
                  for name, cols in reliability.items()}
     hinges = np.stack([wear[f"hinge_{h}"] for h in HINGES], axis=1)
-    return LifeTable(flights, estimates, hinges, wear["track"], wear["projected"], int(attrs["evaluations"]), attrs)
+    method = str(attrs.get("method", "crude"))
+    results = {name: [ProbabilityResult(
+        name, method, *(None if math.isnan(cols[k][j]) else float(cols[k][j]) for k in RARE_COLUMNS[:4]),
+        evaluations=int(cols["evaluations"][j]), confidence=limits.confidence, converged=bool(cols["converged"][j]))
+        for j in range(len(flights))] for name, cols in rare.items()}
+    return LifeTable(flights, estimates, hinges, wear["track"], wear["projected"], int(attrs["evaluations"]), attrs,
+                     results)
+
+
+RARE_COLUMNS = ("failure_probability", "pf_lower", "pf_upper", "coefficient_of_variation", "evaluations",
+                "converged")
+
+
+def nan_if_none(value: Any) -> float:
+    return math.nan if value is None else float(value)
