@@ -218,3 +218,42 @@ def test_unsimulated_samples_count_as_limits_unsimulated_says(small_config, poli
     chunk = life.LifeChunk(0, np.array([[2]]), np.array([7]), np.zeros((1, 6)), np.zeros(1), np.zeros(1), 0, 10)
     est = life.merge(spec, [chunk], cfg.limits).estimates["seizure"][0]
     assert (est.failures, est.samples, est.unsimulated) == (failures, samples, 3)
+
+
+def test_crude_on_the_life_limit_function_counts_the_life_tables_failures(worn_file, worn, small_config):
+    """The limit function of u draws sample i of `life --seed` and runs the same wear history: same failures."""
+    from flaptaichi.reliability.crude_batches import crude_monte_carlo
+    from flaptaichi.studies.life_limit import LifeLimitFunction
+
+    cfg = small_config.with_values(mu=0.18)
+    j = 2  # 40,000 flights
+    for name in ("deflection_accuracy", "seizure"):
+        g = LifeLimitFunction(cfg, name, int(worn.flights[j]))
+        result = crude_monte_carlo(g, seed=3, target_cov=1e-9, max_evaluations=SAMPLES, limit_state=name)
+        assert result.diagnostics["failures"] == worn.column(name, "failures")[j], name
+
+
+def test_subset_simulation_on_the_life_agrees_with_crude(taichi_cpu, small_config):
+    """Subset simulation and crude Monte Carlo on the life after 30,000 flights (Pf about 1e-2), within 3 combined
+    standard errors."""
+    from flaptaichi.reliability.estimate import run_method
+    from flaptaichi.studies.life_limit import LifeLimitFunction
+
+    g = LifeLimitFunction(small_config, "deflection_accuracy", 30000)
+    crude = run_method(g, "crude", seed=5, target_cov=0.15, max_evaluations=20_000)
+    subset = run_method(g, "subset", seed=5, target_cov=0.15, max_evaluations=20_000, samples_per_level=500)
+    assert crude.converged and subset.converged
+    a, b = crude.failure_probability, subset.failure_probability
+    sigma = np.hypot(a * crude.coefficient_of_variation, b * subset.coefficient_of_variation)
+    assert abs(a - b) <= 3 * sigma, (crude.summary(), subset.summary())
+
+
+def test_life_command_with_subset_writes_its_estimates(tmp_path):
+    out = tmp_path / "rare.h5"
+    result = cli("life", "--samples", "64", "--flights", "0,30000", "--limit", "deflection_accuracy", "--method",
+                 "subset", "--target-cov", "0.5", "--max-evaluations", "4000", "--out", str(out), "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert "subset" in result.stdout and "model evaluations" in result.stdout
+    table = life_table.read_table(out)
+    assert table.attrs["method"] == "subset" and len(table.rare["deflection_accuracy"]) == 2
+    assert "(subset" in out.with_suffix(".md").read_text()
