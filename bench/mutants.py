@@ -4,9 +4,9 @@ Each mutant is one exact text replacement in one file (a known-bug pattern) and 
 The script applies each to a temporary copy of the repository (a detached `git worktree` of HEAD plus the working
 tree's uncommitted changes), runs only those tests there (`pytest -x -q`; each selection first once on the
 unmutated copy, where it must pass) and prints per mutant `killed` (the tests failed) or `SURVIVED` (they passed),
-then `killed K of N`. A pattern that is not found exactly once in its file is an ERROR, never a kill: kernels are
-being refactored, so patterns are short snippets, and tests/test_mutants.py checks in CI that every one is still
-present exactly once.
+then `killed K of N`. A mutant the Taichi compiler rejects is an ERROR, not a kill, and so is a pattern that is
+not found exactly once in its file: kernels are being refactored, so patterns are short snippets, and
+tests/test_mutants.py checks in CI that every one is still present exactly once.
 
     python bench/mutants.py              # every mutant (slow: a Taichi compile and a test run per mutant)
     python bench/mutants.py --list       # the mutants, their files and their tests
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -26,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+#: a mutant the Taichi compiler rejects is broken, not caught: failing on it says nothing about the tests
+COMPILE_ERROR = re.compile(r"Taichi(Compilation|Syntax|Name|Index|Type)Error\b[^\n]*")
 
 
 @dataclass(frozen=True)
@@ -41,6 +44,7 @@ class Mutant:
 
 KB = "tests/test_known_bugs.py"
 KERNEL = "tests/test_kernel.py"
+LS = "tests/test_limit_states.py"
 
 MUTANTS: tuple[Mutant, ...] = (
     # ---- issue 17's six bugs the suite did not see
@@ -105,6 +109,34 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("seizure_window_edge_skipped", "kernels/simulate.py",
            'run.seizure = ti.max(run.seizure, xe[X["M"]])', "run.seizure = ti.max(run.seizure, NO_VALUE)",
            (KERNEL, "-k", "seizure_torque_does_not_depend_on_the_step")),
+    # ---- the limit-state kernel (every reliability estimator's model evaluations)
+    Mutant("takeoff_at_the_grid_step_in_limit_states", "kernels/limit_states.py",
+           '            if phase == TAKEOFF:\n                th1 = st[SET["th1_takeoff"]]\n'
+           "                row = n_steps + 1\n",
+           "            if phase == TAKEOFF:  # the first grid instant at or past the take-off crank angle\n"
+           '                while th1 < st[SET["th1_takeoff"]]:\n                    row += 1\n'
+           "                    th1, _w0, _a0 = motion(st, row * h)\n",
+           (LS, "-k", "numpy_reference or model_mds")),
+    Mutant("seizure_window_edge_skipped_in_limit_states", "kernels/limit_states.py",
+           "        elif (delta_prev - target) * (delta - target) < 0.0:\n            need = 1",
+           "        elif (delta_prev - target) * (delta - target) < 0.0:\n            need = 0",
+           (LS, "-k", "numpy_reference or model_mds")),
+    Mutant("seizure_max_abs_torque_in_limit_states", "kernels/limit_states.py",
+           "torque[i, m] = ti.max(torque[i, m], torque_m)", "torque[i, m] = ti.max(torque[i, m], ti.abs(torque_m))",
+           (LS, "-k", "numpy_reference or model_mds")),
+    Mutant("branch_check_skipped", "kernels/limit_states.py",
+           "if not (same_mode and max_abs4(q - seed) <= bound):", "if not True:",
+           (LS, "-k", "another_branch")),
+    Mutant("branch_bound_check_skipped", "kernels/limit_states.py",
+           "if not (same_mode and max_abs4(q - seed) <= bound):", "if not same_mode:",
+           (LS, "-k", "another_branch")),
+    Mutant("takeoff_position_as_anchor", "kernels/limit_states.py",
+           "if phase != TAKEOFF:  # the take-off", "if True:  # the take-off",
+           (LS, "-k", "friction_sweep_is_bit_identical")),
+    Mutant("window_scan_down_skipped", "kernels/limit_states.py",
+           'elif phase == SCAN_DOWN and delta >= st[SET["window_lo"]] and k > 0:',
+           'elif phase == SCAN_DOWN and delta >= st[SET["window_lo"]] and k < 0:',
+           (LS, "-k", "ahead_of_the_nominal")),
     # ---- statistics, sampling, the Monte Carlo job
     Mutant("clopper_pearson_alpha_not_half", "flaptaichi/reliability/intervals.py",
            "tail = 0.5 * (1.0 - _check_confidence(confidence))\n    return _cp_lower(",
@@ -195,7 +227,8 @@ def run_one(mutant: Mutant, copy: Path) -> str:
     finally:
         path.write_text(original)
     if proc.returncode == 1:
-        return "killed"
+        compile_error = COMPILE_ERROR.search(proc.stdout + proc.stderr)
+        return f"ERROR: the mutant does not compile ({compile_error.group(0)})" if compile_error else "killed"
     if proc.returncode == 0:
         return "SURVIVED"
     return f"ERROR: pytest exit {proc.returncode} ({last_line(proc)})"
@@ -211,7 +244,7 @@ def main() -> int:
     mutants = by_name(args.only) if args.only else list(MUTANTS)
     if args.list:
         for m in mutants:
-            print(f"{m.name:42s} {m.file:36s} {' '.join(m.tests)}")
+            print(f"{m.name:46s} {m.file:36s} {' '.join(m.tests)}")
         return 0
     killed = 0
     with tempfile.TemporaryDirectory(prefix="flaptaichi-mutants-") as tmp:
@@ -226,7 +259,7 @@ def main() -> int:
                 else:
                     verdict = run_one(m, copy)
                 killed += verdict == "killed"
-                print(f"{m.name:42s} {verdict}  [{' '.join(m.tests)}]", flush=True)
+                print(f"{m.name:46s} {verdict}  [{' '.join(m.tests)}]", flush=True)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(copy)], check=False)
     print(f"killed {killed} of {len(mutants)}")

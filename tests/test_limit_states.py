@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flaptaichi.model import sampling
-from flaptaichi.model.layout import SET, STATUS, O, P
+from flaptaichi.model.layout import SET, STATUS, C, O, P
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.run import engine
 
@@ -33,6 +33,56 @@ def test_limit_states_agree_with_the_full_kernel(both_kernels):
     d_torque = np.abs(limit.seizure_torque[ok] - full.outputs[ok, O["seizure_torque"]])
     assert np.max(d_takeoff) <= 1e-9 and np.max(d_torque) <= 1e-8
     assert np.all(np.isnan(limit.takeoff_deflection_deg[~ok])) and np.all(np.isnan(limit.seizure_torque[~ok]))
+
+
+def assert_matches_the_reference(params: np.ndarray, settings: engine.RunSettings, steps: int) -> dict:
+    """The limit-state kernel's take-off deflection and T equal the NumPy model's (reference.simulate, which
+    marches the whole stroke and locates the window edges itself) for every row of params, all ok. T to 1e-7 N m:
+    each locates a window edge to locate_tol = 1e-10 rad of δ, where M falls ~220 N m/rad (~2e-8 N m each, 2.2e-8
+    seen); the take-off deflection, a direct solve at th1_takeoff, to 1e-9 deg. Returns the reference's run."""
+    ref = reference.simulate(params, settings.array, steps)
+    limit = engine.limit_state_chunk(params, settings, steps)
+    assert np.all(ref["status"] == STATUS["ok"]) and np.all(limit.status == STATUS["ok"])
+    np.testing.assert_allclose(limit.seizure_torque, ref["outputs"][:, O["seizure_torque"]], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(limit.takeoff_deflection_deg, ref["outputs"][:, O["takeoff_deflection_deg"]],
+                               rtol=0, atol=1e-9)
+    return ref
+
+
+@pytest.mark.parametrize("mu", [0.05, 0.19])
+def test_limit_states_match_the_numpy_reference(taichi_cpu, config, mu):
+    """Independent of the full kernel: 20 sampled worn mechanisms against the NumPy model (measured agreement
+    3e-13 N m). At mu = 0.05 M < 0 across the window, at 0.19 it changes sign there."""
+    cfg = config.with_values(mu=mu, wear=0.012)
+    params = sampling.parameter_table(cfg, sampling.sample_inputs(cfg, seed=5, start=0, count=20))
+    assert_matches_the_reference(params, engine.run_settings(cfg), 100)
+
+
+def test_a_sample_ahead_of_the_nominal_is_scanned_back_to_below_the_window(taichi_cpu, config):
+    """The window scan starts at the nominal's last grid instant below 8 deg and must first go down while the
+    sample's δ is inside the window. Mechanisms worn by 0.03 m against the unworn nominal's seeds lead it by
+    ~2.5 deg there (δ ~ 10.4 deg at the nominal's k_start = 53 of 100 steps, ~8.3 deg two steps earlier)."""
+    unworn = engine.run_settings(config)
+    worn = config.with_values(wear=0.03)
+    params = sampling.parameter_table(worn, sampling.sample_inputs(worn, seed=6, start=0, count=10))
+    ref = assert_matches_the_reference(params, unworn, 100)
+    th3 = engine.branch_positions(unworn, 100)[:101, 1]
+    k_start = np.flatnonzero(np.degrees(th3[0] - th3) < config.limits.seizure_window_deg[0])[-1]
+    # the case under test: every sample is inside the window already at the grid instant before k_start
+    assert np.all(ref["channels"][:, k_start - 1, C["deflection_deg"]] > config.limits.seizure_window_deg[0])
+
+
+@pytest.mark.parametrize("steps", [40, 41])
+def test_nominal_limit_states_are_model_mds_figures(taichi_cpu, config, steps):
+    """The nominal mechanism at mu = 0.05 on two grids: take-off deflection 20 deg (th1_takeoff is the crank angle
+    where the nominal reaches it) and T = M at the 8 deg window edge, -5.8 N m (docs/model.md, "Seizure": M falls
+    across the window, so its largest value is at the exactly located lower edge, whatever the grid)."""
+    settings = engine.run_settings(config)
+    limit = engine.limit_state_chunk(sampling.parameter_table(config, sampling.nominal_inputs(config)), settings,
+                                     steps)
+    assert limit.status[0] == STATUS["ok"]
+    assert limit.takeoff_deflection_deg[0] == pytest.approx(config.motion.takeoff_deflection_deg, abs=1e-9)
+    assert limit.seizure_torque[0] == pytest.approx(-5.8, abs=0.05)
 
 
 def test_one_limit_state_alone_gives_the_same_numbers(both_kernels):
