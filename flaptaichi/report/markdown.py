@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from flaptaichi.display import printable
 from flaptaichi.model import paper
 from flaptaichi.model.config import Limits
 from flaptaichi.reliability import crude
@@ -74,7 +75,7 @@ def _attr(attrs: dict[str, Any], key: str, default: Any = "–") -> Any:
         value = value.decode()
     if isinstance(value, np.ndarray):
         value = ".".join(str(v) for v in value.tolist())
-    return value
+    return printable(str(value)).replace("`", "'")  # text from the file: no control characters, no code spans
 
 
 def _digits(n: int) -> int:
@@ -111,11 +112,12 @@ def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]
         d = _digits(est.samples)
         lo, hi = est.reliability_interval
         cov = est.coefficient_of_variation
-        rows.append((name, what[name], est.failures, f"{est.samples:,}", f"{est.reliability:.{d}f}",
+        rows.append((name, what[name], est.failures, f"{est.samples:,}",
+                     f"{est.unsimulated:,} ({est.unsimulated_policy})", f"{est.reliability:.{d}f}",
                      f"[{lo:.{d}f}, {hi:.{d}f}]", f"{est.pf_upper_bound:.3g}", _f(cov, ".3g")))
     out += [f"## Reliability ({100 * limits.confidence:g} % Clopper–Pearson intervals)", "",
-            _table(("limit state", "safe when", "failures", "samples", "R", "interval for R", "Pf upper bound",
-                    "c.o.v. of Pf"), rows), ""]
+            _table(("limit state", "safe when", "failures", "samples", "did not simulate", "R", "interval for R",
+                    "Pf upper bound", "c.o.v. of Pf"), rows), ""]
     ok = result.status == 0
     rows = []
     for name, label, unit in (("takeoff_deflection_error_deg", "take-off deflection error", "deg"),
@@ -330,5 +332,5 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
     for fig in figures:
         lines += [f"### {fig.title}", "", f"![{fig.title}]({fig.path.name})", ""]
     report = out / "report.md"
-    report.write_text("\n".join(lines))
+    store.write_text(report, "\n".join(lines))  # atomic; DiskFull if the disk is full
     return report
