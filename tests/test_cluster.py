@@ -20,7 +20,7 @@ from flaptaichi.run.montecarlo import RunSpec, run_mc
 from flaptaichi.storage import store
 
 SAMPLES, CHUNK, SEED = 1200, 100, 11
-ENV = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
+ENV = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON", "ENABLE_TAICHI_HEADER_PRINT": "False"}  # no banner on stdout
 HERE = Path(__file__).parent
 
 
