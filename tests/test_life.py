@@ -192,7 +192,7 @@ def test_life_command_writes_its_files(tmp_path):
 
 
 @pytest.mark.parametrize("args, needle", [
-    (("--method", "subset"), "--method"), (("--flights", "0,5.5"), "whole"), (("--model", "vec"), "--model"),
+    (("--method", "form"), "--method"), (("--flights", "0,5.5"), "whole"), (("--model", "vec"), "--model"),
     (("--target", "1.5"), "--target"),
 ])
 def test_bad_life_options_give_one_line(tmp_path, args, needle):
