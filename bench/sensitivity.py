@@ -134,8 +134,8 @@ def main() -> None:
     args = ap.parse_args()
     config = load_config().with_values(wear=args.wear, mu=args.mu)
     engine.init_taichi("cpu")
-    print(f"wear = {args.wear} m, mu = {args.mu}, {config.time.steps} steps; engine.limit_state_chunk "
-          "(the stand-in over the full-stroke kernel until the limit-state kernel lands)")
+    print(f"wear = {args.wear} m, mu = {args.mu}, {config.time.steps} steps; the limit-state kernel "
+          "(engine.limit_state_chunk)")
     top = sobol_target(config, args.max_samples, args.seed)
     if not args.skip_score:
         score_target(config, args.score_samples, args.score_seed, args.h, top)
