@@ -137,7 +137,27 @@ def test_cli_reliability_mode(tmp_path, worn_mc):
     assert "elasticity" in done.stdout and "what-if sigma l2 x 0.5" in done.stdout
     assert "method: re-weighted" in done.stdout or "method: common-random-number" in done.stdout
     rows = list(csv.DictReader(open(out.with_suffix(".csv"))))
-    assert list(rows[0]) == ["input", *sensitivity_file.SCORE_COLUMNS] and len(rows) == 22
+    assert list(rows[0]) == ["input", *sensitivity_file.SCORE_COLUMNS, "form_importance_1"] and len(rows) == 22
+    assert "FORM design point 1: beta = " in done.stdout and ", converged" in done.stdout
+
+
+def test_form_importance_factors_match_a_regression_of_the_samples(worn_mc):
+    """T is close to linear in u at this condition (Sobol' first-order indices sum to 1.02), so FORM's alpha_i^2 at
+    the design point (finite-difference gradient) must equal the shares b_i^2 / sum b^2 of a least-squares fit
+    T = b0 + b.u over the file's own samples — an independent estimate of the same direction."""
+    result = store.read_mc(worn_mc)
+    study = reliability_sensitivity(result, "seizure")
+    (point,) = study.design_points
+    assert point.converged and 0 < study.form_evaluations < 5000
+    space = input_space(result.config)
+    ok = result.status == 0
+    u = space.to_u({name: result.inputs[name][ok] for name in space.names})
+    torque = result.outputs["seizure_torque"][ok]
+    coef = np.linalg.lstsq(np.column_stack([np.ones(len(u)), u]), torque, rcond=None)[0][1:]
+    shares = coef**2 / np.sum(coef**2)
+    assert list(space.names) == list(study.score.names)
+    np.testing.assert_allclose(point.importance_factors, shares, atol=0.03)
+    assert space.names[int(np.argmax(point.importance_factors))] == "l2"
 
 
 def test_cli_errors_are_one_line_and_exit_2(tmp_path, worn_mc):

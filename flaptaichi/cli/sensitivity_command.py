@@ -195,7 +195,8 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
         typer.echo(line)
     if out is not None:
         written = sensitivity_file.write_reliability_sensitivity(
-            out, study.score, {"source": str(path), "limit": limit, "samples": study.samples})
+            out, study.score, {"source": str(path), "limit": limit, "samples": study.samples,
+                               "form_evaluations": study.form_evaluations}, study.design_points)
         typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
@@ -205,13 +206,21 @@ def reliability_lines(study) -> list[str]:
     lines = [f"{study.path}: {study.baseline.summary()}",
              f"score-function sensitivities of {study.limit} from {s.samples:,} samples ({study.invalid} with "
              "status != 0 excluded), no extra model evaluation; ranked by |elasticity|:",
-             f"{'input':<10} {'sigma':>10} {'sigma dPf/dmu':>22} {'dPf/dsigma':>24} {'elasticity':>20}"]
+             f"{'input':<10} {'sigma':>10} {'sigma dPf/dmu':>22} {'dPf/dsigma':>24} {'elasticity':>20}"
+             + "".join(f"{f'FORM alpha^2 ({k + 1})':>18}" for k in range(len(study.design_points)))]
     for i in s.ranking()[:TABLE_ROWS]:
         sig = s.sigmas[i]
         lines.append(f"{s.names[i]:<10} {sig:10.4g} {sig * s.d_mean[i]:+10.4f} ± {sig * s.d_mean_se[i]:.4f}"
                      f" {s.d_sigma[i]:+12.4g} ± {s.d_sigma_se[i]:.3g} {s.elasticity[i]:+9.3f} ± "
-                     f"{s.elasticity_se[i]:.3f}")
+                     f"{s.elasticity_se[i]:.3f}"
+                     + "".join(f"{p.importance_factors[i]:18.4f}" for p in study.design_points))
     lines.append("(dPf/dmu per unit of the input, m, deg or N; elasticity = sigma/Pf dPf/dsigma)")
+    for k, p in enumerate(study.design_points):
+        state = "converged" if p.converged else f"NOT converged ({p.message}): its alpha^2 is not a design point's"
+        lines.append(f"FORM design point {k + 1}: beta = {p.beta:.4f}, Phi(-beta) = {p.failure_probability:.4g}, "
+                     f"{p.iterations} iterations, {state}")
+    if study.design_points:
+        lines.append(f"(FORM: {study.form_evaluations:,} model evaluations of the limit-state kernel)")
     w = study.what_if
     if w is not None:
         scaled = ", ".join(f"{k} x {v:g}" for k, v in w.scale.items())

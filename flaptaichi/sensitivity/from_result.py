@@ -4,7 +4,8 @@ The samples' standard normals are recovered from the stored inputs (u = (x - mea
 configuration); only samples with status 0 count, as in the file's crude estimate. The what-if of scaled
 tolerances re-weights those samples when the weights are usable (`score.reweighting_usable`), and otherwise
 runs the scaled configuration on the same (seed, sample) standard normals as the file (common random numbers),
-so the change of Pf is estimated on paired samples either way.
+so the change of Pf is estimated on paired samples either way. Beside them, FORM's importance factors alpha_i^2
+of each design point of the limit state (a few hundred batched model evaluations; reliability.form).
 """
 from __future__ import annotations
 
@@ -18,7 +19,9 @@ from flaptaichi.model.config import Config
 from flaptaichi.model.limit_states import limit_state
 from flaptaichi.model.sampling import input_space
 from flaptaichi.reliability import crude
+from flaptaichi.reliability.form import DesignPoint, design_points
 from flaptaichi.reliability.intervals import estimate
+from flaptaichi.reliability.model import FlapLimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.sensitivity import score
 from flaptaichi.storage.store import MCResult
@@ -51,6 +54,8 @@ class ReliabilitySensitivity:
     baseline: ProbabilityResult
     score: score.ScoreSensitivities
     what_if: WhatIf | None
+    design_points: tuple[DesignPoint, ...] = ()  # FORM, one per failure region; alpha over score.names
+    form_evaluations: int = 0
 
 
 def _paired(new: np.ndarray, old: np.ndarray) -> tuple[float, float]:
@@ -79,9 +84,18 @@ def what_if(result: MCResult, config: Config, limit: str, scale: Mapping[str, fl
     return WhatIf(dict(scale), score.crn_result(run, limit, confidence), RERUN, fraction, change, se)
 
 
+def form_importance(config: Config, limit: str) -> tuple[tuple[DesignPoint, ...], int]:
+    """FORM design points of `limit` (one per failure region) on the limit-state kernel, and the model
+    evaluations they cost; importance factors alpha_i^2 in the order of input_space(config).names."""
+    g = FlapLimitFunction(config, limit)
+    points = tuple(design_points(g))
+    return points, g.evaluations
+
+
 def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, float] | None = None,
-                            chunk: int = 4096) -> ReliabilitySensitivity:
-    """Score-function sensitivities of `limit` from the samples of `result`, and the what-if of `scale`."""
+                            chunk: int = 4096, form: bool = True) -> ReliabilitySensitivity:
+    """Score-function sensitivities of `limit` from the samples of `result`, the what-if of `scale`, and (form)
+    FORM's importance factors of the same configuration."""
     ls = limit_state(limit)
     config = result_config(result)
     space = input_space(config)
@@ -92,5 +106,6 @@ def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, fl
     failed = failed_all[valid]
     sens = score.score_sensitivities(u, failed, space.sigmas, space.names, limit)
     change = what_if(result, config, limit, scale, u, failed, valid, chunk) if scale else None
+    points, evaluations = form_importance(config, limit) if form else ((), 0)
     return ReliabilitySensitivity(Path(result.path), limit, config, len(valid), int(np.count_nonzero(~valid)),
-                                  baseline, sens, change)
+                                  baseline, sens, change, points, evaluations)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -144,9 +145,13 @@ def read_sobol(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     return fields, attrs
 
 
-def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, Any]) -> list[Path]:
-    """Score-function sensitivities (a `score.ScoreSensitivities`) as HDF5 and `PATH.csv`."""
+def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, Any],
+                                  design_points: Sequence[Any] = ()) -> list[Path]:
+    """Score-function sensitivities (a `score.ScoreSensitivities`) as HDF5 and `PATH.csv`, with the importance
+    factors alpha_i^2 of FORM's design points (`reliability.form.DesignPoint`, over the same inputs) as the columns
+    `form_importance_1`, ... and their beta as attributes."""
     path = Path(path)
+    form = {f"form_importance_{k + 1}": p.importance_factors for k, p in enumerate(design_points)}
 
     def write(f: h5py.File) -> None:
         names = f.create_dataset("input", data=np.array(sens.names, dtype=h5py.string_dtype()))
@@ -154,9 +159,13 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
         g = f.create_group(sens.limit_state)
         for column in SCORE_COLUMNS:
             _dataset(g, column, getattr(sens, SCORE_FIELDS[column])).dims[0].attach_scale(names)
-        g.attrs.update({"failure_probability": sens.failure_probability, "samples": sens.samples})
+        for column, values in form.items():
+            _dataset(g, column, values).dims[0].attach_scale(names)
+        g.attrs.update({"failure_probability": sens.failure_probability, "samples": sens.samples,
+                        **{f"form_beta_{k + 1}": p.beta for k, p in enumerate(design_points)}})
         f.attrs.update({"format": RELIABILITY_FORMAT, "format_version": FORMAT_VERSION, **attrs})
 
     _write_h5(path, write)
-    rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS)] for i, name in enumerate(sens.names)]
-    return [path, write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS], rows))]
+    rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS), *(v[i] for v in form.values())]
+            for i, name in enumerate(sens.names)]
+    return [path, write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]
