@@ -6,7 +6,8 @@ mechanism.solve_loop_system), the eight centroid rows give the centroid accelera
 force rows are then solved by substitution with unit pivots (link 2's and link 5's force rows give F12 and F05, the
 carriage's F34, the crank's F01 and M) around a 5x5 core in (F23, F35, FN): link 2's and link 5's moment rows and
 the flap's three rows (partial pivoting). A pivot below pivot_tol flags the state singular. Equal to
-numpy.linalg.solve of the 28x28 system to ~1e-13 relative (tests/test_dynamics_solve.py, bench/limit_states.py).
+numpy.linalg.solve of the 28x28 system to round-off (measured 2.6e-10 relative at worst over 1e5 random states,
+bench/limit_states.py; tests/test_dynamics_solve.py asserts 1e-9).
 
 The friction enters only as FN times (-sigma mu sgn(FN) u) in the carriage rows, a rank-one term of the core:
 force_line solves it once without friction and once for that column, after which any mu costs a few flops

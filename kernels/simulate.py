@@ -1,4 +1,5 @@
-"""The per-sample time loop: assembly, the 28x28 solve per step, integration (Taylor or RK4) with projection.
+"""The per-sample time loop: assembly, the 28 unknowns per step (kernels/dynamics.py), integration (Taylor or RK4)
+with projection.
 
 One kernel thread runs one sample from assembly to its last step; only the loop over samples is parallel.
 All physics and run settings arrive as argument arrays (flaptaichi.layout), so nothing recompiles between runs.

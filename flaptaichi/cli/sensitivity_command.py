@@ -2,6 +2,7 @@
 existing result (--reliability FILE.h5 --limit NAME [--scale NAME=FACTOR,...])."""
 from __future__ import annotations
 
+import json
 import math
 import shlex
 import sys
@@ -138,7 +139,8 @@ def _sobol_attrs(cfg, model, seed: int, sequence: str, wall: float) -> dict:
     return {"config_toml": cfg.toml_text, "config_sha256": config_digest(cfg), "seed": seed, "sequence": sequence,
             "mu": cfg.friction.mu, "wear": cfg.wear.delta, "steps": cfg.time.steps,
             "engine_path": "limit_state_chunk" if model.limit_selection else "run_chunk",
-            "nominal_takeoff_deflection_deg": model.nominal_takeoff_deg, "status_counts": str(model.status_counts),
+            "nominal_takeoff_deflection_deg": model.nominal_takeoff_deg,
+            "status_counts": json.dumps(model.status_counts),
             "command": "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:]), "wall_time_s": wall,
             "git_commit": provenance.git_commit(), "created": provenance.created(), **provenance.versions()}
 

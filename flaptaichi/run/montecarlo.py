@@ -6,6 +6,7 @@ in which chunks finish and resuming never change a per-sample number.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import sys
 import time
@@ -365,7 +366,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
             "command": command or " ".join(sys.argv), "arch": spec.arch, "threads": spec.threads or 0,
             "git_commit": provenance.git_commit(), "wall_time_s": wall,
             "created": provenance.created(),
-            "status_counts": str(status_counts),
+            "status_counts": json.dumps(status_counts),
             **provenance.versions(),
         })
     store.discard_checkpoint(out)
