@@ -5,12 +5,8 @@ import math
 import re
 
 from flaptaichi.display import shown
+from flaptaichi.model.constraints import OptionError as OptionError  # defined below the run layer, which raises it
 from flaptaichi.model.constraints import Range
-
-
-class OptionError(ValueError):
-    """A command-line option has a value outside what it allows."""
-
 
 MAX_VALUES = 1000  # values of one range
 MIN_STEP = 1e-12   # values are rounded to 12 decimals, so a finer step would repeat values

@@ -4,6 +4,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+class OptionError(ValueError):
+    """A command-line option has a value outside what it allows (raised by the CLI and by the run layer's option
+    parsers, e.g. run.cluster.parse_scheduler)."""
+
+
 @dataclass(frozen=True)
 class Range:
     """low <= v <= high (low < v when low_open, v < high when high_open)."""

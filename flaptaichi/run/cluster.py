@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from flaptaichi.cli.options import OptionError
 from flaptaichi.display import shown
+from flaptaichi.model.constraints import OptionError
 from flaptaichi.run.montecarlo import NominalRun, RunError, RunSpec
 
 INSTALL_HINT = "pip install 'flaptaichi[cluster]'"
