@@ -170,6 +170,11 @@ def test_bad_targets_and_vary_specs_are_one_line_errors(tmp_path):
         run = runner.invoke(app, ["calibrate", *args, "--out", out])
         assert_user_error(subprocess.CompletedProcess(args, run.exit_code, run.stdout, run.stderr), *words)
     assert not Path(out).exists()
+    existing = tmp_path / "existing.toml"
+    existing.write_text("# an earlier overlay\n")
+    run = runner.invoke(app, ["calibrate", "--target", str(files["good"]), "--vary", vary, "--out", str(existing)])
+    assert_user_error(subprocess.CompletedProcess([], run.exit_code, run.stdout, run.stderr), "exists", "--force")
+    assert existing.read_text() == "# an earlier overlay\n"
 
 
 def test_shipped_calibration_changes_no_value_of_the_papers_table_1():

@@ -51,6 +51,7 @@ def calibrate(
     steps: StepsOption = None,
     threads: ThreadsOption = None,
     max_steps: str = typer.Option("40", "--max-steps", help="Most least-squares steps before giving up."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing --out."),
     quiet: QuietOption = False,
 ) -> None:
     """Fit config keys so the model matches target reliabilities or output statistics (bounded least squares in
@@ -72,6 +73,8 @@ def calibrate(
     n_steps = count("--max-steps", max_steps, 1, 10_000)
     if out.is_dir() or not out.parent.is_dir():
         fail(f"--out {str(out)!r}: must be a file in an existing directory")
+    if out.exists() and not force:
+        fail(f"--out {str(out)!r}: exists; use --force to overwrite it")
     base_layer = None
     if config is not None:
         from flaptaichi.model.config import read_layer
@@ -85,7 +88,9 @@ def calibrate(
 
     fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress)
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
-    out.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
+    partial = out.with_name(out.name + ".tmp")
+    partial.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
+    partial.replace(out)  # atomic: an interrupted write leaves the previous overlay
     for line in [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
                  *point_lines(fit), f"wrote {out}"]:
         typer.echo(line)
@@ -110,8 +115,9 @@ def compare(
     from flaptaichi.run import engine
 
     models = {"shipped default": _config(None, None, None, steps)}
-    for path in config or []:
-        models[path.stem] = _config(path, None, None, steps)
+    stems = [path.stem for path in config or []]
+    for path in config or []:  # a config is named by its file's stem, by its path where two stems are equal
+        models[path.stem if stems.count(path.stem) == 1 else str(path)] = _config(path, None, None, steps)
     points = _targets(target, models["shipped default"])
     for cfg in models.values():
         check_expressible(points, cfg)
