@@ -69,9 +69,33 @@ def rare_files(tmp_path_factory, taichi_cpu, small_config):
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory, mc_file, sweep_files, sobol_file, rare_files):
+def rare_sweep(tmp_path_factory, taichi_cpu, small_config):
+    """Table 2 by importance sampling at wear 0 and 0.008 (`flaptaichi sweep wear --method is`)."""
+    from flaptaichi.studies.rare_sweep import run_rare_sweep
+
+    out = tmp_path_factory.mktemp("rare_sweep") / "wear-is.h5"
+    return out, run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, target_cov=0.2, out=out)
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory, mc_file, sweep_files, sobol_file, rare_files, rare_sweep):
     out = tmp_path_factory.mktemp("out") / "report"
-    return report.write_report(mc_file, [*sweep_files, sobol_file[0], *rare_files[0]], out)
+    return report.write_report(mc_file, [*sweep_files, sobol_file[0], *rare_files[0], rare_sweep[0]], out)
+
+
+def test_rare_event_sweep_section_holds_the_sweep_s_estimates(written, rare_sweep):
+    """The report's Table 2 by IS lists every point's P_f and interval as the sweep computed them, and the paper's R
+    at those wear values."""
+    _path, table = rare_sweep
+    section = written.read_text().split("## Table 2 by is", 1)[1].split("\n## ", 1)[0]
+    rows = [line.split("|")[1:-1] for line in section.splitlines() if line.startswith("| 0")]
+    assert len(rows) == len(table.points) == 2
+    for row, point in zip(rows, table.points, strict=True):
+        r = point.result
+        assert float(row[0]) == point.value
+        assert row[1].strip() == f"{r.failure_probability:.4g}"
+        assert row[2].strip() == f"[{r.pf_lower:.3g}, {r.pf_upper:.3g}]"
+        assert float(row[6]) == point.paper
 
 
 def test_every_figure_is_a_sensible_png(written):

@@ -32,7 +32,8 @@ from flaptaichi.storage import life_file, reliability_file, sensitivity_file, st
 from flaptaichi.studies import convergence, curves, life_table, sweeps, wear
 
 # result files the report takes after the MC one
-EXTRA_FORMATS = (store.SWEEP_FORMAT, sensitivity_file.FORMAT, reliability_file.FORMAT, life_file.FORMAT)
+EXTRA_FORMATS = (store.SWEEP_FORMAT, reliability_file.SWEEP_FORMAT, sensitivity_file.FORMAT, reliability_file.FORMAT,
+                 life_file.FORMAT)
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
 
 
@@ -274,12 +275,32 @@ def _rare_sections(results: Sequence[ProbabilityResult], emit: Callable[[str, st
     return sections
 
 
+def _rare_sweep_section(attrs: dict[str, Any], columns: dict[str, np.ndarray]) -> list[str]:
+    """A rare-event sweep (`sweep ... --method is|subset`): P_f with its interval and c.o.v. at every point, beside
+    the paper's R where the run's conditions are the paper's; "no estimate" where the estimator did not converge."""
+    table = "Table 2" if attrs["parameter"] == "wear" else "Table 3"
+    rows = []
+    for i, value in enumerate(columns["value"]):
+        pf = columns["failure_probability"][i]
+        estimated = math.isfinite(pf)
+        rows.append([_f(value, "g"), _f(pf, ".4g") if estimated else "no estimate",
+                     f"[{_f(columns['pf_lower'][i], '.3g')}, {_f(columns['pf_upper'][i], '.3g')}]" if estimated
+                     else "–", _f(columns["coefficient_of_variation"][i], ".3f"), _f(columns["evaluations"][i], ".0f"),
+                     _f(columns["reliability"][i], ".8f"), _f(columns["paper"][i], "g")])
+    return [f"## {table} by {attrs['method']} ({attrs['limit_state']} versus {attrs['parameter']})", "",
+            f"Seed {attrs.get('seed', '?')}, target c.o.v. {attrs.get('target_cov', '?')}, at most "
+            f"{attrs.get('max_evaluations', '?')} model evaluations per point.", "",
+            _table([attrs["parameter"], "P_f", "interval", "c.o.v.", "evaluations", "R", "paper R"], rows), ""]
+
+
 def _read_extra(path: str | Path) -> tuple[str, Any]:
     """(format, contents) of a further result file of the report: a SweepTable, a SobolIndices, a
     ProbabilityResult or a LifeTable."""
     kind = store.file_format(path)
     if kind == store.SWEEP_FORMAT:
         return kind, sweeps.read_sweep(path)
+    if kind == reliability_file.SWEEP_FORMAT:
+        return kind, reliability_file.read_sweep(path)
     if kind == sensitivity_file.FORMAT:
         return kind, SobolIndices(**sensitivity_file.read_sobol(path)[0])
     if kind == reliability_file.FORMAT:
@@ -299,6 +320,7 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
     tables = [content for kind, content in extras if kind == store.SWEEP_FORMAT]
     sobol = [content for kind, content in extras if kind == sensitivity_file.FORMAT]
     rare = [content for kind, content in extras if kind == reliability_file.FORMAT]
+    rare_sweeps = [content for kind, content in extras if kind == reliability_file.SWEEP_FORMAT]
     lives = [content for kind, content in extras if kind == life_file.FORMAT]
     life_paths = [path for path, (kind, _) in zip(extra_files, extras, strict=True) if kind == life_file.FORMAT]
     out = Path(out_dir)
@@ -357,6 +379,8 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
                      table.markdown_text()]
 
     sections += _rare_sections(rare, emit)
+    for attrs, columns in rare_sweeps:
+        sections += _rare_sweep_section(attrs, columns)
 
     lines = ["# flaptaichi report", "",
              f"Monte Carlo result `{result.path}`" + (f" and {len(extras)} further file(s): " +

@@ -174,3 +174,18 @@ def write_sweep(path: Path, columns: dict[str, list], attrs: dict[str, Any]) -> 
                 f.create_dataset(key, data=data).dims[0].attach_scale(value)
     os.replace(tmp, path)
     return path
+
+
+def read_sweep(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """A rare-event sweep file back: its root attributes and its columns (`value` first; NaN where a point has no
+    estimate)."""
+    with store.open_h5(path, SWEEP_FORMAT) as f:
+        try:
+            attrs = dict(f.attrs)
+            columns = {"value": f["value"][()],
+                       **{key: f[key][()] for key in f if key != "value" and isinstance(f[key], h5py.Dataset)}}
+            for key in ("parameter", "limit_state", "method"):
+                attrs[key] = str(attrs[key])
+        except KeyError as exc:
+            raise StoreError(f"file {str(path)!r}: incomplete flaptaichi rare-event sweep ({exc})") from None
+    return attrs, columns
