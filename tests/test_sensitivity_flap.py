@@ -139,6 +139,12 @@ def test_cli_reliability_mode(tmp_path, worn_mc):
     rows = list(csv.DictReader(open(out.with_suffix(".csv"))))
     assert list(rows[0]) == ["input", *sensitivity_file.SCORE_COLUMNS, "form_importance_1"] and len(rows) == 22
     assert "FORM design point 1: beta = " in done.stdout and ", converged" in done.stdout
+    markdown = out.with_suffix(".md").read_text().splitlines()
+    assert "FORM α_i² (1, β = " in markdown[0] and len(markdown) == 2 + 22 + 2  # header, rule, inputs, note
+    by_input = {row["input"]: row for row in rows}
+    for line in markdown[2:24]:
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        assert float(cells[-1]) == pytest.approx(float(by_input[cells[0]]["form_importance_1"]), abs=5e-5)
 
 
 def test_form_importance_factors_match_a_regression_of_the_samples(worn_mc):

@@ -179,6 +179,7 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
                  force: bool, threads: Optional[int]) -> None:
     from flaptaichi.model.limit_states import LIMIT_STATES
     from flaptaichi.model.sampling import input_space
+    from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.run import engine
     from flaptaichi.sensitivity.from_result import reliability_sensitivity
     from flaptaichi.storage import sensitivity_file, store
@@ -199,6 +200,8 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
         written = sensitivity_file.write_reliability_sensitivity(
             out, study.score, {"source": str(path), "limit": limit, "samples": study.samples,
                                "form_evaluations": study.form_evaluations}, study.design_points)
+        table = score_table(study.score, design_points=study.design_points)
+        written.append(store.write_text(out.with_suffix(".md"), table))
         typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 

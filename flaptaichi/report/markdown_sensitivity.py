@@ -1,6 +1,7 @@
 """Markdown tables of sensitivity results (for the report's "Sensitivity" section and the README)."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 
@@ -27,16 +28,19 @@ def sobol_table(res: Any, output: int = 0, top: int | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def score_table(sens: Any, top: int | None = None) -> str:
+def score_table(sens: Any, top: int | None = None, design_points: Sequence[Any] = ()) -> str:
     """Score-function dPf/dmu_i, dPf/dsigma_i and elasticities (with standard errors) of a
-    `sensitivity.score.ScoreSensitivities`, ranked by |elasticity|."""
-    lines = ["| input | σ_i | σ_i ∂Pf/∂μ_i ± s.e. | ∂Pf/∂σ_i ± s.e. | elasticity (σ_i/Pf) ∂Pf/∂σ_i ± s.e. |",
-             "|---|---|---|---|---|"]
+    `sensitivity.score.ScoreSensitivities`, ranked by |elasticity|, with FORM's importance factors alpha_i^2 of each
+    design point (`reliability.form.DesignPoint`, over the same inputs) beside them."""
+    form = "".join(f" FORM α_i² ({k + 1}, β = {p.beta:.3f}) |" for k, p in enumerate(design_points))
+    lines = ["| input | σ_i | σ_i ∂Pf/∂μ_i ± s.e. | ∂Pf/∂σ_i ± s.e. | elasticity (σ_i/Pf) ∂Pf/∂σ_i ± s.e. |" + form,
+             "|---|---|---|---|---|" + "---|" * len(design_points)]
     for i in sens.ranking()[:top]:
         s = sens.sigmas[i]
         lines.append(f"| {sens.names[i]} | {s:.4g} | {s * sens.d_mean[i]:+.4f} ± {s * sens.d_mean_se[i]:.4f} "
                      f"| {sens.d_sigma[i]:+.4g} ± {sens.d_sigma_se[i]:.2g} "
-                     f"| {sens.elasticity[i]:+.3f} ± {sens.elasticity_se[i]:.3f} |")
+                     f"| {sens.elasticity[i]:+.3f} ± {sens.elasticity_se[i]:.3f} |"
+                     + "".join(f" {p.importance_factors[i]:.4f} |" for p in design_points))
     lines.append("")
     lines.append(f"{sens.limit_state}: Pf = {sens.failure_probability:.4g} from {sens.samples:,} samples "
                  "(score-function estimator, no extra model evaluation).")
