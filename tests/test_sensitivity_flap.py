@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cli_helpers import assert_user_error, cli, cli_many
+from flaptaichi.model.config import load_config
 from flaptaichi.model.sampling import input_space, sample_inputs
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunSpec, run_mc
@@ -187,3 +188,29 @@ def test_cli_errors_are_one_line_and_exit_2(tmp_path, worn_mc):
     ]
     for case, done in zip(cases, cli_many([("sensitivity", *c[0]) for c in cases]), strict=True):
         assert_user_error(done, *case[1:])
+
+
+@pytest.mark.parametrize("policy", ["fail", "exclude"])
+def test_unsimulated_samples_count_as_limits_unsimulated_says(tmp_path, taichi_cpu, policy):
+    """l1 with a 3-sigma tolerance of 1.5 m: some sampled l1 are negative (status invalid_input). The score-function
+    study's baseline is the file's own crude estimate, and its samples are all of them ("fail": those that did not
+    simulate are failures) or the simulated ones ("exclude"); a what-if rerun marks invalid inputs as the mc job
+    does."""
+    cfg_file = tmp_path / "wide.toml"
+    cfg_file.write_text("[mechanism]\nl1 = { nominal = 0.447, tolerance = 1.5 }\n[time]\nsteps = 40\n"
+                        f'[limits]\nunsimulated = "{policy}"\n')
+    out = tmp_path / "wide.h5"
+    summary = run_mc(RunSpec(load_config(cfg_file), samples=200, seed=1, chunk=100, threads=2,
+                             only="limit-states"), out)
+    result = store.read_mc(out)
+    unsimulated = int(np.count_nonzero(result.status))
+    assert unsimulated > 0
+    study = reliability_sensitivity(result, "deflection_accuracy", {"l1": 1.6}, form=False)
+    est = summary.reliability["deflection_accuracy"]
+    assert study.baseline.failure_probability == pytest.approx(est.failure_probability, rel=1e-15)
+    assert study.score.samples == (200 if policy == "fail" else 200 - unsimulated)
+    assert study.invalid == unsimulated
+    assert study.what_if is not None and study.what_if.method == RERUN  # a factor above sqrt(2): a fresh run
+    rerun = study.what_if.result
+    if policy == "fail":  # a wider l1 gives more negative lengths, each one a failure: Pf cannot drop below theirs
+        assert rerun.evaluations == 200 and rerun.failure_probability >= unsimulated / 200

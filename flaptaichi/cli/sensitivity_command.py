@@ -205,12 +205,16 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
         typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 
+UNSIMULATED_WORDS = {"fail": "counted as failures", "exclude": "excluded"}
+
+
 def reliability_lines(study) -> list[str]:
     """Baseline Pf, the score-function table (ranked by |elasticity|) and the what-if."""
     s = study.score
     lines = [f"{study.path}: {study.baseline.summary()}",
              f"score-function sensitivities of {study.limit} from {s.samples:,} samples ({study.invalid} with "
-             "status != 0 excluded), no extra model evaluation; ranked by |elasticity|:",
+             f"status != 0, {UNSIMULATED_WORDS[study.config.limits.unsimulated]} as limits.unsimulated says), no "
+             "extra model evaluation; ranked by |elasticity|:",
              f"{'input':<10} {'sigma':>10} {'sigma dPf/dmu':>22} {'dPf/dsigma':>24} {'elasticity':>20}"
              + "".join(f"{f'FORM alpha^2 ({k + 1})':>18}" for k in range(len(study.design_points)))]
     for i in s.ranking()[:TABLE_ROWS]:

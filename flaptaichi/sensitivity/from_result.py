@@ -20,7 +20,6 @@ from flaptaichi.model.limit_states import limit_state
 from flaptaichi.model.sampling import input_space
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.form import DesignPoint, design_points
-from flaptaichi.reliability.intervals import estimate
 from flaptaichi.reliability.model import FlapLimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.sensitivity import score
@@ -77,11 +76,12 @@ def what_if(result: MCResult, config: Config, limit: str, scale: Mapping[str, fl
         return WhatIf(dict(scale), reused, score.REWEIGHTED, fraction, change, se)
     n = len(result.status)
     run = score.crn_run(config, int(result.attrs["seed"]), n, limit, dict(scale), chunk)
+    new, new_counted = run.counted(config.limits)
     old = np.zeros(n, bool)
     old[valid] = failed
-    both = run.valid & valid
-    change, se = _paired(run.failed[both], old[both])
-    return WhatIf(dict(scale), score.crn_result(run, limit, confidence), RERUN, fraction, change, se)
+    both = new_counted & valid
+    change, se = _paired(new[both], old[both])
+    return WhatIf(dict(scale), score.crn_result(run, limit, config.limits), RERUN, fraction, change, se)
 
 
 def form_importance(config: Config, limit: str) -> tuple[tuple[DesignPoint, ...], int]:
@@ -99,13 +99,13 @@ def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, fl
     ls = limit_state(limit)
     config = result_config(result)
     space = input_space(config)
-    valid = result.status == 0
-    failed_all = ls.failed(result.outputs, config) & valid
-    baseline = crude.as_result(limit, estimate(failed_all, valid, config.limits.confidence))
+    flags, valid = crude.counted(ls.failed(result.outputs, config), result.status, config.limits)
+    baseline = crude.as_result(limit, crude.estimate_of(ls.failed(result.outputs, config), result.status,
+                                                        config.limits))
     u = space.to_u({name: result.inputs[name][valid] for name in space.names})
-    failed = failed_all[valid]
+    failed = flags[valid]
     sens = score.score_sensitivities(u, failed, space.sigmas, space.names, limit)
     change = what_if(result, config, limit, scale, u, failed, valid, chunk) if scale else None
     points, evaluations = form_importance(config, limit) if form else ((), 0)
-    return ReliabilitySensitivity(Path(result.path), limit, config, len(valid), int(np.count_nonzero(~valid)),
+    return ReliabilitySensitivity(Path(result.path), limit, config, len(valid), int(np.count_nonzero(result.status)),
                                   baseline, sens, change, points, evaluations)

@@ -23,12 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import norm
 
-from flaptaichi.model.config import Config
+from flaptaichi.model.config import Config, Limits
 from flaptaichi.model.layout import STATUS
 from flaptaichi.model.limit_states import limit_state
-from flaptaichi.model.sampling import parameter_table, sample_inputs
+from flaptaichi.model.sampling import parameter_table, physical, sample_inputs
 from flaptaichi.reliability import crude
-from flaptaichi.reliability.intervals import estimate
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.run import engine, montecarlo
 
@@ -130,10 +129,15 @@ def reweighted(u: np.ndarray, failed: np.ndarray, factors: np.ndarray, limit: st
 
 @dataclass(frozen=True)
 class CrnRun:
-    """Failure flags and validity (status 0) of samples 0..n-1 of a seed with scaled tolerances."""
+    """Failure flags and validity (status 0, inputs within physical bounds) of samples 0..n-1 of a seed with scaled
+    tolerances."""
 
     failed: np.ndarray
     valid: np.ndarray
+
+    def counted(self, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
+        """(failure flags, counted flags) with the samples that did not simulate as limits.unsimulated says."""
+        return crude.counted(self.failed, np.where(self.valid, STATUS["ok"], STATUS["invalid_input"]), limits)
 
 
 def crn_run(config: Config, seed: int, samples: int, limit: str, scale: Mapping[str, float] | None = None,
@@ -145,17 +149,17 @@ def crn_run(config: Config, seed: int, samples: int, limit: str, scale: Mapping[
     failed, valid = np.zeros(samples, bool), np.zeros(samples, bool)
     for start in range(0, samples, chunk):
         count = min(chunk, samples - start)
-        params = parameter_table(config, sample_inputs(config, seed, start, count, sigma_scale=scale))
-        out = engine.limit_state_chunk(params, nominal.settings, config.time.steps, limit)
+        inputs = sample_inputs(config, seed, start, count, sigma_scale=scale)
+        out = engine.limit_state_chunk(parameter_table(config, inputs), nominal.settings, config.time.steps, limit)
         values = {"takeoff_deflection_error_deg": out.takeoff_deflection_deg - nominal.takeoff_deflection_deg,
                   "seizure_torque": out.seizure_torque}
-        ok = out.status == STATUS["ok"]
+        ok = (out.status == STATUS["ok"]) & physical(inputs)  # as the mc job marks invalid_input
         failed[start:start + count] = ls.failed(values, config) & ok
         valid[start:start + count] = ok
     return CrnRun(failed, valid)
 
 
-def crn_result(run: CrnRun, limit: str, confidence: float) -> ProbabilityResult:
-    """The crude estimate (Clopper-Pearson) of a common-random-number run."""
-    est = estimate(run.failed, run.valid, confidence)
-    return crude.as_result(limit, est, evaluations=len(run.valid))
+def crn_result(run: CrnRun, limit: str, limits: Limits) -> ProbabilityResult:
+    """The crude estimate (Clopper-Pearson) of a common-random-number run, unsimulated samples as limits says."""
+    status = np.where(run.valid, STATUS["ok"], STATUS["invalid_input"])
+    return crude.as_result(limit, crude.estimate_of(run.failed, status, limits), evaluations=len(run.valid))
