@@ -214,3 +214,16 @@ def test_unsimulated_samples_count_as_limits_unsimulated_says(tmp_path, taichi_c
     rerun = study.what_if.result
     if policy == "fail":  # a wider l1 gives more negative lengths, each one a failure: Pf cannot drop below theirs
         assert rerun.evaluations == 200 and rerun.failure_probability >= unsimulated / 200
+
+
+def test_the_sobol_model_marks_inputs_outside_physical_bounds(tmp_path, taichi_cpu):
+    """A design point with a negative sampled l1 is no mechanism: its outputs are NaN and it is counted as
+    invalid_input (its base row is then dropped from every block), as the mc job does."""
+    cfg_file = tmp_path / "wide.toml"
+    cfg_file.write_text("[mechanism]\nl1 = { nominal = 0.447, tolerance = 1.5 }\n[time]\nsteps = 40\n")
+    model = flap.flap_model(load_config(cfg_file), ["takeoff_deflection_error_deg"])
+    u = np.zeros((2, model.space.dimension))
+    u[1, list(model.space.names).index("l1")] = -1.5  # l1 = 0.447 - 1.5 * 0.5 < 0
+    y = model(u)
+    assert np.isfinite(y[0, 0]) and np.isnan(y[1, 0])
+    assert model.status_counts["invalid_input"] == 1 and model.status_counts["ok"] == 1

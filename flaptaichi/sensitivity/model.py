@@ -16,7 +16,7 @@ from scipy.stats import norm
 
 from flaptaichi.model.config import Config
 from flaptaichi.model.layout import HINGES, STATUS, O
-from flaptaichi.model.sampling import InputSpace, input_space, parameter_table
+from flaptaichi.model.sampling import InputSpace, input_space, parameter_table, physical
 from flaptaichi.run import engine, montecarlo
 from flaptaichi.sensitivity.design import Factor, SaltelliDesign, saltelli_design, single_factors
 from flaptaichi.sensitivity.sobol import SobolIndices, sobol_indices
@@ -73,7 +73,8 @@ class FlapModel:
         return selections.pop() if len(selections) == 1 else "both"
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
-        params = parameter_table(self.config, self.space.to_inputs(u))
+        inputs = self.space.to_inputs(u)
+        params = parameter_table(self.config, inputs)
         steps = self.config.time.steps
         selection = self.limit_selection
         if selection is not None:
@@ -86,6 +87,7 @@ class FlapModel:
             values = {name: result.outputs[:, O[name]] for name in self.outputs if name in O}
             values[TAKEOFF_ERROR] = result.outputs[:, O["takeoff_deflection_deg"]] - self.nominal_takeoff_deg
             status = result.status
+        status = np.where(physical(inputs), status, STATUS["invalid_input"])  # as the mc job marks them
         y = np.stack([values[name] for name in self.outputs], axis=1)
         y[status != STATUS["ok"]] = np.nan
         for name, code in STATUS.items():
