@@ -100,6 +100,11 @@ def test_nominal_run_stores_a_trajectory_that_balances_power(tmp_path, taichi_cp
         assert f.attrs["format"] == store.NOMINAL_FORMAT
         state = np.stack([f["nominal/state"][n][()] for n in STATE_NAMES], axis=1)
         x = np.stack([f["nominal/unknowns"][n][()] for n in UNKNOWNS], axis=1)
+        units = {n: f[f"nominal/{g}/{n}"].attrs["units"] for g, names in (("state", STATE_NAMES),
+                                                                            ("unknowns", UNKNOWNS)) for n in names}
+    # the power balance below reads the arrays as SI; their units attributes must say so
+    assert (units["th3"], units["omega3"], units["s_dot"], units["M"], units["FN"], units["alpha3"]) == \
+        ("rad", "rad/s", "m/s", "N m", "N", "rad/s^2")
     from flaptaichi.model.sampling import nominal_inputs, parameter_table
 
     params = parameter_table(small_config, nominal_inputs(small_config))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 
+import h5py
 import numpy as np
 import pytest
 
@@ -140,6 +141,9 @@ def test_cli_reliability_mode(tmp_path, worn_mc):
     rows = list(csv.DictReader(open(out.with_suffix(".csv"))))
     assert list(rows[0]) == ["input", *sensitivity_file.SCORE_COLUMNS, "form_importance_1"] and len(rows) == 22
     assert "FORM design point 1: beta = " in done.stdout and ", converged" in done.stdout
+    with h5py.File(out) as f:  # the file says what it was computed from: the stored run's config and the what-if
+        assert store_config(f.attrs).toml_text == store.read_mc(worn_mc).config.toml_text
+        assert f.attrs["scale"] == "l2=0.5" and f.attrs["source"] == str(worn_mc)
     markdown = out.with_suffix(".md").read_text().splitlines()
     assert "FORM α_i² (1, β = " in markdown[0] and len(markdown) == 2 + 22 + 2  # header, rule, inputs, note
     by_input = {row["input"]: row for row in rows}

@@ -33,10 +33,10 @@ USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError, Targ
 
 # Options shared by mc and the sweeps.
 ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML file layered over the shipped config.")]
-SamplesOption = Annotated[str, typer.Option("--samples", help="Number of samples (per sweep point): 1e5, 100000 "
-                                            "or 100_000.")]
-SeedOption = Annotated[str, typer.Option("--seed", help="Seed; sample i depends on (seed, i) only, so every sweep "
-                                         "point sees the same samples (common random numbers).")]
+SamplesOption = Annotated[str, typer.Option("--samples", help="Number of samples (in a sweep: per point): 1e5, "
+                                            "100000 or 100_000.")]
+SeedOption = Annotated[str, typer.Option("--seed", help="Seed; sample i depends on (seed, i) only (in a sweep every "
+                                         "point sees the same samples: common random numbers).")]
 StepsOption = Annotated[Optional[str], typer.Option("--steps", help="Time steps over the stroke (default: config).")]
 ChunkOption = Annotated[str, typer.Option("--chunk", help="Samples per kernel launch and checkpoint.")]
 ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU threads (default: all cores).")]

@@ -182,7 +182,7 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
     from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.run import engine
     from flaptaichi.sensitivity.from_result import reliability_sensitivity
-    from flaptaichi.storage import sensitivity_file, store
+    from flaptaichi.storage import provenance, sensitivity_file, store
     from flaptaichi.studies.convergence import result_config
 
     if limit is None:
@@ -199,7 +199,11 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
     if out is not None:
         written = sensitivity_file.write_reliability_sensitivity(
             out, study.score, {"source": str(path), "limit": limit, "samples": study.samples,
-                               "form_evaluations": study.form_evaluations}, study.design_points)
+                               "form_evaluations": study.form_evaluations, "scale": scale or "",
+                               "config_toml": study.config.toml_text,
+                               "command": "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+                               "git_commit": provenance.git_commit(), "created": provenance.created(),
+                               **provenance.versions()}, study.design_points)
         table = score_table(study.score, design_points=study.design_points)
         written.append(store.write_text(out.with_suffix(".md"), table))
         typer.echo("wrote " + ", ".join(str(p) for p in written))

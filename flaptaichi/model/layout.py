@@ -33,6 +33,10 @@ UNKNOWNS: tuple[str, ...] = (
 )
 X = {name: i for i, name in enumerate(UNKNOWNS)}
 N_UNKNOWNS = len(UNKNOWNS)
+#: Units of the unknowns: joint forces and FN (N), the drive torque (N m), angular (rad/s^2) and linear (m/s^2)
+#: accelerations.
+UNKNOWN_UNITS = {name: "N" if name.startswith("F") else "N m" if name == "M" else
+                 "rad/s^2" if name.startswith("alpha") else "m/s^2" for name in UNKNOWNS}
 
 #: Per-step output channels: (name, unit).
 CHANNELS: tuple[tuple[str, str], ...] = (
@@ -59,6 +63,9 @@ STATE_NAMES: tuple[str, ...] = (
 )
 S = {name: i for i, name in enumerate(STATE_NAMES)}
 N_STATE = len(STATE_NAMES)
+#: Units of the state: angles (rad), angular rates (rad/s, rad/s^2), the carriage position s (m) and rate (m/s).
+STATE_UNITS = {name: "m" if name == "s" else "m/s" if name == "s_dot" else "rad/s^2" if name.startswith("alpha")
+               else "rad/s" if name.startswith("omega") else "rad" for name in STATE_NAMES}
 
 #: Per-sample scalar outputs: (name, unit).
 SAMPLE_OUTPUTS: tuple[tuple[str, str], ...] = (

@@ -24,7 +24,7 @@ import numpy as np
 from flaptaichi import memory
 from flaptaichi.display import printable, shown, shown_path
 from flaptaichi.model.config import Config, ConfigError, config_from_toml
-from flaptaichi.model.layout import CHANNELS, STATUS
+from flaptaichi.model.layout import CHANNELS, STATE_UNITS, STATUS, UNKNOWN_UNITS
 from flaptaichi.run.reduce import RunningStats
 from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the store is the one entry point)
     checkpoint_bytes,
@@ -368,10 +368,10 @@ def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray],
             g = f.create_group("nominal")
             for name, values in channels.items():
                 _dataset(g, name, values, STAT_UNITS.get(name))
-            for group_name, arrays in (("state", state), ("unknowns", unknowns)):
+            for group_name, arrays, units in (("state", state, STATE_UNITS), ("unknowns", unknowns, UNKNOWN_UNITS)):
                 sub = g.create_group(group_name)
                 for name, values in arrays.items():
-                    _dataset(sub, name, values)
+                    _dataset(sub, name, values, units.get(name))
             attach_dimensions(f)
             for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
                 f.attrs[key] = value
