@@ -10,6 +10,8 @@ import pytest
 from flaptaichi.reliability.crude_batches import crude_monte_carlo
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import FlapLimitFunction
+from flaptaichi.run.montecarlo import config_digest
+from flaptaichi.storage import reliability_file
 
 COV_FACTOR = 1.5  # as tests/test_rare_analytic.py: how far a claimed c.o.v. may be off
 
@@ -138,3 +140,6 @@ def test_sweep_by_importance_sampling_gives_every_point_and_reuses_finished_ones
     assert [p.result.failure_probability for p in again.points] == [d.failure_probability for d in direct]
     lines = out.with_suffix(".csv").read_text().splitlines()
     assert lines[0].startswith("value,failure_probability,pf_lower,pf_upper") and len(lines) == 3
+    attrs, _columns = reliability_file.read_sweep(out)  # the file says what it was computed from
+    assert attrs["steps"] == small_config.time.steps and attrs["config_toml"] == small_config.toml_text
+    assert attrs["config_sha256"] == config_digest(small_config) and "git_commit" in attrs

@@ -19,7 +19,8 @@ from flaptaichi.model.config import Config
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.storage import reliability_file, store
+from flaptaichi.run.montecarlo import config_digest
+from flaptaichi.storage import provenance, reliability_file, store
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
 
@@ -111,8 +112,9 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
             if progress:
                 progress(f"{parameter} = {value:g}: {result.summary()}")
     attrs = {"parameter": parameter, "limit_state": limit, "method": method, "seed": seed, "target_cov": target_cov,
-             "max_evaluations": max_evaluations, "samples_per_level": samples_per_level,
-             "config_toml": config.toml_text, "command": command}
+             "max_evaluations": max_evaluations, "samples_per_level": samples_per_level, "steps": config.time.steps,
+             "config_toml": config.toml_text, "config_sha256": config_digest(config), "command": command,
+             "git_commit": provenance.git_commit()}
     table = RareSweepTable(parameter, limit, method, points, attrs)
     reliability_file.write_sweep(out, {key: [p.row()[key] for p in points] for key in COLUMNS}, attrs)
     out.with_suffix(".csv").write_text(table.csv_text())
