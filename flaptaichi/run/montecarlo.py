@@ -253,8 +253,9 @@ class MCSummary:
         return self.computed_samples / self.wall_time_s if self.wall_time_s > 0 else math.nan
 
 
-def check_output(spec: RunSpec, out: Path, resume: bool, force: bool) -> bool:
-    """Check the output path before any work; True if an interrupted run is to be resumed."""
+def check_output(spec: RunSpec | Any, out: Path, resume: bool, force: bool) -> bool:
+    """Check the output path before any work; True if an interrupted run is to be resumed. `spec`: anything with
+    `identity()`, the dict a checkpoint records (a RunSpec, a life study's spec)."""
     partial = store.partial_dir(out)
     if out.exists() and not force:
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import os
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full
@@ -31,17 +33,26 @@ def require_space(path: Path, data_bytes: int) -> None:
                        f"MiB, {free / MIB:.1f} MiB are free)")
 
 
-def atomic_write_text(file: Path, text: str) -> None:
-    """Write `text` to `file` through `file.tmp` (removed again if the write fails; DiskFull if it is full)."""
+@contextmanager
+def atomic_file(file: Path) -> Iterator[Path]:
+    """The temporary `file.tmp` to write `file` through: renamed to `file` when the block ends, removed again if
+    it fails (DiskFull if the device is full)."""
     tmp = file.with_name(file.name + ".tmp")
+    file.parent.mkdir(parents=True, exist_ok=True)
     try:
-        tmp.write_text(text)
+        yield tmp
         fsync_replace(tmp, file)
-    except OSError as exc:
+    except BaseException as exc:
         tmp.unlink(missing_ok=True)
         if is_disk_full(exc):
             raise DiskFull(f"no space left on the device of {str(file)!r}") from None
         raise
+
+
+def atomic_write_text(file: Path, text: str) -> None:
+    """Write `text` to `file` through `file.tmp` (removed again if the write fails; DiskFull if it is full)."""
+    with atomic_file(file) as tmp:
+        tmp.write_text(text)
 
 
 def check_output_path(path: Path, option: str = "--out") -> None:

@@ -23,6 +23,7 @@ import numpy as np
 from flaptaichi.model.config import Config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.files import atomic_file
 from flaptaichi.storage.store import StoreError
 
 FORMAT = "flaptaichi-reliability"
@@ -161,9 +162,7 @@ def read_result(path: str | Path) -> ProbabilityResult:
 def write_sweep(path: Path, columns: dict[str, list], attrs: dict[str, Any]) -> Path:
     """A rare-event sweep file: one dataset per column over `/value` (a dimension scale); None is NaN."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(tmp, "w") as f:
+    with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs,
                         "created": provenance.created(), **provenance.versions()})
         value = f.create_dataset("value", data=np.asarray(columns["value"], dtype=float))
@@ -172,7 +171,6 @@ def write_sweep(path: Path, columns: dict[str, list], attrs: dict[str, Any]) -> 
             if key != "value":
                 data = np.array([math.nan if v is None else v for v in values], dtype=float)
                 f.create_dataset(key, data=data).dims[0].attach_scale(value)
-    os.replace(tmp, path)
     return path
 
 

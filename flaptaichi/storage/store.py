@@ -40,6 +40,7 @@ from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the st
 )
 from flaptaichi.storage.errors import DiskFull, StoreError, is_disk_full  # noqa: F401  (re-exported)
 from flaptaichi.storage.files import (  # noqa: F401  (require_space re-exported)
+    atomic_file,
     atomic_write_text,
     check_input_file,
     fsync_replace,
@@ -360,27 +361,18 @@ NOMINAL_FORMAT = "flaptaichi-nominal"
 def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray], state: dict[str, np.ndarray],
                   unknowns: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
     """One nominal trajectory: /time, /nominal/<channel>, /nominal/state/<q>, /nominal/unknowns/<x>."""
-    tmp = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with h5py.File(tmp, "w") as f:
-            _dataset(f, "time", time, "s")
-            g = f.create_group("nominal")
-            for name, values in channels.items():
-                _dataset(g, name, values, STAT_UNITS.get(name))
-            for group_name, arrays, units in (("state", state, STATE_UNITS), ("unknowns", unknowns, UNKNOWN_UNITS)):
-                sub = g.create_group(group_name)
-                for name, values in arrays.items():
-                    _dataset(sub, name, values, units.get(name))
-            attach_dimensions(f)
-            for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
-                f.attrs[key] = value
-        fsync_replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if is_disk_full(exc):
-            raise DiskFull(f"no space left on the device of {str(path)!r}") from None
-        raise
+    with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
+        _dataset(f, "time", time, "s")
+        g = f.create_group("nominal")
+        for name, values in channels.items():
+            _dataset(g, name, values, STAT_UNITS.get(name))
+        for group_name, arrays, units in (("state", state, STATE_UNITS), ("unknowns", unknowns, UNKNOWN_UNITS)):
+            sub = g.create_group(group_name)
+            for name, values in arrays.items():
+                _dataset(sub, name, values, units.get(name))
+        attach_dimensions(f)
+        for key, value in {"format": NOMINAL_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
+            f.attrs[key] = value
 
 
 # ------------------------------------------------------------------------------------------------ sweeps
@@ -413,36 +405,27 @@ def write_sweep(path: str | Path, attrs: dict[str, Any], points: list[tuple[str,
     """
     path = Path(path)
     require_space(Path(path), sum(Path(file).stat().st_size for _, file, _ in points))
-    tmp = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with h5py.File(tmp, "w") as f:
-            value = f.create_dataset("value", data=np.asarray(table["value"], dtype=float))
-            value.make_scale("value")
-            for column, values in table.items():
-                if column != "value":
-                    f.create_dataset(column, data=np.asarray(values)).dims[0].attach_scale(value)
-            group = f.create_group("points")
-            for name, point_file, extra in points:
-                g = group.create_group(name)
-                with open_h5(point_file) as src:
-                    for item in SWEEP_COPIED:
-                        if item in src:
-                            parent = g.require_group(item.rsplit("/", 1)[0]) if "/" in item else g
-                            src.copy(src[item], parent, name=item.rsplit("/", 1)[-1])
-                    for key, value in src.attrs.items():
-                        g.attrs[key] = value
-                for key, value in extra.items():
+    with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
+        value = f.create_dataset("value", data=np.asarray(table["value"], dtype=float))
+        value.make_scale("value")
+        for column, values in table.items():
+            if column != "value":
+                f.create_dataset(column, data=np.asarray(values)).dims[0].attach_scale(value)
+        group = f.create_group("points")
+        for name, point_file, extra in points:
+            g = group.create_group(name)
+            with open_h5(point_file) as src:
+                for item in SWEEP_COPIED:
+                    if item in src:
+                        parent = g.require_group(item.rsplit("/", 1)[0]) if "/" in item else g
+                        src.copy(src[item], parent, name=item.rsplit("/", 1)[-1])
+                for key, value in src.attrs.items():
                     g.attrs[key] = value
-                attach_dimensions(g)
-            for key, value in {"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
-                f.attrs[key] = value
-        fsync_replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if is_disk_full(exc):
-            raise DiskFull(f"no space left on the device of {str(path)!r}") from None
-        raise
+            for key, value in extra.items():
+                g.attrs[key] = value
+            attach_dimensions(g)
+        for key, value in {"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs}.items():
+            f.attrs[key] = value
     return path
 
 

@@ -36,7 +36,7 @@ from flaptaichi.reliability import crude
 from flaptaichi.reliability.estimate import run_method
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.run import engine
+from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
@@ -175,19 +175,7 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
     out = Path(out)
     if out.is_dir():
         raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'life.h5')!r})")
-    if out.exists() and not force:
-        raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
-    if not store.partial_dir(out).exists() or force:
-        return False
-    if not resume:
-        raise RunError(f"--out {str(out)!r}: an interrupted run exists in {str(store.partial_dir(out))!r}; "
-                       "use --resume to finish it or --force to start again")
-    meta = store.read_checkpoint_meta(out)
-    for key, value in spec.identity().items():
-        if meta.get(key) != value:
-            raise RunError(f"--resume: {key} = {value!r} differs from the interrupted run's {meta.get(key)!r}; "
-                           "repeat its command line or use --force")
-    return True
+    return montecarlo.check_output(spec, out, resume, force)
 
 
 def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: bool = False, resume: bool = False,
