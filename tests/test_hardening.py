@@ -15,6 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from interrupted_runs import Interrupt, stop_after
 
 from cli_helpers import ENV, cli, cli_many
 from flaptaichi.cli.options import OptionError, value_range
@@ -28,20 +29,6 @@ from flaptaichi.storage import checkpoints, files, lock, store
 from flaptaichi.studies import sweeps
 
 SAMPLES, CHUNK, SEED = 60, 20, 3
-
-
-class Interrupt(Exception):
-    pass
-
-
-def stop_after(n: int):
-    """A chunk source that computes n chunks, then stops like an interrupted run."""
-    def source(spec, nominal, indices):
-        for done, index in enumerate(indices):
-            if done == n:
-                raise Interrupt
-            yield montecarlo.compute_chunk(spec, nominal, index)
-    return source
 
 
 def spec_of(config, **kw) -> RunSpec:

@@ -8,6 +8,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from interrupted_runs import Interrupt, stop_after
 
 from cli_helpers import cli, cli_background
 from flaptaichi.cli.options import OptionError, count
@@ -200,20 +201,6 @@ def test_arch_cuda_without_a_gpu_is_one_line_and_leaves_nothing(tmp_path):
     assert result.returncode == 2 and result.stderr.strip().splitlines() == [
         "flaptaichi: error: --arch cuda: no cuda device is available to Taichi on this machine"]
     assert not out.exists() and not store.partial_dir(out).exists()
-
-
-class Interrupt(Exception):
-    """Stands for Ctrl-C in the middle of a run."""
-
-
-def stop_after(n: int):
-    """A chunk source that computes n chunks, then fails like an interrupted run."""
-    def source(spec, nominal, indices):
-        for done, index in enumerate(indices):
-            if done == n:
-                raise Interrupt
-            yield montecarlo.compute_chunk(spec, nominal, index)
-    return source
 
 
 def test_a_damaged_chunk_is_recomputed_on_resume(tmp_path, reference_run, small_config):
