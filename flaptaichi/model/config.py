@@ -22,6 +22,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 from flaptaichi.display import shown, shown_path
 from flaptaichi.model import constraints
+from flaptaichi.model.cost_model import DESIGNABLE, LAWS, CostLaw, Design, check_cost_law
 from flaptaichi.model.layout import HINGES, INTEGRATORS, STROKES
 
 UNSIMULATED = ("fail", "exclude")  # limits.unsimulated
@@ -183,6 +184,7 @@ class Config:
     wear: Wear
     limits: Limits
     wear_life: WearLife
+    design: Design
     toml_text: str = dataclasses.field(default="", compare=False, repr=False)
 
     def with_values(self, *, mu: float | None = None, wear: float | None = None,
@@ -286,6 +288,18 @@ SCHEMA: dict[str, Any] = {
         "rate_steps": (int, _within(constraints.STEPS)),
         "rate_assembly_increment_deg": (float, _in_range(0.0, 10.0, lo_open=True)),
     },
+    "design": {
+        "variables": (list, None),
+        "confidence": (float, _in_range(0.5, 1.0, hi_open=True)),
+        "samples": (int, _in_range(100, 10**8)),
+        "ess_fraction": (float, _in_range(0.0, 1.0, lo_open=True, hi_open=True)),
+        "max_step": (float, _in_range(1.0, math.sqrt(2.0), lo_open=True, hi_open=True)),
+        "verify_cov": (float, _in_range(0.0, 1.0, lo_open=True)),
+        "verify_max_evaluations": (int, _in_range(100, 10**10)),
+        "cost": {name: {"law": (str, lambda v: None if v in LAWS else f"must be one of {', '.join(LAWS)}"),
+                        "a": (float, _non_negative), "b": (float, _positive), "exponent": (float, _positive),
+                        "lower": (float, _positive), "upper": (float, _positive)} for name in DESIGNABLE},
+    },
     "limits": {
         "deflection_error_deg": (float, _positive),
         "seizure_torque": (float, _positive),
@@ -383,6 +397,7 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
         strokes_per_flight=dict(life["strokes_per_flight"]),
         service_goal_flights=life["service_goal_flights"], block_flights=life["block_flights"],
         rate_steps=life["rate_steps"], rate_assembly_increment_deg=life["rate_assembly_increment_deg"])
+    design = _design(v["design"])
     return Config(
         mechanism=mechanism,
         clearance=Clearance(hinges=tuple(hinges), tolerance=v["clearance"]["tolerance"]),
@@ -395,8 +410,23 @@ def parse_config(raw: dict[str, Any], toml_text: str = "") -> Config:
                       seizure_window_deg=(lo, hi), confidence=limits["confidence"],
                       unsimulated=limits["unsimulated"]),
         wear_life=wear_life,
+        design=design,
         toml_text=toml_text,
     )
+
+
+def _design(d: dict[str, Any]) -> Design:
+    """The validated [design] section (variables distinct names of DESIGNABLE, every law usable)."""
+    variables = d["variables"]
+    if not variables or any(v not in DESIGNABLE or variables.count(v) > 1 for v in variables):
+        raise _fail("design.variables", variables, f"must be distinct names from {', '.join(DESIGNABLE)}")
+    cost = {name: CostLaw(**law) for name, law in d["cost"].items()}
+    for name, law in cost.items():
+        problem = check_cost_law(f"design.cost.{name}", law)
+        if problem:
+            raise ConfigError(f"config: {problem}")
+    return Design(variables=tuple(variables), cost=cost, **{k: d[k] for k in (
+        "confidence", "samples", "ess_fraction", "max_step", "verify_cov", "verify_max_evaluations")})
 
 
 def _merge(base: dict[str, Any], layer: dict[str, Any]) -> dict[str, Any]:
@@ -412,6 +442,7 @@ def _to_raw(config: Config) -> dict[str, Any]:
     raw["mechanism"]["masses"] = list(raw["mechanism"]["masses"])
     raw["clearance"]["hinges"] = list(raw["clearance"]["hinges"])
     raw["limits"]["seizure_window_deg"] = list(raw["limits"]["seizure_window_deg"])
+    raw["design"]["variables"] = list(raw["design"]["variables"])
     return raw
 
 
