@@ -1,0 +1,1 @@
+"""Reliability-based tolerance allocation: the cheapest tolerances that meet the reliability requirements."""
