@@ -9,8 +9,11 @@
    requirement holds at that confidence under the sample's noise), the failures' ESS at least design.ess_fraction
    of its value at t_ref (beyond it the weights have degenerated) and every tolerance within a factor
    design.max_step of t_ref (weights of finite variance). Where it stops becomes the next t_ref (re-centring).
-3. Converged when an outer iteration moves no tolerance by more than STEP_TOLERANCE (relative) and every
-   requirement holds at the confidence on the sample centred there.
+3. Converged when an outer iteration is not held by the trust region (every move below TRUST_FRACTION of it),
+   changes the cost by at most COST_TOLERANCE (relative) and every requirement holds at the confidence on the
+   sample centred at the previous iterate. Tolerances of inputs that barely move P_f keep a scatter of a few %
+   between re-centrings (their constraint gradient is noise-dominated; the cost is flat there): the cost is
+   the converged quantity.
 
 The design variables can be tied (`tie`): baseline (a) scales them all by one factor, baseline (b) frees one.
 """
@@ -30,7 +33,9 @@ from flaptaichi.model.cost_model import Design
 from flaptaichi.reliability.form import DesignPoint, form
 from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint
 
-STEP_TOLERANCE = 0.01   # converged when no ln t moves more than this in an outer iteration
+STEP_TOLERANCE = 0.01   # an outer iteration moving no ln t more than this has converged
+COST_TOLERANCE = 2e-3   # ... as has one changing the cost by at most this (relative), not held by the trust region
+TRUST_FRACTION = 0.9    # a move of this fraction of ln(max_step) or more is held by the trust region
 MAX_OUTER = 20          # outer iterations (re-centrings) at most
 FEASIBLE = -1e-6        # a constraint value at least this holds (SLSQP's own tolerance)
 SLSQP_OPTIONS = {"maxiter": 300, "ftol": 1e-10}
@@ -207,7 +212,10 @@ def optimise(problem: Problem, settings: Design, *, seed: int, tie: Tie | None =
                      f"worst requirement at {math.exp(worst):.3g} x its target ({evaluations:,} evaluations)")
         importance = [_importance(p, o, variables) for p, o in zip(points_all, owners_all, strict=True)]
         states = _states(problem, samples, estimates, importance, z)
-        if moved <= STEP_TOLERANCE and all(s.met for s in states):
+        previous = history[-2][1] if len(history) > 1 else math.inf
+        settled = moved <= STEP_TOLERANCE or (abs(cost - previous) <= COST_TOLERANCE * cost
+                                              and moved < TRUST_FRACTION * math.log(settings.max_step))
+        if settled and all(s.met for s in states):
             return Allocation(problem.names, np.exp(tie.log_t(y_new)), cost, True,
                               f"converged after {k + 1} outer iterations", states, evaluations, np.array(history))
         if moved <= STEP_TOLERANCE:
