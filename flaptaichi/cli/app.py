@@ -437,6 +437,7 @@ def report(
     typer.echo(f"report written to {path}")
 from flaptaichi.cli import (  # noqa: E402,F401  (register their commands)
     calibrate_command,
+    design_command,
     life,
     reliability_command,
     sensitivity_command,

@@ -84,6 +84,9 @@ class FlapRequirement:
     def owners(self, g: LimitFunction) -> np.ndarray:
         return np.array([owner_of(name, self.names) for name in g.names])
 
+    def with_target(self, target_pf: float) -> FlapRequirement:
+        return FlapRequirement(self.requirement.with_target(target_pf), self.config, self.names)
+
 
 def total_sobol(config: Config, requirement: Requirement, names: Sequence[str], seed: int) -> np.ndarray:
     """Total Sobol' index per design variable of the requirement's limit-state output at its friction and wear

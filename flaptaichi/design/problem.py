@@ -31,6 +31,10 @@ class RequirementModel(Protocol):
         """(d,) design-variable index of each of g's inputs, -1 where it is not a design variable."""
         ...
 
+    def with_target(self, target_pf: float) -> RequirementModel:
+        """The same requirement at another level (the trade-off front)."""
+        ...
+
 
 @dataclass(frozen=True)
 class Problem:
