@@ -26,14 +26,15 @@ from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.report import figures as plots
 from flaptaichi.report.figures_rare import convergence_figure, design_point_table, estimates_table
 from flaptaichi.report.figures_sensitivity import fig_sobol_indices
+from flaptaichi.report.markdown_design import design_section
 from flaptaichi.report.markdown_sensitivity import sobol_table
 from flaptaichi.sensitivity.sobol import SobolIndices
-from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
+from flaptaichi.storage import design_file, life_file, reliability_file, sensitivity_file, store
 from flaptaichi.studies import convergence, curves, life_table, sweeps, wear
 
 # result files the report takes after the MC one
 EXTRA_FORMATS = (store.SWEEP_FORMAT, reliability_file.SWEEP_FORMAT, sensitivity_file.FORMAT, reliability_file.FORMAT,
-                 life_file.FORMAT)
+                 life_file.FORMAT, design_file.FORMAT)
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
 
 
@@ -307,6 +308,8 @@ def _read_extra(path: str | Path) -> tuple[str, Any]:
         return kind, reliability_file.read_result(path)
     if kind == life_file.FORMAT:
         return kind, life_table.read_table(path)
+    if kind == design_file.FORMAT:
+        return kind, design_file.read_design(path)
     raise store.StoreError(f"file {str(path)!r}: a {kind!r} file; the report takes {', '.join(EXTRA_FORMATS)} "
                            "files after the Monte Carlo result")
 
@@ -381,6 +384,9 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
     sections += _rare_sections(rare, emit)
     for attrs, columns in rare_sweeps:
         sections += _rare_sweep_section(attrs, columns)
+    designs = [(p, c) for p, (kind, c) in zip(extra_files, extras, strict=True) if kind == design_file.FORMAT]
+    for i, (path, design) in enumerate(designs):
+        sections += design_section(design, str(path), emit, i)
 
     lines = ["# flaptaichi report", "",
              f"Monte Carlo result `{result.path}`" + (f" and {len(extras)} further file(s): " +

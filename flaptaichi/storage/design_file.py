@@ -17,8 +17,6 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi.design.optimiser import Allocation
-from flaptaichi.design.run import DesignStudy
 from flaptaichi.storage import provenance, store
 from flaptaichi.storage.files import atomic_file
 from flaptaichi.storage.reliability_file import FileCheckpoint
@@ -44,7 +42,8 @@ class StageCheckpoint(FileCheckpoint):
             self.pending = None
 
 
-def _allocation(group: h5py.Group, a: Allocation) -> None:
+def _allocation(group: h5py.Group, a: Any) -> None:
+    """One design.optimiser.Allocation into `group`."""
     group.create_dataset("names", data=np.array(a.names, dtype="S"))
     group.create_dataset("tolerances", data=a.tolerances)
     group.create_dataset("history", data=np.asarray(a.history, dtype=float).reshape(-1, 3))
@@ -59,9 +58,9 @@ def _allocation(group: h5py.Group, a: Allocation) -> None:
                         "upper": [s.upper for s in a.requirements] or [math.nan]})
 
 
-def write_design(path: Path, study: DesignStudy, shipped: np.ndarray, shipped_cost: float,
+def write_design(path: Path, study: Any, shipped: np.ndarray, shipped_cost: float,
                  attrs: dict[str, Any]) -> Path:
-    """Write the study into a new file `path` (tmp + rename) and drop the checkpoint."""
+    """Write the study (a design.run.DesignStudy) into a new file `path` (tmp + rename) and drop the checkpoint."""
     path = Path(path)
     with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, **attrs,
