@@ -27,6 +27,9 @@ class LinearRequirement:
     def owners(self, g: AnalyticLimitFunction) -> np.ndarray:
         return np.arange(len(self.c))
 
+    def with_target(self, target_pf: float) -> LinearRequirement:
+        return LinearRequirement(self.label, target_pf, self.c, self.b0)
+
     def exact_pf(self, t: np.ndarray) -> float:
         return float(norm.sf(3.0 * self.b0 / np.linalg.norm(self.c * t)))
 
@@ -41,7 +44,8 @@ def linear_problem(target_pf: float = 1e-6, k: float = 1.0) -> tuple[Problem, np
     # Lagrange: k b_i / t_i^(k+1) = 2 lam c_i^2 t_i  ->  (c_i t_i) proportional to (b_i c_i^k)^(1 / (k + 2))
     tau = (b * c**k) ** (1.0 / (k + 2.0))
     optimum = radius * tau / np.linalg.norm(tau) / c
-    laws = tuple(CostLaw("reciprocal", 0.0, float(bi), k, 0.01 * o, 100.0 * o) for bi, o in zip(b, optimum))
+    laws = tuple(CostLaw("reciprocal", 0.0, float(bi), k, 0.01 * o, 100.0 * o)
+                 for bi, o in zip(b, optimum, strict=True))
     requirement = LinearRequirement("linear pf", target_pf, c, b0)
     start = 2.0 * optimum                         # the "shipped" tolerances: too loose
     return Problem(("x1", "x2", "x3", "x4"), start, laws, (requirement,)), optimum

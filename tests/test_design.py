@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from cli_helpers import assert_user_error, cli
 from design_problems import linear_problem
 
+from cli_helpers import assert_user_error, cli
 from flaptaichi.design.crn import draw_sample
 from flaptaichi.design.optimiser import optimise
 from flaptaichi.design.requirements import parse_requirement, parse_requirements

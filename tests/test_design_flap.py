@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import h5py
 import numpy as np
-from cli_helpers import cli
 
+from cli_helpers import cli
 from flaptaichi.design.flap import flap_problem, shipped_tolerances
 from flaptaichi.design.requirements import parse_requirement
 from flaptaichi.design.run import run_study

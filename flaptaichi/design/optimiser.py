@@ -110,7 +110,7 @@ def _linear_start(problem: Problem, tie: Tie, y0: np.ndarray, points: list[list[
         betas = [p.beta / math.sqrt(float((p.alpha**2 * s_i**2).sum())) for p in points[r]]
         return float(np.logaddexp.reduce([norm.logsf(b) for b in betas]))
 
-    cons = [{"type": "ineq", "fun": (lambda y, r=r: math.log(req.target_pf) - log_pf(y, r))}
+    cons = [{"type": "ineq", "fun": (lambda y, r=r, p=req.target_pf: math.log(p) - log_pf(y, r))}
             for r, req in enumerate(problem.requirements) if all(p.beta > 0 for p in points[r])]
     result = minimize(lambda y: problem.cost(np.exp(tie.log_t(y))), y0, method="SLSQP", constraints=cons,
                       bounds=tie.bounds(np.log(problem.lower), np.log(problem.upper)), options=SLSQP_OPTIONS)

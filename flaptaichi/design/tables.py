@@ -59,6 +59,6 @@ def overlay_text(problem: Problem, optimum: Allocation, base: str, summary: list
             lines.append(f"{name}.tolerance = {toml_value(float(np.round(t, 9)))}  # shipped {t0:g}")
     if CLEARANCE in problem.names:
         v = problem.names.index(CLEARANCE)
-        lines += ["", "[clearance]",
-                  f"tolerance = {toml_value(float(np.round(optimum.tolerances[v], 9)))}  # shipped {problem.start[v]:g}"]
+        value = toml_value(float(np.round(optimum.tolerances[v], 9)))
+        lines += ["", "[clearance]", f"tolerance = {value}  # shipped {problem.start[v]:g}"]
     return "\n".join(lines) + "\n"
