@@ -9,8 +9,10 @@ from design_problems import linear_problem
 from cli_helpers import assert_user_error, cli
 from flaptaichi.design.crn import draw_sample
 from flaptaichi.design.optimiser import optimise
+from flaptaichi.design.problem import Problem
 from flaptaichi.design.requirements import parse_requirement, parse_requirements
 from flaptaichi.model.constraints import OptionError
+from flaptaichi.model.cost_model import CostLaw
 from flaptaichi.reliability.form import form
 
 
@@ -94,3 +96,41 @@ def test_cli_refuses_bad_requirements_and_bounds(tmp_path):
     assert_user_error(cli("design", "--require", "seizure:pf<=1e-6", "--config", str(layer), "--out", out),
                       "design.variables", "clearance")
     assert not (tmp_path / "d.h5").exists()
+
+
+def test_requirements_beyond_the_lower_bounds_are_reported_infeasible(config):
+    problem, optimum = linear_problem(1e-6)
+    laws = tuple(CostLaw(law.law, law.a, law.b, law.exponent, 1.5 * o, 100.0 * o)
+                 for law, o in zip(problem.laws, optimum, strict=True))
+    tight = Problem(problem.names, problem.start, laws, problem.requirements)
+    found = optimise(tight, config.design, seed=3)
+    assert not found.converged
+    assert found.message.startswith("infeasible: with every free tolerance at its lower bound"), found.message
+
+
+class _Interrupting:
+    """An in-memory checkpoint that raises KeyboardInterrupt after its `after`-th save (a Ctrl-C)."""
+
+    def __init__(self, after: int) -> None:
+        self.state, self.saves, self.after = None, 0, after
+
+    def load(self):
+        return self.state
+
+    def save(self, arrays):
+        self.state = arrays
+        self.saves += 1
+        if self.saves == self.after:
+            raise KeyboardInterrupt
+
+
+def test_an_interrupted_optimisation_resumes_to_the_same_design(config):
+    problem, _ = linear_problem(1e-6)
+    whole = optimise(problem, config.design, seed=7)
+    checkpoint = _Interrupting(after=2)
+    with pytest.raises(KeyboardInterrupt):
+        optimise(problem, config.design, seed=7, checkpoint=checkpoint)
+    resumed = optimise(problem, config.design, seed=7, checkpoint=checkpoint)
+    assert checkpoint.saves > 2
+    np.testing.assert_array_equal(resumed.tolerances, whole.tolerances)
+    assert resumed.evaluations == whole.evaluations and resumed.message == whole.message

@@ -14,6 +14,9 @@
    sample centred at the previous iterate. Tolerances of inputs that barely move P_f keep a scatter of a few %
    between re-centrings (their constraint gradient is noise-dominated; the cost is flat there): the cost is
    the converged quantity.
+4. Infeasible: when an inner solve leaves a requirement above INFEASIBLE_FACTOR x its target, the tightest
+   design (every free tolerance at its lower bound) is sampled once; if the requirement fails there at the
+   confidence, the optimisation stops with that reason instead of a result.
 
 The design variables can be tied (`tie`): baseline (a) scales them all by one factor, baseline (b) frees one.
 """
@@ -35,6 +38,7 @@ from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint
 
 STEP_TOLERANCE = 0.01   # an outer iteration moving no ln t more than this has converged
 COST_TOLERANCE = 2e-3   # ... as has one changing the cost by at most this (relative), not held by the trust region
+INFEASIBLE_FACTOR = 1.1  # a requirement this far above its target after an inner solve: test the tightest design
 TRUST_FRACTION = 0.9    # a move of this fraction of ln(max_step) or more is held by the trust region
 MAX_OUTER = 20          # outer iterations (re-centrings) at most
 FEASIBLE = -1e-6        # a constraint value at least this holds (SLSQP's own tolerance)
@@ -158,6 +162,38 @@ def _states(problem: Problem, samples: list[SampleSet], estimates: list[Estimate
                  for req, s, e, imp in zip(problem.requirements, samples, estimates, importance, strict=True))
 
 
+def _sample_at(problem: Problem, t: np.ndarray, r: int, settings: Design, seed: int,
+               stream: tuple[int, int]) -> tuple[SampleSet | None, list[DesignPoint], np.ndarray, int, str]:
+    """(the IS sample of requirement r at t, its design points, owners, model evaluations, FORM's message if it
+    failed (sample None))."""
+    req = problem.requirements[r]
+    g = req.limit_function(t)
+    result, points = form(g, limit_state=req.label)
+    if not result.converged:
+        return None, points, np.empty(0, int), g.evaluations, result.message
+    owners = req.owners(g)
+    sample = draw_sample(g, points, owners, t, seed=seed, stream=stream, samples=settings.samples)
+    return sample, points, owners, g.evaluations, ""
+
+
+def infeasible(problem: Problem, tie: Tie, settings: Design, *, seed: int, stream: int,
+               z: float) -> tuple[str, int]:
+    """(why the requirements cannot be met even with every free tolerance at its lower bound ("" if they can
+    or that is not shown at the confidence), model evaluations spent)."""
+    y_low = np.array([lo for lo, _ in tie.bounds(np.log(problem.lower), np.log(problem.upper))])
+    t = np.exp(tie.log_t(y_low))
+    evaluations = 0
+    for r, req in enumerate(problem.requirements):
+        sample, _, _, spent, _ = _sample_at(problem, t, r, settings, seed, (stream * 64 + r + 1, MAX_OUTER + 1))
+        evaluations += spent
+        if sample is not None:
+            e = sample.estimate(np.log(t))
+            if e.pf - z * e.se > req.target_pf:
+                return (f"infeasible: with every free tolerance at its lower bound {req.label} still has pf "
+                        f"{e.pf:.3g} ± {e.se:.2g} (1 s.e.) > {req.target_pf:.3g}"), evaluations
+    return "", evaluations
+
+
 def optimise(problem: Problem, settings: Design, *, seed: int, tie: Tie | None = None, stream: int = 0,
              checkpoint: Checkpoint | None = None,
              progress: Callable[[str], None] | None = None) -> Allocation:
@@ -169,7 +205,7 @@ def optimise(problem: Problem, settings: Design, *, seed: int, tie: Tie | None =
     checkpoint = checkpoint or NoCheckpoint()
     z = float(norm.ppf(settings.confidence))
     variables = len(problem.names)
-    evaluations, history = 0, []
+    evaluations, history, checked = 0, [], False
     saved = checkpoint.load()
     if saved is not None:
         y, first, evaluations = saved["y"], int(saved["iteration"]), int(saved["evaluations"])
@@ -180,16 +216,14 @@ def optimise(problem: Problem, settings: Design, *, seed: int, tie: Tie | None =
         t_ref = np.exp(tie.log_t(y))
         samples, points_all, owners_all = [], [], []
         for r, req in enumerate(problem.requirements):
-            g = req.limit_function(t_ref)
-            result, points = form(g, limit_state=req.label)
-            if not result.converged:
+            sample, points, owners, spent, failed = _sample_at(problem, t_ref, r, settings, seed,
+                                                               (stream * 64 + r + 1, k + 1))
+            evaluations += spent
+            if sample is None:
                 return Allocation(problem.names, t_ref, problem.cost(t_ref), False,
-                                  f"outer iteration {k}: FORM of {req.label}: {result.message}", (),
-                                  evaluations + g.evaluations, np.array(history))
-            owners = req.owners(g)
-            samples.append(draw_sample(g, points, owners, t_ref, seed=seed, stream=(stream * 64 + r + 1, k + 1),
-                                       samples=settings.samples))
-            evaluations += g.evaluations
+                                  f"outer iteration {k}: FORM of {req.label}: {failed}", (), evaluations,
+                                  np.array(history))
+            samples.append(sample)
             points_all.append(points)
             owners_all.append(owners)
         if k == 0 and saved is None:
@@ -218,6 +252,13 @@ def optimise(problem: Problem, settings: Design, *, seed: int, tie: Tie | None =
         if settled and all(s.met for s in states):
             return Allocation(problem.names, np.exp(tie.log_t(y_new)), cost, True,
                               f"converged after {k + 1} outer iterations", states, evaluations, np.array(history))
+        if not checked and any(s.upper > INFEASIBLE_FACTOR * s.target_pf for s in states):
+            checked = True
+            why, spent = infeasible(problem, tie, settings, seed=seed, stream=stream, z=z)
+            evaluations += spent
+            if why:
+                return Allocation(problem.names, np.exp(tie.log_t(y_new)), cost, False, why, states, evaluations,
+                                  np.array(history))
         if moved <= STEP_TOLERANCE:
             return Allocation(problem.names, np.exp(tie.log_t(y_new)), cost, False,
                               "infeasible: the requirements cannot be met within the tolerance bounds", states,

@@ -19,27 +19,24 @@ import numpy as np
 
 from flaptaichi.storage import provenance, store
 from flaptaichi.storage.files import atomic_file
-from flaptaichi.storage.reliability_file import FileCheckpoint
 from flaptaichi.storage.store import StoreError
 
 FORMAT = "flaptaichi-design"
 FORMAT_VERSION = 1
 
 
-class StageCheckpoint(FileCheckpoint):
-    """FileCheckpoint of one stage (chunk index) of the design's checkpoint directory."""
+class StageCheckpoint:
+    """The latest outer-iteration state of one stage (chunk index) of the design's checkpoint directory, written
+    at every save (an outer iteration takes seconds; a save is one small atomic file)."""
 
     def __init__(self, path: Path, stage: int) -> None:
-        super().__init__(path)
-        self.stage = stage
+        self.path, self.stage = Path(path), stage
 
     def load(self) -> dict[str, np.ndarray] | None:
         return store.load_chunk(self.path, self.stage)
 
-    def flush(self) -> None:
-        if self.pending is not None:
-            store.save_chunk(self.path, self.stage, self.pending)
-            self.pending = None
+    def save(self, arrays: dict[str, np.ndarray]) -> None:
+        store.save_chunk(self.path, self.stage, arrays)
 
 
 def _allocation(group: h5py.Group, a: Any) -> None:
