@@ -105,6 +105,7 @@ def draw_sample(g: LimitFunction, points: list[DesignPoint], owners: np.ndarray,
         u = (centres[np.minimum(which, len(weights) - 1)] + gen.standard_normal((BATCH, g.dimension)))[:size]
         failed = g(u) < 0.0
         kept_u.append(u[failed])
-        kept_w.append(log_weights(u[failed], centres, weights))
+        with np.errstate(divide="ignore"):  # a mixture weight that underflowed to 0 contributes exp(-inf) = 0
+            kept_w.append(log_weights(u[failed], centres, weights))
     return SampleSet(np.asarray(t_ref, dtype=float), np.asarray(owners), np.concatenate(kept_u),
                      np.concatenate(kept_w), samples, g.evaluations - start)
