@@ -61,7 +61,8 @@ def write_design(path: Path, study: Any, shipped: np.ndarray, shipped_cost: floa
     path = Path(path)
     with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, **attrs,
-                        "status": "verified" if study.verified else "failed verification",
+                        "status": ("verified" if study.verified else "failed verification"
+                                   if study.optimum.converged else "not converged"),
                         "shipped_cost": shipped_cost, "created": provenance.created(), **provenance.versions()})
         f.create_dataset("shipped_tolerances", data=shipped)
         _allocation(f.create_group("optimum"), study.optimum)
