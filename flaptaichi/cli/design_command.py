@@ -58,8 +58,8 @@ def _summary(study, problem, verification_lines: list[str]) -> list[str]:
 @user_errors
 def design(
     require: list[str] = typer.Option(..., "--require", metavar="TEXT",
-                                      help="A requirement, repeatable: LIMIT:pf<=P[@mu=M,wear=W] or "
-                                      "LIMIT:R>=R@flights=N."),
+                                      help="A requirement, repeatable: LIMIT:pf<=P, optionally "
+                                      "@mu=M,wear=W, or LIMIT:R>=R@flights=N."),
     out: Path = typer.Option(Path("results/design.h5"), "--out", metavar="PATH",
                              help="Design file (HDF5); the overlay .toml and the table .md/.csv go beside it."),
     front: Optional[str] = typer.Option(None, "--front", metavar="FLOAT,...",
@@ -76,8 +76,8 @@ def design(
     force: bool = typer.Option(False, "--force", help="Overwrite an existing design or checkpoint."),
     quiet: QuietOption = False,
 ) -> None:
-    """The cheapest tolerances (cost laws of [design]) meeting every --require at design.confidence, checked
-    by an independent verification, with the two baselines."""
+    """The cheapest tolerances (the design section's cost laws and bounds) meeting every --require at
+    design.confidence, checked by an independent verification, with the two baselines."""
     import dataclasses
 
     from flaptaichi.design import tables
