@@ -206,6 +206,7 @@ def optimise(problem: Problem, settings: Design, *, seed: int, tie: Tie | None =
     z = float(norm.ppf(settings.confidence))
     variables = len(problem.names)
     evaluations, history, checked = 0, [], False
+    states: tuple[RequirementState, ...] = ()
     saved = checkpoint.load()
     if saved is not None:
         y, first, evaluations = saved["y"], int(saved["iteration"]), int(saved["evaluations"])
