@@ -134,3 +134,13 @@ def test_an_interrupted_optimisation_resumes_to_the_same_design(config):
     assert checkpoint.saves > 2
     np.testing.assert_array_equal(resumed.tolerances, whole.tolerances)
     assert resumed.evaluations == whole.evaluations and resumed.message == whole.message
+
+
+def test_the_95_percent_claim_holds_over_replicated_seeds(config):
+    """Replication: over 12 seeds the exact P_f of the found optimum is at most the target in at least 10 (a
+    95 % one-sided claim fails this with probability ~2 %), and the margin it buys is small (mean >= 0.9 target)."""
+    problem, _ = linear_problem(1e-6)
+    exact = np.array([problem.requirements[0].exact_pf(optimise(problem, config.design, seed=s).tolerances)
+                      for s in range(100, 112)])
+    assert np.count_nonzero(exact <= 1e-6) >= 10, exact
+    assert exact.mean() >= 0.9e-6, exact
