@@ -1,16 +1,22 @@
 """flaptaichi design on the flap (steps=40): one and two requirements; the optimum passes its verification."""
 from __future__ import annotations
 
+import dataclasses
+import signal
+import time
+
 import h5py
 import numpy as np
 
-from cli_helpers import cli
+from cli_helpers import cli, cli_background
 from flaptaichi.design.flap import flap_problem, shipped_tolerances
+from flaptaichi.design.optimiser import optimise
 from flaptaichi.design.requirements import parse_requirement
 from flaptaichi.design.run import run_study
 from flaptaichi.design.verify import verify
 from flaptaichi.model.config import load_config
 from flaptaichi.reliability.estimate import estimate
+from flaptaichi.storage.store import partial_dir
 
 
 def test_one_requirement_optimum_is_cheaper_and_passes_its_verification(small_config, taichi_cpu):
@@ -55,3 +61,27 @@ def test_two_requirements_by_the_command_line_give_a_verified_design_and_an_over
     assert rerun.returncode == 0, rerun.stderr
     with h5py.File(out) as f:
         np.testing.assert_array_equal(f["optimum/tolerances"][()], designed)
+
+
+def test_killed_design_resumes_to_the_uninterrupted_design(tmp_path, small_config, taichi_cpu):
+    """kill -9 once the first outer iteration is on disk; --resume finishes with the design of an uninterrupted
+    run (the same optimiser, in this process)."""
+    path = tmp_path / "killed.h5"
+    args = ["design", "--require", "deflection_accuracy:pf<=1e-6", "--steps", "40", "--samples", "2000",
+            "--seed", "4", "--threads", "1", "--quiet"]
+    proc = cli_background(*args, "--out", str(path))
+    deadline = time.time() + 240
+    while time.time() < deadline and not list(partial_dir(path).glob("chunk-*.npz")) and proc.poll() is None:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL and not path.exists(), "the run should be killed part-way"
+    done = cli(*args, "--out", str(path), "--resume")
+    assert done.returncode == 0, done.stderr
+    settings = dataclasses.replace(small_config.design, samples=2000)
+    problem = flap_problem(small_config, [parse_requirement("deflection_accuracy:pf<=1e-6")], 4)
+    whole = optimise(problem, settings, seed=4)
+    with h5py.File(path) as f:
+        np.testing.assert_array_equal(f["optimum/tolerances"][()], whole.tolerances)
+        assert f["optimum"].attrs["evaluations"] == whole.evaluations
+    assert not partial_dir(path).exists()
