@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import os
 import shlex
 import sys
 from collections.abc import Callable, Iterator
@@ -20,7 +19,7 @@ from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError, load_config
 from flaptaichi.model.layout import STROKES
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
-from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
+from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError, quiet_taichi
 from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
 from flaptaichi.storage.errors import DiskFull, is_disk_full
 from flaptaichi.storage.lock import OutputBusy
@@ -28,6 +27,22 @@ from flaptaichi.storage.store import StoreError, partial_dir
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Monte Carlo reliability of an aircraft flap mechanism (Taichi kernel, HDF5 results).")
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from flaptaichi import __version__
+
+        typer.echo(f"flaptaichi {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                       help="Print the version (derived from git: tag, commits since, commit) "
+                                            "and exit.")) -> None:
+    pass
+
 
 USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError, TargetError)
 
@@ -222,7 +237,7 @@ def info(file: Path = typer.Argument(..., help="A result file written by flaptai
 
 def main() -> None:  # pragma: no cover - entry point
     """The `flaptaichi` command; a usage error (unknown command or option, missing argument) is one line, exit 2."""
-    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+    quiet_taichi()
     command = typer.main.get_command(app)
     try:
         code = command.main(prog_name="flaptaichi", standalone_mode=False)

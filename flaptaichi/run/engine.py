@@ -34,13 +34,20 @@ class EngineError(RuntimeError):
     """Taichi cannot run on the asked device, or the nominal mechanism does not reach its deflections."""
 
 
+def quiet_taichi() -> None:
+    """Before Taichi is first imported: no version check, no banner, and no "Graphical python shell detected" log
+    line (Taichi logs it when imported while sys.stdout is wrapped, as under a progress bar; no kernel prints)."""
+    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+    os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
+    os.environ.setdefault("TI_ENABLE_PYBUF", "0")
+
+
 def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
     """Initialise Taichi once per process (f64; explicit CPU thread count). Re-init only if arch/threads change."""
     want = (arch, threads)
     if _TAICHI.get("key") == want:
         return
-    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-    os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
+    quiet_taichi()
     import taichi as ti
 
     kwargs = dict(arch=getattr(ti, arch), default_fp=ti.f64, offline_cache=True, log_level=ti.ERROR,
