@@ -397,5 +397,5 @@ def _write_nominal(config: Config, out: Path, arch: str, threads: int | None) ->
         {name: run.trace_x[:, j] for j, name in enumerate(UNKNOWNS)},
         {"config_toml": config.toml_text, "config_sha256": config_digest(config), "steps": config.time.steps,
          "takeoff_deflection_deg": run.takeoff_deflection_deg, "arch": arch,
-         "created": provenance.created(), **provenance.versions()})
+         "git_commit": provenance.git_commit(), "created": provenance.created(), **provenance.versions()})
     return out

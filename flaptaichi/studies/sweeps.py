@@ -295,7 +295,7 @@ def _run_points(parameter: str, values: list[float], config: Config, samples: in
              "steps": config.time.steps, "mu": config.friction.mu, "wear": config.wear.delta, "only": only,
              "base_config_toml": config.toml_text, "base_config_sha256": config_digest(config),
              "command": command or " ".join(sys.argv),
-             "created": provenance.created()}
+             "git_commit": provenance.git_commit(), "created": provenance.created()}
     columns = {"value": np.asarray(values, dtype=float),
                **{key: np.array([getattr(p, key) for p in points]) for key in ("reliability", "ci_low", "ci_high")},
                "failures": np.array([p.estimate.failures for p in points]),
