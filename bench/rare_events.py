@@ -13,7 +13,7 @@ model rate is the median of three 65,536-point calls of the case's own configura
     python bench/rare_events.py --crude deflection-5e-6=results/crude-deflection-1e7.h5 --out results/rare
 
 A crude reference file comes from the matching `flaptaichi mc --only limit-states --limit deflection_accuracy
---store none --samples 1e7 --wear 0 --mu 0.05 [--config LAYER.toml]` (README "Rare events").
+--store none --samples 1e7 --wear 0 --mu 0.05 [--config LAYER.toml]` (docs/tutorials/rare-events.md).
 """
 from __future__ import annotations
 

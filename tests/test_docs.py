@@ -1,8 +1,11 @@
-"""The model document (docs/model.md) against the shipped configuration, and no links outside the repository.
+"""The documentation against the code: docs/model.md against the shipped configuration, README against CI, links.
 
 (a) Every parameter of configs/flap_mechanism.toml (each leaf key path, e.g. `mechanism.l1.nominal`) is a row of
 the parameter tables of docs/model.md with the same value, and every key of those tables is in the config: the
-test fails if either drifts. (b) No tracked file points outside the repository.
+test fails if either drifts. (b) No tracked file points outside the repository. (c) README stays short, its
+Quick-start test line is what .ci/run runs, and every relative link of README and docs/ names an existing file.
+(d) The config layers of the how-to pages load and set what they say. (The site itself: `mkdocs build --strict`
+in .ci/run; the generated reference pages: tests/test_docs_reference.py.)
 """
 from __future__ import annotations
 
@@ -21,6 +24,10 @@ except ModuleNotFoundError:  # Python 3.10
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "flap_mechanism.toml"
 MODEL_DOC = ROOT / "docs" / "model.md"
+README = ROOT / "README.md"
+CI_SCRIPT = ROOT / ".ci" / "run"
+CHANGE_CONFIG = ROOT / "docs" / "howto" / "change-config.md"
+README_MAX_LINES = 200
 KEY_HEADER, VALUE_HEADER = "toml key", "value"
 
 # Built from pieces so that this file does not contain the strings it looks for.
@@ -162,3 +169,81 @@ def test_no_tracked_file_points_outside_the_repository():
                 if needle in line:
                     offenders.append(f"{path.relative_to(ROOT)}:{n}: {needle}")
     assert not offenders, "tracked files point outside the repository:\n" + "\n".join(offenders)
+
+
+# ------------------------------------------------------------------------------------------------ README and CI
+def _fenced_blocks(text: str, language: str = "") -> list[list[str]]:
+    """The lines of every fenced code block (```language ... ```)."""
+    blocks, inside = [], None
+    for line in text.splitlines():
+        if inside is None and line.strip() == f"```{language}":
+            inside = []
+        elif inside is not None and line.strip() == "```":
+            blocks.append(inside)
+            inside = None
+        elif inside is not None:
+            inside.append(line)
+    return blocks
+
+
+def _section(text: str, title: str) -> str:
+    match = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S)
+    assert match, f"README has no section '## {title}'"
+    return match.group(1)
+
+
+def test_readme_is_short():
+    n = len(README.read_text(encoding="utf-8").splitlines())
+    assert n <= README_MAX_LINES, f"README.md has {n} lines; move detail into docs/ (at most {README_MAX_LINES})"
+
+
+def test_quick_start_second_line_is_what_ci_runs():
+    blocks = _fenced_blocks(_section(README.read_text(encoding="utf-8"), "Quick start"))
+    assert blocks and len(blocks[0]) == 2, "README's Quick start is one block of two lines"
+    install_and_run, test_line = blocks[0]
+    assert install_and_run.startswith("pip install . && flaptaichi mc --samples 1e5"), install_and_run
+    ci_lines = [line.strip() for line in CI_SCRIPT.read_text(encoding="utf-8").splitlines()]
+    assert test_line.strip() in ci_lines, f".ci/run does not run README's test line {test_line!r}"
+
+
+def test_the_check_catches_a_changed_ci_line():
+    ci_lines = [line.strip() for line in CI_SCRIPT.read_text(encoding="utf-8").splitlines()]
+    assert 'pip install ".[test]" && ruff check . && pytest' not in ci_lines
+
+
+LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
+
+
+def _markdown_files() -> list[Path]:
+    return [README, *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def test_every_relative_link_names_an_existing_file():
+    broken = []
+    for page in _markdown_files():
+        text = page.read_text(encoding="utf-8")
+        for target in LINK.findall(text):
+            if re.match(r"[a-z]+:", target) or target.startswith("#"):
+                continue
+            path = (page.parent / target.split("#")[0]).resolve()
+            if not path.exists():
+                broken.append(f"{page.relative_to(ROOT)}: {target}")
+    assert not broken, "links to files that do not exist:\n" + "\n".join(broken)
+
+
+# ------------------------------------------------------------------------------------------------ how-to layers
+def test_the_change_config_layers_load_and_set_their_values(tmp_path):
+    from flaptaichi.model.config import load_config
+
+    blocks = _fenced_blocks(CHANGE_CONFIG.read_text(encoding="utf-8"), "toml")
+    assert len(blocks) >= 4, "docs/howto/change-config.md: a TOML layer per recipe"
+    shipped = leaves(tomllib.loads(CONFIG.read_text(encoding="utf-8")))
+    for n, block in enumerate(blocks):
+        text = "\n".join(block) + "\n"
+        layer = tmp_path / f"layer{n}.toml"
+        layer.write_text(text, encoding="utf-8")
+        config = tomllib.loads(load_config(layer).toml_text)
+        effective = leaves(config)
+        for key, value in leaves(tomllib.loads(text)).items():
+            assert same(value, effective[key]), f"layer {n}: {key} = {effective[key]!r}, the page says {value!r}"
+            assert not same(value, shipped[key]), f"layer {n}: {key} = {value!r} is the shipped value already"

@@ -1,6 +1,6 @@
 """The HDF5 file of a reliability estimate (`flaptaichi reliability`) and its checkpoint directory.
 
-Layout (README "The HDF5 files"): root attributes (format "flaptaichi-reliability", config, seed, command,
+Layout (docs/reference/files.md): root attributes (format "flaptaichi-reliability", config, seed, command,
 provenance); group `/reliability/<limit state>` with the attributes of `ProbabilityResult.attributes()` plus
 `wall_time_s`; its subgroup `diagnostics` holds every array diagnostic as a dataset and every scalar or text one
 as an attribute (lists of names as JSON text). The file is written to PATH.tmp and renamed. While a run goes,

@@ -7,7 +7,7 @@ holds the exclusive lock `PATH.lock` throughout, lock.py). A killed run (Ctrl-C,
 exist, the HDF5 file is assembled chunk by chunk (bounded memory) into `PATH.tmp`, renamed to PATH, and the
 partial directory is removed. (HDF5 files updated in place are not crash-safe: a kill during a metadata write can
 make the whole file unreadable, which is why the checkpoints are separate files.) The HDF5 layout is documented
-in README.md ("The HDF5 files").
+in docs/reference/files.md.
 """
 from __future__ import annotations
 
