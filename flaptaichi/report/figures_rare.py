@@ -3,7 +3,9 @@ importance factors as a Markdown table. Inputs are `ProbabilityResult`s (their d
 (evaluations, Pf, lower, upper) after each batch, level sweep or replica)."""
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -49,16 +51,21 @@ def _factors(names: Sequence[str], factors: np.ndarray) -> str:
     return ", ".join(f"{names[i]} {factors[i]:.3f}" for i in order)
 
 
+def input_names(stored: Any) -> list[str]:
+    """The input names of a design point as a list, whether stored as a list, an array or a file's JSON text."""
+    if isinstance(stored, bytes):
+        stored = stored.decode()
+    if isinstance(stored, str):
+        stored = json.loads(stored)
+    return [str(name) for name in stored]
+
+
 def design_point_table(result: ProbabilityResult) -> str:
     """Markdown: per design point beta, Phi(-beta) and the largest importance factors alpha_i^2; then the
     system's Pf. Reads the FORM diagnostics (also those IS stores with the prefix form_)."""
     d = result.diagnostics
     prefix = "" if "beta" in d else "form_"
-    names = list(d.get(f"{prefix}input_names", d.get("input_names", [])))
-    if isinstance(names, str):
-        import json
-
-        names = json.loads(names)
+    names = input_names(d.get(f"{prefix}input_names", d.get("input_names", [])))
     rows = ["| design point | beta | Pf = Phi(-beta) | largest importance factors alpha_i^2 |",
             "|---|---|---|---|"]
     for k, (beta, pf, factors) in enumerate(zip(d[f"{prefix}beta"], d[f"{prefix}component_pf"],

@@ -1,0 +1,25 @@
+"""The report's rare-event tables and labels: real input names, the conditions of every row, unconverged runs."""
+from __future__ import annotations
+
+import numpy as np
+
+from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.report.figures_rare import design_point_table
+from flaptaichi.storage import reliability_file
+
+NAMES = ["l1", "l2", "w3"]
+
+
+def _is_result() -> ProbabilityResult:
+    """An importance-sampling result with one FORM design point, as the estimator returns it (names as a list)."""
+    return ProbabilityResult("deflection_accuracy", "importance sampling", 2e-4, 1.5e-4, 2.6e-4, 0.08, 1355,
+                             diagnostics={"form_beta": np.array([3.5]), "form_component_pf": np.array([2.3e-4]),
+                                          "form_importance_factors": np.array([[0.555, 0.126, 0.319]]),
+                                          "form_input_names": NAMES, "form_evaluations": 355})
+
+
+def test_design_point_table_names_the_inputs_of_a_file_read_back(tmp_path):
+    """The stored JSON list of names comes back as names, not as the characters of its text."""
+    path = reliability_file.write_result(tmp_path / "is.h5", _is_result(), {"seed": 1})
+    table = design_point_table(reliability_file.read_result(path))
+    assert "l1 0.555, w3 0.319, l2 0.126" in table, table
