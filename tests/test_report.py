@@ -16,7 +16,7 @@ from flaptaichi.studies import sweeps
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 FIGURES = ("fig4_convergence", "fig5_error_curves", "fig6_hinge_forces", "fig7_track_force", "fig8_drive_torque",
-           "fig9_wear_projection")
+           "fig9_wear_projection", "exceedance")
 
 
 def png_size(path: Path) -> tuple[int, int]:
@@ -162,23 +162,27 @@ def test_plots_leave_no_pyplot_figures(written):
 def test_cli_report_without_sweeps(tmp_path, mc_file):
     result = cli("report", str(mc_file), "--out", str(tmp_path / "cli"))
     assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == f"report written to {tmp_path / 'cli' / 'report.md'}"
+    assert result.stdout.strip() == (f"report written to {tmp_path / 'cli' / 'report.md'} and "
+                                     f"{tmp_path / 'cli' / 'report.html'}")
     assert sorted(p.stem for p in (tmp_path / "cli").glob("*.png")) == sorted(FIGURES)
     text = (tmp_path / "cli" / "report.md").read_text()
     assert "## Wear projection (Fig. 9)" in text and "## Table 2" not in text
 
 
-@pytest.mark.parametrize("case", ["missing", "not_hdf5", "mc_as_sweep", "foreign_hdf5"])
+@pytest.mark.parametrize("case", ["missing", "not_hdf5", "nominal", "foreign_hdf5"])
 def test_cli_report_bad_input(tmp_path, mc_file, case):
     text_file = tmp_path / "notes.h5"
     text_file.write_text("not an HDF5 file\n")
     foreign = tmp_path / "foreign.h5"
     with h5py.File(foreign, "w") as f:
         f["x"] = [1.0]
+    nominal = tmp_path / "nominal.h5"
+    with h5py.File(nominal, "w") as f:
+        f.attrs["format"] = "flaptaichi-nominal"   # a trajectory, not a result the report takes
     args = {
         "missing": [str(tmp_path / "nope.h5")],
         "not_hdf5": [str(text_file)],
-        "mc_as_sweep": [str(mc_file), str(mc_file)],
+        "nominal": [str(mc_file), str(nominal)],
         "foreign_hdf5": [str(mc_file), str(foreign)],
     }[case]
     out = tmp_path / "out"

@@ -423,18 +423,22 @@ _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2:
 @app.command()
 @user_errors
 def report(
-    file: Path = typer.Argument(..., help="A result file written by flaptaichi mc."),
-    sweeps: Optional[list[Path]] = typer.Argument(
-        None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity), "
-        "reliability files (flaptaichi reliability), life files (flaptaichi life)."),
-    out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
+    files: list[Path] = typer.Argument(
+        ..., help="Result files, any number and combination: mc results, sweeps (flaptaichi sweep), Sobol' files "
+        "(sensitivity), reliability files (flaptaichi reliability), life files (flaptaichi life)."),
+    out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md, report.html and the "
+                             "PNG figures."),
+    force: bool = typer.Option(False, "--force", help="Replace the report in an existing --out folder (exactly "
+                               "the files it wrote; no earlier figure survives)."),
 ) -> None:
-    """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result, its sweeps
-    and sensitivity files."""
+    """report.md, a self-contained report.html and the PNG figures (the paper's figures 4-10, exceedance curves,
+    rare events, sensitivity, wear life) from any result files, every number with its conditions."""
     from flaptaichi.report.markdown import write_report
 
-    path = write_report(file, list(sweeps or []), out)
-    typer.echo(f"report written to {path}")
+    path = write_report(files[0], files[1:], out, force=force)
+    typer.echo(f"report written to {path} and {path.with_suffix('.html')}")
+
+
 from flaptaichi.cli import (  # noqa: E402,F401  (register their commands)
     calibrate_command,
     life,

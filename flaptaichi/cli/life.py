@@ -58,7 +58,8 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
     ) -> None:
         """Reliability of both limit states versus flights, from the Archard wear of each sample's own loads."""
         from flaptaichi.cli import progress
-        from flaptaichi.report.figures import fig_life, save
+        from flaptaichi.report.figures import save
+        from flaptaichi.report.figures_life import fig_life
         from flaptaichi.studies import life as study
 
         method = choice("--method", method, study.METHODS)

@@ -96,17 +96,20 @@ def fig4_convergence(study: Any, limits: Any) -> Figure:
     for j, (name, curve) in enumerate(curves.items()):
         ax = fig.add_subplot(grid[1, 3 * j:3 * (j + 1)])
         ns = np.asarray(curve.samples)
-        ax.fill_between(ns, curve.lower, curve.upper, color="tab:orange", alpha=0.3, step="post",
-                        label="95 % Clopper–Pearson band")
-        ax.step(ns, curve.reliability, where="post", color="tab:orange", lw=1.6, label="R = 1 − k/n")
+        pf, k = 1.0 - np.asarray(curve.reliability), np.asarray(curve.failures)
+        ax.fill_between(ns, 1.0 - np.asarray(curve.upper), 1.0 - np.asarray(curve.lower), color="tab:orange",
+                        alpha=0.3, step="post", label="95 % Clopper–Pearson band")
+        ax.step(ns, np.where(k > 0, pf, np.nan), where="post", color="tab:orange", lw=1.6, label="Pf = k/n")
+        ax.step(ns, np.where(k > 0, np.nan, 1.0 - np.asarray(curve.lower)), where="post", color="tab:orange",
+                lw=1.0, ls="--", label="no failure yet: upper bound")
         ax.set_xscale("log")
+        ax.set_yscale("log")
         ax.set_xlabel("number of simulations n")
-        ax.set_ylabel("reliability R (–)")
+        ax.set_ylabel("Pf = 1 − R (log)")
         last = f"R = {curve.reliability[-1]:.5f}, k = {int(curve.failures[-1])} of n = {int(ns[-1]):,}"
         ax.set_title(f"{LIMIT_STATES[name].title(limits)}\n{last}", fontsize=10)
-        ax.set_ylim(max(0.0, float(np.min(curve.lower)) - 0.02), 1.002)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
+        ax.legend(fontsize=8, loc="upper right")
     fig.suptitle("Fig. 4 — convergence of the Monte Carlo estimate (end δ; ω and α are stroke peaks, since the "
                  "rest-to-rest law ends with ω = α = 0)", fontsize=11)
     return fig
@@ -124,7 +127,8 @@ def fig5_error_curves(curves: Any) -> Figure:
     for ax, key in zip(axes, KIN, strict=False):
         unit = _unit(units, key, KIN_UNIT[key])
         mean, std = _finite(curves.mean_error[key]), _finite(curves.std[key])
-        _band(ax, *paper.PEAK_ERROR_BAND_DEG, "paper: δ error peaks at 14–20°")
+        if key == "deflection":  # the paper's claim is about δ only
+            _band(ax, *paper.PEAK_ERROR_BAND_DEG, "paper: δ error peaks at 14–20°")
         ax.plot(x, mean, color="tab:blue", lw=1.8, label=f"mean error (max |·| {np.nanmax(np.abs(mean)):.2g} {unit})")
         ax.plot(x, std, color="tab:red", lw=1.8, label=f"standard deviation (max {np.nanmax(std):.2g} {unit})")
         ax.axhline(0.0, color="0.4", lw=0.8)
@@ -416,7 +420,6 @@ class SweepLayout:
     x_scale: float           # swept value -> plotted x
     x_label: str
     x_short: str
-    plot_pf: bool            # first panel: Pf = 1 - R (friction) or R (wear)
     y_label: str
     title: str
     paper_label: str
@@ -432,23 +435,25 @@ class SweepLayout:
 
 
 FRICTION_LAYOUT = SweepLayout(
-    1.0, "track friction coefficient μ (–)", "track friction coefficient μ (–)", True,
+    1.0, "track friction coefficient μ (–)", "track friction coefficient μ (–)",
     "seizure failure probability Pf = 1 − R (–)", "failure probability", "paper, Table 3", "best", "seizure",
     "seizure torque T, mean ± std", "[T] = {limit:g} N·m", False, "seizure torque T (N·m)",
     "largest driving torque in the 8–12° window",
     "Fig. 10 — failure probability of seizure versus friction (Table 3)", "seizure")
 WEAR_LAYOUT = SweepLayout(
-    1e3, "total wear Δ (mm), lowers the mean of w3", "total wear Δ (mm)", False,
-    "reliability of deflection accuracy R (–)", "reliability", "paper, Table 2", "lower left", "deflection",
+    1e3, "total wear Δ (mm), lowers the mean of w3", "total wear Δ (mm)",
+    "deflection-accuracy failure probability Pf = 1 − R (–)", "failure probability", "paper, Table 2", "best",
+    "deflection",
     "take-off error, mean ± std", "[Δθ] = ±{limit:g}°", True, "take-off deflection error (deg)",
     "deflection error at take-off",
-    "Table 2 — reliability of flap deflection accuracy versus wear (μ = 0.05)", "deflection_accuracy")
+    "Table 2 — failure probability of flap deflection accuracy versus wear", "deflection_accuracy")
 
 
 def sweep_figure(table: Any, layout: SweepLayout, limit: float | None,
-                 reference: Sequence[float] | None = None) -> Figure:
+                 reference: Sequence[float] | None = None, overlay: Sequence[Any] = ()) -> Figure:
     """A sweep as a figure: R or Pf versus the swept value with its Clopper-Pearson band and the paper's values,
-    the same Pf on a log scale, and the limit-state variable's mean ± std against its threshold."""
+    the same Pf on a log scale (with the rare-event estimates `overlay`, markdown_rare.RarePoints), and the
+    limit-state variable's mean ± std against its threshold."""
     rows = _rows(table)
     x = _column(rows, "value") * layout.x_scale
     r = _column(rows, "reliability")
@@ -457,8 +462,10 @@ def sweep_figure(table: Any, layout: SweepLayout, limit: float | None,
     ref_r = None if reference is None or len(reference) != len(x) else np.asarray(reference, float)
     fig = new_figure(17, 5.4)
     ax, lx, bx = fig.subplots(1, 3)
-    shown = (lambda v: 1.0 - v) if layout.plot_pf else (lambda v: v)
-    band = (1.0 - hi, 1.0 - lo) if layout.plot_pf else (lo, hi)
+    def shown(v):  # both sweeps show Pf = 1 - R, the quantity of Table 2, Table 3 and Fig. 10 alike
+        return 1.0 - v
+
+    band = (1.0 - hi, 1.0 - lo)
     ax.fill_between(x, *band, color="tab:blue", alpha=0.25, label="95 % Clopper–Pearson band")
     n = int(rows[0]["samples"]) if rows and rows[0].get("samples") is not None else None
     ax.plot(x, shown(r), "o-", color="tab:blue", lw=1.8, label=f"this model (n = {n:,} per point)" if n else
@@ -469,13 +476,19 @@ def sweep_figure(table: Any, layout: SweepLayout, limit: float | None,
         ax.plot(x, shown(ref_r), "^:", color="0.3", lw=1.2, label="docs/model.md reference")
     ax.set_xlabel(layout.x_label)
     ax.set_ylabel(layout.y_label)
-    ax.set_ylim(-0.03, 1.03)
+    ax.set_ylim(bottom=0.0)
     ax.set_title(f"{layout.title} (limit state: {getattr(table, 'limit_state', layout.default_limit_state)})",
                  fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc=layout.legend_loc)
     _log_pf_panel(lx, x, 1.0 - r, 1.0 - hi, 1.0 - lo, 1.0 - paper_r, None if ref_r is None else 1.0 - ref_r,
                   n, layout.x_short, layout.what)
+    for k, points in enumerate(overlay):
+        err = [np.clip(points.pf - points.lower, 0, None), np.clip(points.upper - points.pf, 0, None)]
+        lx.errorbar(points.values * layout.x_scale, points.pf, yerr=err, fmt="D", ms=6, capsize=4,
+                    color=f"C{k + 3}", mfc="none", label=points.label)
+    if len(overlay):
+        lx.legend(fontsize=8, loc="best")
     mean, std = _column(rows, "mean"), _column(rows, "std")
     if np.isfinite(mean).any():
         bx.errorbar(x, mean, yerr=std, fmt="o-", color="tab:brown", capsize=4, label=layout.variable_label)
@@ -492,52 +505,13 @@ def sweep_figure(table: Any, layout: SweepLayout, limit: float | None,
     return fig
 
 
-def fig10_friction_sweep(table: Any, limit: float | None = 9.0,
-                         reference: Sequence[float] | None = None) -> Figure:
+def fig10_friction_sweep(table: Any, limit: float | None = 9.0, reference: Sequence[float] | None = None,
+                         overlay: Sequence[Any] = ()) -> Figure:
     """Fig. 10: seizure failure probability versus mu with its Clopper-Pearson band, and the paper's values."""
-    return sweep_figure(table, FRICTION_LAYOUT, limit, reference)
+    return sweep_figure(table, FRICTION_LAYOUT, limit, reference, overlay)
 
 
-def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[float] | None = None) -> Figure:
-    """Table 2 as a figure: deflection-accuracy reliability versus total wear, band and paper values."""
-    return sweep_figure(table, WEAR_LAYOUT, limit, reference)
-
-
-LIFE_COLOURS = {"deflection_accuracy": "tab:blue", "seizure": "tab:red"}
-LIFE_HINGE_COLOURS = {**HINGE_COLOURS, "O": "tab:gray", "A": "tab:orange", "E": "tab:olive"}
-
-
-def fig_life(table: Any) -> Figure:
-    """Wear life (flaptaichi.studies.life_table.LifeTable): R versus flights for each limit state with its pointwise
-    Clopper-Pearson band and the target, and the mean wear depth per hinge, of the track and the projected Δ."""
-    n = table.flights / 1e3
-    fig = new_figure(14, 5.2)
-    ax, wx = fig.subplots(1, 2)
-    for name in table.estimates:
-        colour = LIFE_COLOURS.get(name, "0.3")
-        ax.fill_between(n, table.primary(name, "ci_low"), table.primary(name, "ci_high"), color=colour, alpha=0.25)
-        ax.plot(n, table.primary(name, "reliability"), "o-", color=colour, lw=1.8,
-                label=f"{LIMIT_STATES[name].label} (95 % band)")
-        if name in table.rare:
-            ax.plot(n, table.column(name, "reliability"), ":", color=colour, lw=1.0,
-                    label=f"{LIMIT_STATES[name].label}, crude Monte Carlo")
-    ax.axhline(table.target, color="0.3", ls="--", lw=1.0, label=f"target R = {table.target:g}")
-    ax.set_xlabel("flights (thousands)")
-    ax.set_ylabel("reliability R (–)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
-    ax.set_title(f"R(n), {table.attrs.get('model', '')} model, {table.attrs.get('method', 'crude')}, "
-                 f"{int(table.attrs.get('samples', 0)):,} samples, common random numbers", fontsize=10)
-    for j, h in enumerate("OABCDE"):
-        wx.plot(n, 1e3 * table.mean_hinge_depth[:, j], "-", lw=1.5, label=f"hinge {h}",
-                color=LIFE_HINGE_COLOURS[h])
-    wx.plot(n, 1e3 * table.mean_track_depth, "--", lw=1.8, color=HINGE_COLOURS["track"], label="track")
-    wx.plot(n, 1e3 * table.mean_projected_wear, "k-", lw=2.2, label="projected Δ = Δ1 + Δ2")
-    wx.set_xlabel("flights (thousands)")
-    wx.set_ylabel("mean wear depth (mm)")
-    wx.grid(True, alpha=0.3)
-    wx.legend(fontsize=8, loc="upper left")
-    wx.set_title("mean Archard wear per hinge (summed over strokes), track, projected", fontsize=10)
-    fig.suptitle("Wear life: reliability versus flight cycles", fontsize=11)
-    return fig
+def fig_wear_sweep(table: Any, limit: float | None = 1.5, reference: Sequence[float] | None = None,
+                   overlay: Sequence[Any] = ()) -> Figure:
+    """Table 2 as a figure: deflection-accuracy failure probability versus total wear, band and paper values."""
+    return sweep_figure(table, WEAR_LAYOUT, limit, reference, overlay)

@@ -9,40 +9,72 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from scipy.stats import norm
 
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.report.figures import new_figure
 
-COLOURS = {"crude Monte Carlo": "tab:grey", "importance sampling": "tab:blue", "subset simulation": "tab:red"}
 TOP_FACTORS = 5  # importance factors listed per design point
 
 
+def not_converged_text(result: ProbabilityResult) -> str:
+    """'not converged (c.o.v. X % at N evaluations)': what an unconverged run shows instead of an estimate."""
+    cov = result.coefficient_of_variation
+    history = _history(result)
+    if cov is None and len(history) and history[-1, 1] > 0 and history[-1, 2] > 0:
+        z = norm.ppf(0.5 + result.confidence / 2)  # the band's half-width over z is one standard deviation
+        cov = (history[-1, 3] - history[-1, 2]) / (2 * z * history[-1, 1])
+    shown = "–" if cov is None else f"{100 * cov:.0f} %"
+    return f"not converged (c.o.v. {shown} at {result.evaluations:,} evaluations)"
+
+
+def is_estimate(result: ProbabilityResult) -> bool:
+    """True when the run converged to a number (else it is shown as not converged, never as an estimate)."""
+    return result.converged and result.failure_probability is not None
+
+
+def _history(result: ProbabilityResult) -> np.ndarray:
+    """The result's history rows (evaluations, Pf, lower, upper), evaluations shifted so that the last row is at
+    the count the result reports (importance sampling's history leaves out its FORM search)."""
+    history = np.asarray(result.diagnostics.get("history", np.empty((0, 4))), dtype=float).reshape(-1, 4).copy()
+    if len(history):
+        history[:, 0] += max(0.0, result.evaluations - history[-1, 0])
+    return history
+
+
 def convergence_figure(results: Sequence[ProbabilityResult], reference: float | None = None,
-                       title: str = "") -> Figure:
-    """Pf estimate (log) vs model evaluations (log) of each result's history, with its confidence band."""
-    fig = new_figure(7.0, 4.5)
+                       title: str = "", labels: Sequence[str] | None = None) -> Figure:
+    """Pf estimate (log) vs model evaluations (log) of each result's history, with its confidence band; a run
+    that did not converge is drawn hollow and dashed, labelled with its c.o.v. and evaluations."""
+    fig = new_figure(7.5, 4.8)
     ax = fig.add_subplot()
-    for result in results:
-        history = np.asarray(result.diagnostics.get("history", np.empty((0, 4))), dtype=float).reshape(-1, 4)
+    labels = list(labels) if labels is not None else [r.method for r in results]
+    for k, (result, label) in enumerate(zip(results, labels, strict=True)):
+        history = _history(result)
         keep = history[:, 1] > 0
         if not keep.any():
+            ax.plot([], [], " ", label=f"{label}: no positive estimate ({result.evaluations:,} evaluations)")
             continue
         n, pf, lower, upper = history[keep].T
-        colour = COLOURS.get(result.method)
-        ax.plot(n, pf, marker="o", ms=3, color=colour, label=f"{result.method}")
+        colour = f"C{k}"
         lower = np.maximum(lower, pf * 1e-3)  # a lower end at 0 has no place on a log axis
+        if not is_estimate(result):
+            ax.plot(n, pf, ls="--", marker="o", ms=5, mfc="none", color=colour,
+                    label=f"{label}: {not_converged_text(result)}")
+            continue
+        ax.plot(n, pf, marker="o", ms=3, color=colour, label=label)
         ax.fill_between(n, lower, upper, color=colour, alpha=0.2)
         ax.errorbar(n[-1:], pf[-1:], yerr=[pf[-1:] - lower[-1:], upper[-1:] - pf[-1:]], color=colour, capsize=3)
     if reference is not None:
         ax.axhline(reference, color="k", lw=0.8, ls="--", label=f"reference {reference:.3g}")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("model evaluations")
+    ax.set_xlabel("model evaluations (design-point search included)")
     ax.set_ylabel("failure probability Pf")
     level = results[0].confidence if results else 0.95
-    ax.set_title(title or f"Pf estimates with {100 * level:g} % bands")
+    ax.set_title(title or f"Pf estimates with {100 * level:g} % bands", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="best")
     return fig
 
 
@@ -76,16 +108,22 @@ def design_point_table(result: ProbabilityResult) -> str:
     return "\n".join(rows)
 
 
-def estimates_table(results: Sequence[ProbabilityResult]) -> str:
-    """Markdown: method, Pf, interval, c.o.v., generalized beta, evaluations (or why there is no number)."""
-    rows = ["| method | Pf | interval | c.o.v. | beta | evaluations |", "|---|---|---|---|---|---|"]
-    for r in results:
-        if r.failure_probability is None:
-            rows.append(f"| {r.method} | no estimate: {r.message} | | | | {r.evaluations:,} |")
+def estimates_table(results: Sequence[ProbabilityResult], labels: Sequence[str] | None = None,
+                    conditions: Sequence[str] | None = None) -> str:
+    """Markdown: method (its distinguishing label), Pf, interval, c.o.v., generalized beta, evaluations and the
+    conditions of each result; a run that did not converge has no number, only what it reached."""
+    labels = list(labels) if labels is not None else [r.method for r in results]
+    conditions = list(conditions) if conditions is not None else ["–"] * len(results)
+    rows = ["| method | Pf | interval | c.o.v. | beta | evaluations | conditions |", "|---|---|---|---|---|---|---|"]
+    for r, label, cond in zip(results, labels, conditions, strict=True):
+        label, cond = label.replace("|", "\\|"), cond.replace("|", "\\|")  # pipes of '|err|' in a table cell
+        if not is_estimate(r):
+            reason = f"; {r.message}" if r.message else ""
+            rows.append(f"| {label} | {not_converged_text(r)}{reason} | | | | {r.evaluations:,} | {cond} |")
             continue
         interval = "—" if r.pf_lower is None else f"[{r.pf_lower:.3g}, {r.pf_upper:.3g}]"
         cov = "—" if r.coefficient_of_variation is None else f"{100 * r.coefficient_of_variation:.1f} %"
         beta = r.generalized_reliability_index
-        rows.append(f"| {r.method} | {r.failure_probability:.4g} | {interval} | {cov} | "
-                    f"{'—' if beta is None else f'{beta:.3f}'} | {r.evaluations:,} |")
+        rows.append(f"| {label} | {r.failure_probability:.4g} | {interval} | {cov} | "
+                    f"{'—' if beta is None else f'{beta:.3f}'} | {r.evaluations:,} | {cond} |")
     return "\n".join(rows)

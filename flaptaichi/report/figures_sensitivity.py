@@ -18,13 +18,18 @@ def _error(value: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
 
 
 def fig_sobol_indices(res: Any, output: int = 0, title: str = "") -> Figure:
-    """Horizontal bars of S_i and ST_i of one output, inputs (and groups, hatched) ranked by ST_i, with the
-    intervals; `res` is a `sensitivity.sobol.SobolIndices`."""
-    order = res.ranking(output)
+    """Horizontal bars of S_i and ST_i of one output: the single inputs ranked by ST_i, then apart, below a gap,
+    the groups (hatched; a group's index includes its members'), with the intervals; `res` is a
+    `sensitivity.sobol.SobolIndices`."""
+    ranked = list(res.ranking(output))
+    singles = [i for i in ranked if not res.groups[i]]
+    groups = [i for i in ranked if res.groups[i]]
+    order = np.array(singles + groups, dtype=int)
     m = len(order)
-    fig = new_figure(7.5, 1.2 + 0.28 * m)
+    gap = 1 if singles and groups else 0   # a blank row between the inputs and the groups that hold them
+    fig = new_figure(7.5, 1.2 + 0.28 * (m + gap))
     ax = fig.add_subplot()
-    y = np.arange(m)[::-1]
+    y = (m + gap - 1 - np.r_[np.arange(len(singles)), len(singles) + gap + np.arange(len(groups))]).astype(float)
     for shift, key, colour, label in ((BAR_HEIGHT / 2, "first", FIRST_COLOUR, "first order $S_i$"),
                                       (-BAR_HEIGHT / 2, "total", TOTAL_COLOUR, "total $S_{Ti}$")):
         value = getattr(res, key)[order, output]
@@ -36,6 +41,9 @@ def fig_sobol_indices(res: Any, output: int = 0, title: str = "") -> Figure:
                 bar.set_hatch("//")
     ax.set_yticks(y, [res.factors[i] + (" (group)" if res.groups[i] else "") for i in order])
     ax.axvline(0.0, color="0.3", lw=0.8)
+    if gap:
+        ax.text(0.99, len(groups), "groups below (each holds inputs listed above)",
+                transform=ax.get_yaxis_transform(), ha="right", va="center", fontsize=8, color="0.35")
     ax.set_xlabel(f"Sobol' index ({100 * res.confidence:g} % bootstrap intervals, {res.bootstrap} resamples)")
     ax.set_title(title or f"{res.outputs[output]}: N = {res.base_samples:,} base samples, "
                  f"{res.evaluations:,} model evaluations", fontsize=10)

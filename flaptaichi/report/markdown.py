@@ -10,7 +10,7 @@ quoted from the paper or from docs/model.md's prototype ("reference") for the re
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,21 +19,30 @@ import numpy as np
 
 from flaptaichi.display import printable
 from flaptaichi.model import paper
-from flaptaichi.model.config import Limits
+from flaptaichi.model.config import Limits, load_config
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
-from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.report import figures as plots
-from flaptaichi.report.figures_rare import convergence_figure, design_point_table, estimates_table
+from flaptaichi.report import output_dir
+from flaptaichi.report.conditions import conditions, one_line, stored_config
+from flaptaichi.report.figures_exceedance import exceedance_sections
+from flaptaichi.report.figures_life import fig_life
 from flaptaichi.report.figures_sensitivity import fig_sobol_indices
+from flaptaichi.report.html import to_html
+from flaptaichi.report.inputs import Input, provenance_rows, read_input
+from flaptaichi.report.markdown_rare import (
+    conditions_box,
+    rare_sections,
+    rare_sweep_section,
+    result_points,
+    sweep_points,
+)
 from flaptaichi.report.markdown_sensitivity import sobol_table
-from flaptaichi.sensitivity.sobol import SobolIndices
+from flaptaichi.report.text_format import fmt as _f
+from flaptaichi.report.text_format import table as _table
 from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
-from flaptaichi.studies import convergence, curves, life_table, sweeps, wear
+from flaptaichi.studies import convergence, curves, wear
 
-# result files the report takes after the MC one
-EXTRA_FORMATS = (store.SWEEP_FORMAT, reliability_file.SWEEP_FORMAT, sensitivity_file.FORMAT, reliability_file.FORMAT,
-                 life_file.FORMAT)
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
 
 
@@ -55,25 +64,6 @@ def reliabilities(result: store.MCResult) -> dict[str, ReliabilityEstimate]:
 
 
 # ------------------------------------------------------------------------------------------------ formatting
-def _f(value: Any, fmt: str = ".4g") -> str:
-    if value is None:
-        return "–"
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return str(value)
-    if not math.isfinite(v):
-        return "–"
-    return format(v, fmt)
-
-
-def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    lines = ["| " + " | ".join(h.replace("|", "\\|") for h in header) + " |",
-             "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
 def _attr(attrs: dict[str, Any], key: str, default: Any = "–") -> Any:
     value = attrs.get(key, default)
     if isinstance(value, bytes):
@@ -212,7 +202,8 @@ def _wear_section(wear: Any) -> list[str]:
             _table(("quantity", "value"), rows), ""]
 
 
-def _sweep_section(table: Any) -> list[str]:
+def _sweep_section(table: Any, cond: dict[str, str]) -> list[str]:
+    """Table 2 or 3 from a crude sweep, under its conditions box."""
     wear = table.parameter == "wear"
     reference = paper.REFERENCE_TABLE2 if wear else paper.REFERENCE_TABLE3
     rows = []
@@ -225,10 +216,11 @@ def _sweep_section(table: Any) -> list[str]:
                      _f(r.get("mean"), ".3f"), _f(r.get("std"), ".3f"), _f(r.get("paper"), ".5f"),
                      _f(paper.lookup(reference, value), ".5f")))
     if wear:
-        title, param, stat = "Table 2: reliability of deflection accuracy versus wear (μ = 0.05)", "Δ (m)", "err (deg)"
+        title, param, stat = "Table 2: reliability of deflection accuracy versus wear", "Δ (m)", "err (deg)"
     else:
         title, param, stat = "Table 3: reliability against seizure versus friction", "μ", "T (N·m)"
-    return [f"## {title}", "", f"Limit state `{table.limit_state}`; interval: 95 % Clopper–Pearson.", "",
+    return [f"## {title}", "", conditions_box(cond), "",
+            f"Limit state `{table.limit_state}`; interval: 95 % Clopper–Pearson.", "",
             _table((param, "R", "interval", "failures", f"mean {stat}", f"std {stat}", "paper R",
                     "reference R (docs/model.md)"), rows), ""]
 
@@ -257,74 +249,24 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
     return wear.projection_for(channels, config, hinge_wear, track_wear)
 
 
-def _rare_sections(results: Sequence[ProbabilityResult], emit: Callable[[str, str, Any], None]) -> list[str]:
-    """"Rare events": per limit state, P_f versus model evaluations of every reliability file (one figure), the
-    estimates and each design-point search's beta, P_f and importance factors."""
-    if not results:
-        return []
-    sections = ["## Rare events", "",
-                "Reliability files (`flaptaichi reliability`): each estimate with its interval, c.o.v. and model "
-                "evaluations, or why there is none.", ""]
-    for limit in dict.fromkeys(r.limit_state for r in results):
-        group = [r for r in results if r.limit_state == limit]
-        emit(f"rare_{limit}", f"Rare events — {limit}: P_f versus model evaluations", convergence_figure(group))
-        sections += [f"### {limit}", "", estimates_table(group), ""]
-        for r in group:
-            if "beta" in r.diagnostics or "form_beta" in r.diagnostics:
-                sections += [f"Design points ({r.method}):", "", design_point_table(r), ""]
-    return sections
+class Emitter:
+    """Saves each figure as `out/NAME.png`, its conditions appended to its title, and returns its Markdown."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.figures: list[Figure] = []
+
+    def __call__(self, name: str, title: str, fig: Any, conditions_line: str = "") -> list[str]:
+        if conditions_line:
+            head = fig.get_suptitle()
+            fig.suptitle(f"{head}\n{conditions_line}" if head else conditions_line, fontsize=10)
+        self.figures.append(Figure(name, title, plots.save(fig, self.out / f"{name}.png")))
+        return [f"![{title}]({name}.png)", ""]
 
 
-def _rare_sweep_section(attrs: dict[str, Any], columns: dict[str, np.ndarray]) -> list[str]:
-    """A rare-event sweep (`sweep ... --method is|subset`): P_f with its interval and c.o.v. at every point, beside
-    the paper's R where the run's conditions are the paper's; "no estimate" where the estimator did not converge."""
-    table = "Table 2" if attrs["parameter"] == "wear" else "Table 3"
-    rows = []
-    for i, value in enumerate(columns["value"]):
-        pf = columns["failure_probability"][i]
-        estimated = math.isfinite(pf)
-        rows.append([_f(value, "g"), _f(pf, ".4g") if estimated else "no estimate",
-                     f"[{_f(columns['pf_lower'][i], '.3g')}, {_f(columns['pf_upper'][i], '.3g')}]" if estimated
-                     else "–", _f(columns["coefficient_of_variation"][i], ".3f"), _f(columns["evaluations"][i], ".0f"),
-                     _f(columns["reliability"][i], ".8f"), _f(columns["paper"][i], "g")])
-    return [f"## {table} by {attrs['method']} ({attrs['limit_state']} versus {attrs['parameter']})", "",
-            f"Seed {attrs.get('seed', '?')}, target c.o.v. {attrs.get('target_cov', '?')}, at most "
-            f"{attrs.get('max_evaluations', '?')} model evaluations per point.", "",
-            _table([attrs["parameter"], "P_f", "interval", "c.o.v.", "evaluations", "R", "paper R"], rows), ""]
-
-
-def _read_extra(path: str | Path) -> tuple[str, Any]:
-    """(format, contents) of a further result file of the report: a SweepTable, a SobolIndices, a
-    ProbabilityResult or a LifeTable."""
-    kind = store.file_format(path)
-    if kind == store.SWEEP_FORMAT:
-        return kind, sweeps.read_sweep(path)
-    if kind == reliability_file.SWEEP_FORMAT:
-        return kind, reliability_file.read_sweep(path)
-    if kind == sensitivity_file.FORMAT:
-        return kind, SobolIndices(**sensitivity_file.read_sobol(path)[0])
-    if kind == reliability_file.FORMAT:
-        return kind, reliability_file.read_result(path)
-    if kind == life_file.FORMAT:
-        return kind, life_table.read_table(path)
-    raise store.StoreError(f"file {str(path)!r}: a {kind!r} file; the report takes {', '.join(EXTRA_FORMATS)} "
-                           "files after the Monte Carlo result")
-
-
-def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
-                 hinge_wear: float | None = None, track_wear: float | None = None) -> Path:
-    """Write the figures (PNG) and `report.md` for one Monte Carlo result and any further result files (sweeps,
-    Sobol' sensitivity files, life files; EXTRA_FORMATS); return report.md."""
-    result = store.read_mc(mc_file)
-    extras = [_read_extra(path) for path in extra_files]  # every input is checked before writing
-    tables = [content for kind, content in extras if kind == store.SWEEP_FORMAT]
-    sobol = [content for kind, content in extras if kind == sensitivity_file.FORMAT]
-    rare = [content for kind, content in extras if kind == reliability_file.FORMAT]
-    rare_sweeps = [content for kind, content in extras if kind == reliability_file.SWEEP_FORMAT]
-    lives = [content for kind, content in extras if kind == life_file.FORMAT]
-    life_paths = [path for path, (kind, _) in zip(extra_files, extras, strict=True) if kind == life_file.FORMAT]
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+def _mc_sections(result: store.MCResult, emit: Emitter, hinge_wear: float | None,
+                 track_wear: float | None) -> list[str]:
+    """The Monte Carlo result's sections: summary, reliability, Figs. 4-9 with their tables."""
     rel = reliabilities(result)
     study = convergence.convergence_study(result)
     errors = curves.error_curves(result)
@@ -332,69 +274,137 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
     projection = wear_projection(result, hinge_wear, track_wear)
     limits = _limits(result)
     stroke = str(result.attrs.get("stroke", "extension"))
+    cond = conditions(result.attrs, samples=len(result.status))
+    line = one_line(cond)
+    summary = _summary_section(result, rel)
+    lines = [*summary[:2], conditions_box(cond), "", *summary[2:]]
+    lines += _convergence_section(study)
+    lines += emit("fig4_convergence", "Fig. 4 — convergence of the coefficients of variation and of R",
+                  plots.fig4_convergence(study, limits), line)
+    lines += _error_section(errors)
+    lines += emit("fig5_error_curves", "Fig. 5 — mean error and standard deviation",
+                  plots.fig5_error_curves(errors), line)
+    lines += _force_section(families, stroke)
+    lines += emit("fig6_hinge_forces", "Fig. 6 — contact force and direction at hinges B, C, D",
+                  plots.fig6_hinge_forces(families, stroke), line)
+    lines += emit("fig7_track_force", "Fig. 7 — track support force", plots.fig7_track_force(families, stroke), line)
+    lines += emit("fig8_drive_torque", "Fig. 8 — drive torque",
+                  plots.fig8_drive_torque(families, limits.seizure_torque, stroke), line)
+    lines += _wear_section(projection)
+    lines += emit("fig9_wear_projection", "Fig. 9 — wear projection", plots.fig9_wear_projection(
+        projection, note=WEAR_NOTE if hinge_wear is None or track_wear is None else None), line)
+    return lines
 
-    figures: list[Figure] = []
 
-    def emit(name: str, title: str, fig) -> None:
-        figures.append(Figure(name, title, plots.save(fig, out / f"{name}.png")))
+def _sweep_conditions(attrs: dict[str, Any], parameter: str, limit: str, samples: int | None) -> dict[str, str]:
+    """A sweep's conditions without the swept quantity."""
+    items = conditions(attrs, limit=limit, samples=samples)
+    items.pop({"wear": "wear Δ", "friction": "μ"}[parameter], None)
+    if samples is not None:
+        items["samples"] = f"{samples:,} per point"
+    return items
 
-    emit("fig4_convergence", "Fig. 4 — convergence of the coefficients of variation and of R",
-         plots.fig4_convergence(study, limits))
-    emit("fig5_error_curves", "Fig. 5 — mean error and standard deviation", plots.fig5_error_curves(errors))
-    emit("fig6_hinge_forces", "Fig. 6 — contact force and direction at hinges B, C, D",
-         plots.fig6_hinge_forces(families, stroke))
-    emit("fig7_track_force", "Fig. 7 — track support force", plots.fig7_track_force(families, stroke))
-    emit("fig8_drive_torque", "Fig. 8 — drive torque",
-         plots.fig8_drive_torque(families, limits.seizure_torque, stroke))
-    emit("fig9_wear_projection", "Fig. 9 — wear projection", plots.fig9_wear_projection(
-        projection, note=WEAR_NOTE if hinge_wear is None or track_wear is None else None))
-    sections: list[str] = []
+
+def _sweep_sections(tables: Sequence[Any], rare_points: Sequence[Any], emit: Emitter) -> list[str]:
+    """Table 2 / Table 3 (crude sweeps): P_f versus the swept value, with rare-event estimates overlaid."""
+    lines: list[str] = []
     for i, table in enumerate(tables):
         suffix = f"_{i + 1}" if sum(t.parameter == table.parameter for t in tables) > 1 else ""
+        rows = table.rows
+        cond = _sweep_conditions(table.attrs, table.parameter, table.limit_state,
+                                 int(rows[0]["samples"]) if rows else None)
+        limits = (stored_config(table.attrs) or load_config()).limits
+        overlay = [p for p in rare_points if p.parameter == table.parameter and p.limit_state == table.limit_state]
+        lines += _sweep_section(table, cond)
         if table.parameter == "wear":
-            ref = [paper.REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in table.rows]
-            emit(f"table2_wear_sweep{suffix}", "Table 2 — reliability of deflection accuracy versus wear",
-                 plots.fig_wear_sweep(table, limits.deflection_error_deg,
-                                      ref if all(v is not None for v in ref) else None))
+            ref = [paper.REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in rows]
+            lines += emit(f"table2_wear_sweep{suffix}", "Table 2 — failure probability of deflection accuracy "
+                          "versus wear", plots.fig_wear_sweep(table, limits.deflection_error_deg,
+                                                             ref if all(v is not None for v in ref) else None,
+                                                             overlay), one_line(cond))
         else:
-            ref = [paper.REFERENCE_TABLE3.get(round(float(r["value"]), 6)) for r in table.rows]
-            emit(f"fig10_friction_sweep{suffix}", "Fig. 10 — failure probability of seizure versus friction",
-                 plots.fig10_friction_sweep(table, limits.seizure_torque,
-                                            ref if all(v is not None for v in ref) else None))
-        sections += _sweep_section(table)
-    if sobol:
-        sections += ["## Sensitivity", "",
-                     "Sobol' indices of per-sample outputs (`flaptaichi sensitivity`): first order S_i (the share of "
-                     "the output's variance an input explains alone) and total S_Ti (with all its interactions), "
-                     "ranked by S_Ti, with bootstrap intervals.", ""]
-    for j, res in enumerate(sobol):
+            ref = [paper.REFERENCE_TABLE3.get(round(float(r["value"]), 6)) for r in rows]
+            lines += emit(f"fig10_friction_sweep{suffix}", "Fig. 10 — failure probability of seizure versus friction",
+                          plots.fig10_friction_sweep(table, limits.seizure_torque,
+                                                     ref if all(v is not None for v in ref) else None, overlay),
+                          one_line(cond))
+    return lines
+
+
+def _sobol_sections(inputs: Sequence[Input], emit: Emitter) -> list[str]:
+    if not inputs:
+        return []
+    lines = ["## Sensitivity", "",
+             "Sobol' indices of per-sample outputs (`flaptaichi sensitivity`): first order S_i (the share of "
+             "the output's variance an input explains alone) and total S_Ti (with all its interactions), "
+             "ranked by S_Ti, with bootstrap intervals. Groups are drawn apart from single inputs.", ""]
+    for j, item in enumerate(inputs):
+        res = item.content
+        cond = conditions(item.attrs, evaluations=res.evaluations)
         for k, output in enumerate(res.outputs):
-            emit(f"sensitivity_{j + 1}_{output}", f"Sensitivity — Sobol' indices of {output}",
-                 fig_sobol_indices(res, k))
-            sections += [f"### {output}", "", sobol_table(res, k, top=SENSITIVITY_TOP)]
-    for i, table in enumerate(lives):
-        name = f"wear_life_{i + 1}" if len(lives) > 1 else "wear_life"
-        emit(name, f"Wear life — R versus flights ({table.attrs.get('model', '')} model)", plots.fig_life(table))
-        sections += ["## Wear life", "", f"From `{life_paths[i]}` (docs/model.md, \"Wear life\").", "",
-                     table.markdown_text()]
+            lines += [f"### {output}", "", conditions_box(cond), "", sobol_table(res, k, top=SENSITIVITY_TOP), ""]
+            lines += emit(f"sensitivity_{j + 1}_{output}", f"Sensitivity — Sobol' indices of {output}",
+                          fig_sobol_indices(res, k), one_line(cond))
+    return lines
 
-    sections += _rare_sections(rare, emit)
-    for attrs, columns in rare_sweeps:
-        sections += _rare_sweep_section(attrs, columns)
 
+def _life_sections(inputs: Sequence[Input], emit: Emitter) -> list[str]:
+    lines: list[str] = []
+    for i, item in enumerate(inputs):
+        table = item.content
+        name = f"wear_life_{i + 1}" if len(inputs) > 1 else "wear_life"
+        cond = conditions(item.attrs, samples=int(item.attrs.get("samples", 0)) or None)
+        cond.pop("wear Δ", None)  # the wear grows with the flights
+        lines += ["## Wear life", "", conditions_box(cond), "",
+                  f"From `{item.path}` (docs/model.md, \"Wear life\").", "", table.markdown_text(), ""]
+        lines += emit(name, f"Wear life — R versus flights ({table.attrs.get('model', '')} model)",
+                      fig_life(table), one_line(cond))
+    return lines
+
+
+def _provenance_section(inputs: Sequence[Input]) -> list[str]:
+    return ["## Provenance of the input files", "",
+            _table(("file", "format", "command", "flaptaichi", "source commit", "created"), provenance_rows(inputs)),
+            ""]
+
+
+def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_dir: str | Path = "report", *,
+                 force: bool = False, hinge_wear: float | None = None, track_wear: float | None = None) -> Path:
+    """Write the figures (PNG), `report.md` and the self-contained `report.html` for any combination of result
+    files (every format `flaptaichi` writes; inputs.FORMATS), a section for each; return report.md.
+
+    `out_dir` must be empty or absent unless `force`; with `force` the files of the report it holds (its
+    manifest) are replaced and no earlier figure survives."""
+    paths = [Path(first), *(Path(p) for p in extra_files)]
+    inputs = [read_input(path) for path in paths]  # every input is checked before writing
+    out = Path(out_dir)
+    previous = output_dir.prepare(out, force)
+    out.mkdir(parents=True, exist_ok=True)
+    emit = Emitter(out)
+
+    def of(kind: str) -> list[Input]:
+        return [item for item in inputs if item.kind == kind]
+
+    mcs, rare = of(store.FORMAT), of(reliability_file.FORMAT)
+    rare_sweeps = of(reliability_file.SWEEP_FORMAT)
     lines = ["# flaptaichi report", "",
-             f"Monte Carlo result `{result.path}`" + (f" and {len(extras)} further file(s): " +
-                                                       ", ".join(f"`{p}`" for p in extra_files) if extras else "") +
-             ". Paper: *Analysis of Flap Mechanism Reliability*; model conventions: docs/model.md.", ""]
-    lines += _summary_section(result, rel)
-    lines += _convergence_section(study)
-    lines += _error_section(errors)
-    lines += _force_section(families, stroke)
-    lines += _wear_section(projection)
-    lines += sections
-    lines += ["## Figures", ""]
-    for fig in figures:
-        lines += [f"### {fig.title}", "", f"![{fig.title}]({fig.path.name})", ""]
+             f"{len(inputs)} input file(s): " + ", ".join(f"`{item.path}` ({item.kind})" for item in inputs) +
+             ". Paper: *Analysis of Flap Mechanism Reliability*; model conventions: docs/model.md. Every section "
+             "names the conditions its numbers were obtained under.", ""]
+    if mcs:
+        lines += _mc_sections(mcs[0].content, emit, hinge_wear, track_wear)
+        lines += exceedance_sections(mcs, rare, emit)
+    overlay = [sweep_points(item) for item in rare_sweeps] + [p for item in rare for p in result_points(item)]
+    lines += _sweep_sections([item.content for item in of(store.SWEEP_FORMAT)], overlay, emit)
+    lines += _sobol_sections(of(sensitivity_file.FORMAT), emit)
+    lines += _life_sections(of(life_file.FORMAT), emit)
+    lines += rare_sections(rare, emit)
+    for item in rare_sweeps:
+        lines += rare_sweep_section(*item.content)
+    lines += _provenance_section(inputs)
+    text = "\n".join(lines)
     report = out / "report.md"
-    store.write_text(report, "\n".join(lines))  # atomic; DiskFull if the disk is full
+    store.write_text(report, text)  # atomic; DiskFull if the disk is full
+    store.write_text(out / "report.html", to_html(text, out))
+    output_dir.finish(out, [f.path.name for f in emit.figures] + ["report.md", "report.html"], previous)
     return report

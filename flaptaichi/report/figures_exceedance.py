@@ -1,0 +1,138 @@
+"""Exceedance (fragility) curves: P(|take-off error| > x) and P(T > x) versus the threshold x from a Monte Carlo
+file (the empirical complementary CDF over the samples that simulated, with pointwise Clopper-Pearson bands, log
+P axis), with the rare-event estimates of reliability files at the same conditions drawn at their thresholds and a
+multi-threshold file (`flaptaichi reliability --thresholds`) as the curve's tail.
+
+Where each is valid: the crude curve resolves P down to about 1/N (N samples); beyond the largest sample (no
+exceedance, k = 0) only its upper bound is drawn, dashed. A rare-event point or tail holds for the conditions in
+its label; it is drawn only when its wear, μ, stroke and steps are the Monte Carlo file's.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.intervals import clopper_pearson
+from flaptaichi.report.conditions import conditions, one_line, stored_config
+from flaptaichi.report.figures import new_figure
+from flaptaichi.report.figures_rare import is_estimate
+from flaptaichi.report.markdown_rare import conditions_box
+from flaptaichi.report.text_format import table
+
+GRID_POINTS = 150                                  # thresholds at which the crude curve is evaluated
+MATCHED = ("wear Δ", "μ", "stroke", "steps")        # conditions a rare-event estimate must share to be drawn
+
+
+@dataclass(frozen=True)
+class Exceedance:
+    """P(y > x) (|y| for a two-sided limit state) over `samples` valid samples, at thresholds `x`."""
+
+    limit_state: str
+    x: np.ndarray
+    exceeding: np.ndarray     # k(x): samples with y > x
+    pf: np.ndarray            # k / n
+    lower: np.ndarray         # Clopper-Pearson interval of P at `confidence`
+    upper: np.ndarray
+    samples: int
+    confidence: float
+
+
+def exceedance_curve(limit: str, values: np.ndarray, confidence: float = 0.95,
+                     points: int = GRID_POINTS) -> Exceedance:
+    """The empirical complementary CDF of the limit state's variable over the finite `values` (NaN: did not
+    simulate, left out), at `points` thresholds spaced by the values' quantiles up to the largest value."""
+    ls = LIMIT_STATES[limit]
+    v = np.asarray(values, dtype=float)
+    v = np.sort(np.abs(v[np.isfinite(v)]) if ls.two_sided else v[np.isfinite(v)])
+    n = v.size
+    if n == 0:
+        raise ValueError(f"{limit}: no sample simulated; no exceedance curve")
+    x = np.unique(np.quantile(v, np.linspace(0.0, 1.0, points)))
+    k = n - np.searchsorted(v, x, side="right")
+    bounds = np.array([clopper_pearson(int(kk), n, confidence) for kk in k])
+    return Exceedance(limit, x, k, k / n, bounds[:, 0], bounds[:, 1], n, confidence)
+
+
+def _same_conditions(mine: dict[str, str], theirs: dict[str, str]) -> bool:
+    return all(mine.get(key) == theirs.get(key) for key in MATCHED)
+
+
+def exceedance_figure(curves: Sequence[Exceedance], points: Sequence[tuple[str, float, Any, str]],
+                      tails: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray, str]],
+                      thresholds: dict[str, float], title: str) -> Figure:
+    """One log-P panel per limit state: the crude curve and band, its k = 0 upper bound (dashed), the allowed
+    value, rare-event estimates (limit, x, result, label) and tails (limit, x, pf, lower, upper, label)."""
+    fig = new_figure(6.5 * len(curves), 5.0)
+    axes = np.atleast_1d(fig.subplots(1, len(curves)))
+    for ax, c in zip(axes, curves, strict=True):
+        ls = LIMIT_STATES[c.limit_state]
+        seen = c.exceeding > 0
+        ax.fill_between(c.x[seen], c.lower[seen], c.upper[seen], step="post", color="tab:blue", alpha=0.25,
+                        label=f"{100 * c.confidence:g} % Clopper–Pearson band")
+        ax.step(c.x[seen], c.pf[seen], where="post", color="tab:blue", lw=1.6,
+                label=f"crude Monte Carlo, k/N (N = {c.samples:,})")
+        if (~seen).any():
+            ax.plot(c.x[~seen], c.upper[~seen], "--", color="tab:blue", lw=1.0,
+                    label=f"no exceedance: upper bound {c.upper[~seen][0]:.2g}")
+        ax.axvline(thresholds[c.limit_state], color="tab:red", ls="--", lw=1.1,
+                   label=f"allowed {ls.symbol} = {thresholds[c.limit_state]:g}")
+        for k, (_limit, x, result, label) in enumerate(p for p in points if p[0] == c.limit_state):
+            pf = result.failure_probability
+            ax.errorbar([x], [pf], yerr=[[pf - result.pf_lower], [result.pf_upper - pf]], fmt="D", ms=6,
+                        color=f"C{k + 2}", capsize=4, label=f"{label}: {pf:.3g}")
+        for k, (_limit, x, pf, lower, upper, label) in enumerate(t for t in tails if t[0] == c.limit_state):
+            ok = np.isfinite(pf) & (pf > 0)
+            ax.fill_between(x[ok], lower[ok], upper[ok], color=f"C{k + 5}", alpha=0.2)
+            ax.plot(x[ok], pf[ok], "o-", ms=3, color=f"C{k + 5}", label=label)
+        ax.set_yscale("log")
+        lows = [p[2].pf_lower for p in points if p[0] == c.limit_state and p[2].pf_lower]
+        ax.set_ylim(bottom=0.5 * min([0.2 / c.samples, *lows]), top=1.5)
+        unit = "°" if ls.unit == "deg" else f" ({ls.unit.replace(' ', '·')})"
+        ax.set_xlabel(f"threshold x of {ls.symbol}{unit}")
+        ax.set_ylabel(f"P({ls.symbol} > x) (log)")
+        ax.set_title(f"{ls.label}: exceedance probability", fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def exceedance_sections(mcs: Sequence[Any], rare: Sequence[Any], emit: Callable[..., list[str]],
+                        tails: Sequence[Any] = ()) -> list[str]:
+    """"Exceedance curves" for the first Monte Carlo input (inputs.Input), with the reliability files' estimates at
+    the same conditions; lists those left out because their conditions differ."""
+    item = mcs[0]
+    result = item.content
+    config = result.config
+    valid = result.status == 0
+    mine = conditions(item.attrs, samples=int(valid.sum()))
+    curves = [exceedance_curve(name, np.where(valid, result.outputs[ls.output], np.nan), config.limits.confidence)
+              for name, ls in LIMIT_STATES.items()]
+    thresholds = {name: ls.threshold(config.limits) for name, ls in LIMIT_STATES.items()}
+    points, left_out = [], []
+    for r_item in rare:
+        r = r_item.content
+        theirs = conditions(r_item.attrs, limit=r.limit_state)
+        cfg = stored_config(r_item.attrs)
+        if cfg is None or not is_estimate(r) or not _same_conditions(mine, theirs):
+            left_out.append((f"`{r_item.path.name}`", r.method, one_line(theirs).replace("|", "/")))
+            continue
+        points.append((r.limit_state, LIMIT_STATES[r.limit_state].threshold(cfg.limits), r,
+                       f"{r.method} [{r_item.path.name}]"))
+    lines = ["## Exceedance curves", "", conditions_box({k: v for k, v in mine.items() if k != "limit state"}), "",
+             "P(|take-off error| > x) and P(T > x) versus the threshold x: the empirical complementary CDF over "
+             f"the {int(valid.sum()):,} samples that simulated, with pointwise {100 * config.limits.confidence:g} % "
+             f"Clopper–Pearson bands. Valid down to P ≈ 1/N = {1 / max(1, valid.sum()):.2g}; beyond the largest "
+             "sample only the upper bound (no exceedance) is drawn, dashed. Rare-event estimates are drawn at their "
+             "threshold only when their wear, μ, stroke and steps are this file's.", ""]
+    lines += emit("exceedance", "Exceedance curves — P(|err| > x) and P(T > x)",
+                  exceedance_figure(curves, points, tails, thresholds, "Exceedance curves\n" + one_line(mine)))
+    if left_out:
+        lines += ["Not drawn (their conditions differ from the Monte Carlo file's):", "",
+                  table(("file", "method", "conditions"), left_out), ""]
+    return lines

@@ -1,0 +1,67 @@
+"""The report's input files: any file flaptaichi writes, recognised by its `format` attribute, read once.
+
+`read_input(path)` returns an `Input` (format, root attributes, contents); `provenance_rows` gives the format,
+command, package version, source commit and creation time of each, for the report's provenance table.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+
+from flaptaichi.display import printable
+from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
+
+FORMATS = (store.FORMAT, store.SWEEP_FORMAT, reliability_file.FORMAT, reliability_file.SWEEP_FORMAT,
+           sensitivity_file.FORMAT, life_file.FORMAT)
+
+
+@dataclass
+class Input:
+    path: Path
+    kind: str                 # the file's format attribute
+    attrs: dict[str, Any]     # its root attributes
+    content: Any              # MCResult, SweepTable, (attrs, columns), SobolIndices, ProbabilityResult, LifeTable
+
+
+def _content(path: Path, kind: str) -> Any:
+    from flaptaichi.sensitivity.sobol import SobolIndices
+    from flaptaichi.studies import life_table, sweeps
+
+    if kind == store.FORMAT:
+        return store.read_mc(path)
+    if kind == store.SWEEP_FORMAT:
+        return sweeps.read_sweep(path)
+    if kind == reliability_file.SWEEP_FORMAT:
+        return reliability_file.read_sweep(path)
+    if kind == sensitivity_file.FORMAT:
+        return SobolIndices(**sensitivity_file.read_sobol(path)[0])
+    if kind == reliability_file.FORMAT:
+        return reliability_file.read_result(path)
+    return life_table.read_table(path)
+
+
+def read_input(path: str | Path) -> Input:
+    """One input file read and checked (StoreError naming the file and the formats the report takes)."""
+    path = Path(path)
+    kind = store.file_format(path)
+    if kind not in FORMATS:
+        raise store.StoreError(f"file {str(path)!r}: a {kind!r} file; the report takes {', '.join(FORMATS)} files")
+    with h5py.File(path, "r") as f:
+        attrs = dict(f.attrs)
+    return Input(path, kind, attrs, _content(path, kind))
+
+
+def _text(attrs: dict[str, Any], key: str) -> str:
+    value = attrs.get(key, "–")
+    if isinstance(value, bytes):
+        value = value.decode()
+    return printable(str(value)).replace("`", "'").replace("|", "/") or "–"
+
+
+def provenance_rows(inputs: list[Input]) -> list[tuple[str, ...]]:
+    """(file, format, command, flaptaichi version, source commit, created) of each input."""
+    return [(f"`{item.path}`", item.kind, f"`{_text(item.attrs, 'command')}`", _text(item.attrs, "flaptaichi_version"),
+             _text(item.attrs, "git_commit")[:12], _text(item.attrs, "created")) for item in inputs]
