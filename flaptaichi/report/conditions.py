@@ -54,7 +54,9 @@ def config_differences(config: Config) -> list[str]:
 
 
 def threshold_text(limit: str, config: Config) -> str:
-    """A limit state with its threshold, e.g. 'deflection accuracy (|err| ≤ 1.5°)'."""
+    """A limit state with its threshold, e.g. 'deflection accuracy (|err| ≤ 1.5°)'; 'both': each of them."""
+    if limit == "both":
+        return "; ".join(ls.title(config.limits) for ls in LIMIT_STATES.values())
     return LIMIT_STATES[limit].title(config.limits) if limit in LIMIT_STATES else limit
 
 
