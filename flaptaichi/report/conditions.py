@@ -8,6 +8,7 @@ labels coincide: the method plus the conditions that differ between them.
 from __future__ import annotations
 
 import dataclasses
+import textwrap
 from collections.abc import Mapping, Sequence
 from functools import cache
 from typing import Any
@@ -17,6 +18,7 @@ from flaptaichi.model.limit_states import LIMIT_STATES
 
 COUNT_KEYS = ("samples", "evaluations")   # counts differ run to run: drawn on the axis, not in a legend
 SHOWN_DIFFERENCES = 4                      # config keys listed when the config is not the shipped one
+CHARS_PER_INCH = 11                        # title characters per inch of figure width at 10 pt
 
 
 def stored_config(attrs: Mapping[str, Any]) -> Config | None:
@@ -111,7 +113,15 @@ def distinct_labels(methods: Sequence[str], items: Sequence[Mapping[str, str]], 
     where two are still alike, their file names tell them apart."""
     keys = [k for k in dict.fromkeys(k for it in items for k in it)
             if k not in COUNT_KEYS and len({it.get(k) for it in items}) > 1]
+    if len(keys) > 1 and "config" in keys:  # the config differs because a condition shown does: say that only
+        keys.remove("config")
     labels = [method + (f" ({one_line({k: it.get(k, '–') for k in keys})})" if keys else "")
               for method, it in zip(methods, items, strict=True)]
     return [f"{label} [{name}]" if labels.count(label) > 1 else label
             for label, name in zip(labels, names, strict=True)]
+
+
+def wrapped(text: str, width_in: float) -> str:
+    """`text` broken into lines that fit a figure `width_in` inches wide (existing line breaks kept)."""
+    width = max(40, int(width_in * CHARS_PER_INCH))
+    return "\n".join(textwrap.fill(line, width) for line in text.split("\n"))

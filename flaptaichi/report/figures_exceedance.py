@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import clopper_pearson
-from flaptaichi.report.conditions import conditions, one_line, stored_config
+from flaptaichi.report.conditions import conditions, one_line, stored_config, wrapped
 from flaptaichi.report.figures import new_figure
 from flaptaichi.report.figures_rare import is_estimate
 from flaptaichi.report.markdown_rare import conditions_box
@@ -98,7 +98,7 @@ def exceedance_figure(curves: Sequence[Exceedance], points: Sequence[tuple[str, 
         ax.set_title(f"{ls.label}: exceedance probability", fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(wrapped(title, fig.get_figwidth()), fontsize=10)
     return fig
 
 

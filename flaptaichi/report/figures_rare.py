@@ -4,27 +4,25 @@ importance factors as a Markdown table. Inputs are `ProbabilityResult`s (their d
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from scipy.stats import norm
 
 from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.report.conditions import wrapped
 from flaptaichi.report.figures import new_figure
 
 TOP_FACTORS = 5  # importance factors listed per design point
 
 
 def not_converged_text(result: ProbabilityResult) -> str:
-    """'not converged (c.o.v. X % at N evaluations)': what an unconverged run shows instead of an estimate."""
-    cov = result.coefficient_of_variation
-    history = _history(result)
-    if cov is None and len(history) and history[-1, 1] > 0 and history[-1, 2] > 0:
-        z = norm.ppf(0.5 + result.confidence / 2)  # the band's half-width over z is one standard deviation
-        cov = (history[-1, 3] - history[-1, 2]) / (2 * z * history[-1, 1])
-    shown = "–" if cov is None else f"{100 * cov:.0f} %"
+    """'not converged (c.o.v. X % at N evaluations)': what an unconverged run shows instead of an estimate (X as
+    the estimator's message states it; '–' where it states none)."""
+    stated = re.search(r"c\.o\.v\. ([0-9.]+) %", result.message)
+    shown = f"{float(stated.group(1)):.0f} %" if stated else "–"
     return f"not converged (c.o.v. {shown} at {result.evaluations:,} evaluations)"
 
 
@@ -72,7 +70,8 @@ def convergence_figure(results: Sequence[ProbabilityResult], reference: float | 
     ax.set_xlabel("model evaluations (design-point search included)")
     ax.set_ylabel("failure probability Pf")
     level = results[0].confidence if results else 0.95
-    ax.set_title(title or f"Pf estimates with {100 * level:g} % bands", fontsize=9)
+    ax.set_title(wrapped(title, fig.get_figwidth()) if title else f"Pf estimates with {100 * level:g} % bands",
+                 fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="best")
     return fig

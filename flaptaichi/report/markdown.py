@@ -24,7 +24,7 @@ from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.report import figures as plots
 from flaptaichi.report import output_dir
-from flaptaichi.report.conditions import conditions, one_line, stored_config
+from flaptaichi.report.conditions import conditions, one_line, stored_config, wrapped
 from flaptaichi.report.figures_exceedance import exceedance_sections
 from flaptaichi.report.figures_life import fig_life
 from flaptaichi.report.figures_sensitivity import fig_sobol_indices
@@ -259,7 +259,8 @@ class Emitter:
     def __call__(self, name: str, title: str, fig: Any, conditions_line: str = "") -> list[str]:
         if conditions_line:
             head = fig.get_suptitle()
-            fig.suptitle(f"{head}\n{conditions_line}" if head else conditions_line, fontsize=10)
+            line = wrapped(conditions_line, fig.get_figwidth())
+            fig.suptitle(f"{head}\n{line}" if head else line, fontsize=10)
         self.figures.append(Figure(name, title, plots.save(fig, self.out / f"{name}.png")))
         return [f"![{title}]({name}.png)", ""]
 
@@ -314,7 +315,7 @@ def _sweep_sections(tables: Sequence[Any], rare_points: Sequence[Any], emit: Emi
         cond = _sweep_conditions(table.attrs, table.parameter, table.limit_state,
                                  int(rows[0]["samples"]) if rows else None)
         limits = (stored_config(table.attrs) or load_config()).limits
-        overlay = [p for p in rare_points if p.parameter == table.parameter and p.limit_state == table.limit_state]
+        overlay = [p for p in rare_points if p.fits(table)]
         lines += _sweep_section(table, cond)
         if table.parameter == "wear":
             ref = [paper.REFERENCE_TABLE2.get(round(float(r["value"]), 6)) for r in rows]
@@ -394,7 +395,8 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
     if mcs:
         lines += _mc_sections(mcs[0].content, emit, hinge_wear, track_wear)
         lines += exceedance_sections(mcs, rare, emit)
-    overlay = [sweep_points(item) for item in rare_sweeps] + [p for item in rare for p in result_points(item)]
+    overlay = [p for item in rare_sweeps for p in sweep_points(item)]
+    overlay += [p for item in rare for p in result_points(item)]
     lines += _sweep_sections([item.content for item in of(store.SWEEP_FORMAT)], overlay, emit)
     lines += _sobol_sections(of(sensitivity_file.FORMAT), emit)
     lines += _life_sections(of(life_file.FORMAT), emit)

@@ -73,27 +73,42 @@ def rare_sweep_section(attrs: dict[str, Any], columns: dict[str, np.ndarray]) ->
 
 @dataclass(frozen=True)
 class RarePoints:
-    """Rare-event estimates of one limit state along a swept parameter ('wear' in m or 'friction' μ), to overlay
-    on a crude sweep's figure; only converged estimates."""
+    """Rare-event estimates of one limit state along a swept parameter ('wear' in m or 'friction' μ), at the held
+    value `held` of the other one (μ, or wear in m) and `steps`, to overlay on a crude sweep's figure; only
+    converged estimates."""
 
     parameter: str
     limit_state: str
+    held: float
+    steps: int
     values: np.ndarray
     pf: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
     label: str
 
+    def fits(self, table: Any) -> bool:
+        """True when the crude sweep `table` holds the same other condition and steps."""
+        held = table.attrs.get("mu" if self.parameter == "wear" else "wear")
+        return (self.parameter == table.parameter and self.limit_state == table.limit_state and held is not None
+                and math.isclose(float(held), self.held) and int(table.attrs.get("steps", -1)) == self.steps)
 
-def sweep_points(item: Input) -> RarePoints:
-    """The converged points of a rare-event sweep file."""
+
+def _held(parameter: str, config: Any) -> float:
+    return config.friction.mu if parameter == "wear" else config.wear.delta
+
+
+def sweep_points(item: Input) -> list[RarePoints]:
+    """The converged points of a rare-event sweep file (none if it records no configuration)."""
     attrs, columns = item.content
+    config = stored_config(attrs)
+    if config is None:
+        return []
     keep = np.isfinite(columns["failure_probability"])
-    items = conditions(attrs)
-    held = "μ" if attrs["parameter"] == "wear" else "wear Δ"
-    return RarePoints(str(attrs["parameter"]), str(attrs["limit_state"]), columns["value"][keep],
-                      columns["failure_probability"][keep], columns["pf_lower"][keep], columns["pf_upper"][keep],
-                      f"{attrs['method']} sweep ({held} {items.get(held, '?')})")
+    parameter = str(attrs["parameter"])
+    return [RarePoints(parameter, str(attrs["limit_state"]), _held(parameter, config), config.time.steps,
+                       columns["value"][keep], columns["failure_probability"][keep], columns["pf_lower"][keep],
+                       columns["pf_upper"][keep], f"{attrs['method']} sweep [{item.path.name}]")]
 
 
 def result_points(item: Input) -> list[RarePoints]:
@@ -104,7 +119,6 @@ def result_points(item: Input) -> list[RarePoints]:
         return []
     one = {"pf": np.array([r.failure_probability]), "lower": np.array([r.pf_lower]),
            "upper": np.array([r.pf_upper])}
-    return [RarePoints("wear", r.limit_state, np.array([config.wear.delta]), **one,
-                       label=f"{r.method} (μ {config.friction.mu:g})"),
-            RarePoints("friction", r.limit_state, np.array([config.friction.mu]), **one,
-                       label=f"{r.method} (wear Δ {config.wear.delta * 1e3:g} mm)")]
+    return [RarePoints(parameter, r.limit_state, _held(parameter, config), config.time.steps,
+                       np.array([config.wear.delta if parameter == "wear" else config.friction.mu]), **one,
+                       label=f"{r.method} [{item.path.name}]") for parameter in ("wear", "friction")]
