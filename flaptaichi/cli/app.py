@@ -212,9 +212,11 @@ def mc(
 
 @app.command()
 @user_errors
-def info(file: Path = typer.Argument(..., help="A result file written by flaptaichi mc.")) -> None:
-    """Samples, seed, config digest, status counts, run time and the two reliabilities of a result."""
-    from flaptaichi.report.text import info_lines
+def info(file: Path = typer.Argument(..., help="Any file flaptaichi writes (mc, sweep, reliability, sensitivity, "
+                                     "life, ...).")) -> None:
+    """Format, conditions, headline numbers with their intervals and provenance of a file (for an mc result:
+    samples, seed, config digest, status counts, run time and the two reliabilities)."""
+    from flaptaichi.report.info import info_lines
 
     for line in info_lines(file):
         typer.echo(line)
