@@ -23,3 +23,22 @@ def test_design_point_table_names_the_inputs_of_a_file_read_back(tmp_path):
     path = reliability_file.write_result(tmp_path / "is.h5", _is_result(), {"seed": 1})
     table = design_point_table(reliability_file.read_result(path))
     assert "l1 0.555, w3 0.319, l2 0.126" in table, table
+
+
+def test_reliability_file_opens_in_xarray_with_named_dimensions(tmp_path):
+    """No phony_dims warning; the design points' axes are `design_point` and `input`, and `input` holds the
+    names (so .sel(input=...) works); reading the file back gives the diagnostics as written."""
+    import warnings
+
+    import xarray as xr
+
+    result = _is_result()
+    path = reliability_file.write_result(tmp_path / "is.h5", result, {"seed": 1})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tree = xr.open_datatree(path, engine="h5netcdf")
+    factors = tree["reliability/deflection_accuracy/diagnostics"]["form_importance_factors"]
+    assert factors.dims == ("design_point", "input") and list(factors["input"].values) == NAMES
+    assert float(factors.sel(input="w3")[0]) == 0.319
+    back = reliability_file.read_result(path).diagnostics
+    assert set(back) == set(result.diagnostics)

@@ -23,6 +23,7 @@ import numpy as np
 from flaptaichi.model.config import Config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.diagnostic_dims import name_dimensions
 from flaptaichi.storage.files import atomic_file
 from flaptaichi.storage.store import StoreError
 
@@ -136,6 +137,7 @@ def write_result(path: Path, result: ProbabilityResult, attrs: dict[str, Any]) -
         sub.attrs.update(diag_attrs)
         for key, values in arrays.items():
             sub.create_dataset(key, data=values)
+        name_dimensions(group, sub)
     os.replace(tmp, path)
     store.discard_checkpoint(path)
     return path
