@@ -60,6 +60,9 @@ def reliability(
     resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
     quiet: QuietOption = False,
+    thresholds: Optional[str] = typer.Option(None, "--thresholds", metavar="A:B:N", help="is or subset at N "
+                                             "thresholds from A to B of the limit state (deg or N·m) instead of "
+                                             "its [Δθ] or [T]: the tail of the exceedance curve (one file)."),
 ) -> None:
     """Failure probability of one limit state with its interval, c.o.v. and model evaluations (HDF5 file)."""
     from flaptaichi.reliability.estimate import estimate
@@ -82,6 +85,12 @@ def reliability(
     cfg = _config(config, mu, wear, steps)
     n_threads = _threads(threads)
     check_config(cfg)  # before the checkpoint exists
+    if thresholds is not None:
+        from flaptaichi.cli.thresholds_command import run_thresholds_command
+
+        run_thresholds_command(ctx, cfg, limit, method, thresholds, out, n_seed, cov, budget, per_level, n_threads,
+                               force, quiet)
+        return
     identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
     with output_lock(out):  # one writer per output, as mc
         checkpoint = reliability_file.prepare(out, identity, resume, force)

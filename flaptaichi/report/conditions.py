@@ -62,6 +62,12 @@ def threshold_text(limit: str, config: Config) -> str:
     return LIMIT_STATES[limit].title(config.limits) if limit in LIMIT_STATES else limit
 
 
+def threshold_range_text(limit: str, thresholds: Sequence[float]) -> str:
+    """A multi-threshold run's limit state, e.g. 'deflection accuracy at |err| = 0.8 … 2 (5 thresholds)'."""
+    ls = LIMIT_STATES[limit]
+    return f"{ls.label} at {ls.symbol} = {min(thresholds):g} … {max(thresholds):g} ({len(thresholds)} thresholds)"
+
+
 def _text(value: Any) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
 

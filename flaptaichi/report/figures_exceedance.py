@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import clopper_pearson
-from flaptaichi.report.conditions import conditions, one_line, stored_config, wrapped
+from flaptaichi.report.conditions import conditions, one_line, stored_config, threshold_range_text, wrapped
 from flaptaichi.report.figures import new_figure
 from flaptaichi.report.figures_rare import is_estimate
 from flaptaichi.report.markdown_rare import conditions_box
@@ -76,9 +76,6 @@ def exceedance_figure(curves: Sequence[Exceedance], points: Sequence[tuple[str, 
                         label=f"{100 * c.confidence:g} % Clopper–Pearson band")
         ax.step(c.x[seen], c.pf[seen], where="post", color="tab:blue", lw=1.6,
                 label=f"crude Monte Carlo, k/N (N = {c.samples:,})")
-        if (~seen).any():
-            ax.plot(c.x[~seen], c.upper[~seen], "--", color="tab:blue", lw=1.0,
-                    label=f"no exceedance: upper bound {c.upper[~seen][0]:.2g}")
         ax.axvline(thresholds[c.limit_state], color="tab:red", ls="--", lw=1.1,
                    label=f"allowed {ls.symbol} = {thresholds[c.limit_state]:g}")
         for k, (_limit, x, result, label) in enumerate(p for p in points if p[0] == c.limit_state):
@@ -89,8 +86,13 @@ def exceedance_figure(curves: Sequence[Exceedance], points: Sequence[tuple[str, 
             ok = np.isfinite(pf) & (pf > 0)
             ax.fill_between(x[ok], lower[ok], upper[ok], color=f"C{k + 5}", alpha=0.2)
             ax.plot(x[ok], pf[ok], "o-", ms=3, color=f"C{k + 5}", label=label)
+        if (~seen).any():  # beyond the largest sample: no exceedance, only the interval's upper bound
+            right = max(ax.get_xlim()[1], 1.1 * thresholds[c.limit_state])
+            ax.hlines(c.upper[~seen][0], c.x[~seen][0], right, colors="tab:blue", linestyles="--", lw=1.0,
+                      label=f"no exceedance: upper bound {c.upper[~seen][0]:.2g}")
         ax.set_yscale("log")
         lows = [p[2].pf_lower for p in points if p[0] == c.limit_state and p[2].pf_lower]
+        lows += [float(np.nanmin(t[3][t[3] > 0])) for t in tails if t[0] == c.limit_state and np.any(t[3] > 0)]
         ax.set_ylim(bottom=0.5 * min([0.2 / c.samples, *lows]), top=1.5)
         unit = "°" if ls.unit == "deg" else f" ({ls.unit.replace(' ', '·')})"
         ax.set_xlabel(f"threshold x of {ls.symbol}{unit}")
@@ -104,8 +106,9 @@ def exceedance_figure(curves: Sequence[Exceedance], points: Sequence[tuple[str, 
 
 def exceedance_sections(mcs: Sequence[Any], rare: Sequence[Any], emit: Callable[..., list[str]],
                         tails: Sequence[Any] = ()) -> list[str]:
-    """"Exceedance curves" for the first Monte Carlo input (inputs.Input), with the reliability files' estimates at
-    the same conditions; lists those left out because their conditions differ."""
+    """"Exceedance curves" for the first Monte Carlo input (inputs.Input), with the reliability files' estimates
+    (`rare`) and the multi-threshold files' tails (`tails`) at the same conditions; lists those left out because
+    their conditions differ."""
     item = mcs[0]
     result = item.content
     config = result.config
@@ -124,14 +127,30 @@ def exceedance_sections(mcs: Sequence[Any], rare: Sequence[Any], emit: Callable[
             continue
         points.append((r.limit_state, LIMIT_STATES[r.limit_state].threshold(cfg.limits), r,
                        f"{r.method} [{r_item.path.name}]"))
+    tail_curves = []
+    for t_item in tails:
+        attrs, columns = t_item.content
+        limit = str(attrs["limit"])
+        theirs = conditions(attrs, limit=limit)
+        theirs["limit state"] = threshold_range_text(limit, columns["threshold"])
+        if not _same_conditions(mine, theirs):
+            left_out.append((f"`{t_item.path.name}`", f"{attrs['method']} at thresholds",
+                             one_line(theirs).replace("|", "/")))
+            continue
+        tail_curves.append((limit, columns["threshold"], columns["failure_probability"], columns["pf_lower"],
+                            columns["pf_upper"], f"{attrs['method']} tail [{t_item.path.name}]: "
+                            f"{int(np.isfinite(columns['failure_probability']).sum())} of "
+                            f"{len(columns['threshold'])} thresholds converged"))
     lines = ["## Exceedance curves", "", conditions_box({k: v for k, v in mine.items() if k != "limit state"}), "",
              "P(|take-off error| > x) and P(T > x) versus the threshold x: the empirical complementary CDF over "
              f"the {int(valid.sum()):,} samples that simulated, with pointwise {100 * config.limits.confidence:g} % "
              f"Clopper–Pearson bands. Valid down to P ≈ 1/N = {1 / max(1, valid.sum()):.2g}; beyond the largest "
              "sample only the upper bound (no exceedance) is drawn, dashed. Rare-event estimates are drawn at their "
-             "threshold only when their wear, μ, stroke and steps are this file's.", ""]
+             "threshold only when their wear, μ, stroke and steps are this file's; a multi-threshold file "
+             "(`flaptaichi reliability --thresholds`) is drawn as the curve's tail, its unconverged thresholds left "
+             "out.", ""]
     lines += emit("exceedance", "Exceedance curves — P(|err| > x) and P(T > x)",
-                  exceedance_figure(curves, points, tails, thresholds, "Exceedance curves\n" + one_line(mine)))
+                  exceedance_figure(curves, points, tail_curves, thresholds, "Exceedance curves\n" + one_line(mine)))
     if left_out:
         lines += ["Not drawn (their conditions differ from the Monte Carlo file's):", "",
                   table(("file", "method", "conditions"), left_out), ""]

@@ -9,10 +9,10 @@ import h5py
 import numpy as np
 
 from flaptaichi.display import printable
-from flaptaichi.report.conditions import conditions, one_line
+from flaptaichi.report.conditions import conditions, one_line, threshold_range_text
 from flaptaichi.report.figures_rare import is_estimate, not_converged_text
 from flaptaichi.report.inputs import read_input
-from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
+from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store, thresholds_file
 
 TOP = 5   # Sobol' inputs listed per output
 SWEPT = {"wear": "wear Δ", "friction": "μ"}   # a sweep's swept quantity: not one of its conditions
@@ -83,8 +83,23 @@ def _other(path: Path) -> list[str]:
     return [f"conditions: {one_line(conditions(attrs))}"]
 
 
+def _thresholds(item: Any) -> list[str]:
+    attrs, columns = item.content
+    items = conditions(attrs, limit=str(attrs["limit"]))
+    items["limit state"] = threshold_range_text(str(attrs["limit"]), columns["threshold"])
+    lines = [f"conditions: {one_line(items)}",
+             f"{attrs['method']} at {len(columns['threshold'])} thresholds (P of exceeding x):"]
+    for i, x in enumerate(columns["threshold"]):
+        pf = columns["failure_probability"][i]
+        lines.append(f"  x = {x:g}: " + (f"Pf = {pf:.4g} [{columns['pf_lower'][i]:.3g}, {columns['pf_upper'][i]:.3g}]"
+                                          if np.isfinite(pf) else "not converged") +
+                     f", {columns['evaluations'][i]:,.0f} evaluations")
+    return lines
+
+
 VIEWS = {reliability_file.FORMAT: _reliability, reliability_file.SWEEP_FORMAT: _rare_sweep,
-         store.SWEEP_FORMAT: _sweep, sensitivity_file.FORMAT: _sobol, life_file.FORMAT: _life}
+         store.SWEEP_FORMAT: _sweep, sensitivity_file.FORMAT: _sobol, life_file.FORMAT: _life,
+         thresholds_file.FORMAT: _thresholds}
 
 
 def info_lines(path: Path) -> list[str]:

@@ -12,10 +12,10 @@ from typing import Any
 import h5py
 
 from flaptaichi.display import printable
-from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
+from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store, thresholds_file
 
 FORMATS = (store.FORMAT, store.SWEEP_FORMAT, reliability_file.FORMAT, reliability_file.SWEEP_FORMAT,
-           sensitivity_file.FORMAT, life_file.FORMAT)
+           sensitivity_file.FORMAT, life_file.FORMAT, thresholds_file.FORMAT)
 
 
 @dataclass
@@ -40,6 +40,8 @@ def _content(path: Path, kind: str) -> Any:
         return SobolIndices(**sensitivity_file.read_sobol(path)[0])
     if kind == reliability_file.FORMAT:
         return reliability_file.read_result(path)
+    if kind == thresholds_file.FORMAT:
+        return thresholds_file.read_thresholds(path)
     return life_table.read_table(path)
 
 

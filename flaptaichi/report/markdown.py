@@ -40,7 +40,7 @@ from flaptaichi.report.markdown_rare import (
 from flaptaichi.report.markdown_sensitivity import sobol_table
 from flaptaichi.report.text_format import fmt as _f
 from flaptaichi.report.text_format import table as _table
-from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
+from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store, thresholds_file
 from flaptaichi.studies import convergence, curves, wear
 
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
@@ -394,7 +394,7 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
              "names the conditions its numbers were obtained under.", ""]
     if mcs:
         lines += _mc_sections(mcs[0].content, emit, hinge_wear, track_wear)
-        lines += exceedance_sections(mcs, rare, emit)
+        lines += exceedance_sections(mcs, rare, emit, of(thresholds_file.FORMAT))
     overlay = [p for item in rare_sweeps for p in sweep_points(item)]
     overlay += [p for item in rare for p in result_points(item)]
     lines += _sweep_sections([item.content for item in of(store.SWEEP_FORMAT)], overlay, emit)

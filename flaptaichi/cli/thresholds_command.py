@@ -1,0 +1,58 @@
+"""`flaptaichi reliability --thresholds A:B:N`: IS or subset simulation at N thresholds of one limit state."""
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from flaptaichi.cli.app import fail, refuse_unused
+from flaptaichi.cli.options import OptionError
+from flaptaichi.display import shown
+
+MAX_THRESHOLDS = 50
+METHODS = ("is", "subset")
+
+
+def threshold_values(text: str) -> np.ndarray:
+    """'A:B:N' -> N thresholds from A to B (0 < A < B, 2 <= N <= MAX_THRESHOLDS)."""
+    allowed = f"must be A:B:N with 0 < A < B and N a whole number in [2, {MAX_THRESHOLDS}] (e.g. 1.5:3:7)"
+    parts = text.split(":")
+    try:
+        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except (ValueError, IndexError):
+        raise OptionError(f"--thresholds = {shown(text)}: {allowed}") from None
+    if len(parts) != 3 or not (np.isfinite([a, b]).all() and 0 < a < b and 2 <= n <= MAX_THRESHOLDS):
+        raise OptionError(f"--thresholds = {shown(text)}: {allowed}")
+    return np.linspace(a, b, n)
+
+
+def run_thresholds_command(ctx: typer.Context, cfg, limit: str, method: str, text: str, out: Path, seed: int,
+                           target_cov: float, budget: int, per_level: int, threads: int | None, force: bool,
+                           quiet: bool) -> None:
+    from flaptaichi.run import engine
+    from flaptaichi.storage.lock import output_lock
+    from flaptaichi.studies.thresholds import run_thresholds
+
+    if method not in METHODS:
+        raise OptionError(f"--method = {shown(method)}: with --thresholds must be one of {', '.join(METHODS)}")
+    refuse_unused(ctx, ("resume",), "with --thresholds (an interrupted run, repeated, reuses its finished "
+                  "thresholds)")
+    values = threshold_values(text)
+    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    with output_lock(out):
+        engine.init_taichi("cpu", threads)
+        try:
+            results = run_thresholds(cfg, limit, method, values, out, seed=seed, target_cov=target_cov,
+                                     max_evaluations=budget, samples_per_level=per_level, command=command,
+                                     force=force, progress=None if quiet else typer.echo)
+        except KeyboardInterrupt:
+            fail(f"interrupted: finished thresholds are kept in {out.with_name(out.name + '.partial')}; "
+                 "run the same command again to finish", code=130)
+    for x, r in zip(values, results, strict=True):
+        typer.echo(f"{x:g}: {r.summary()}")
+    typer.echo(f"wrote {out}")
+    if not all(r.converged for r in results):
+        raise typer.Exit(1)
