@@ -117,7 +117,7 @@ def estimates_table(results: Sequence[ProbabilityResult], labels: Sequence[str] 
     for r, label, cond in zip(results, labels, conditions, strict=True):
         label, cond = label.replace("|", "\\|"), cond.replace("|", "\\|")  # pipes of '|err|' in a table cell
         if not is_estimate(r):
-            reason = f"; {r.message}" if r.message else ""
+            reason = f"; {r.message}" if r.message and "c.o.v." not in r.message else ""  # else said already
             rows.append(f"| {label} | {not_converged_text(r)}{reason} | | | | {r.evaluations:,} | {cond} |")
             continue
         interval = "—" if r.pf_lower is None else f"[{r.pf_lower:.3g}, {r.pf_upper:.3g}]"
