@@ -486,7 +486,7 @@ def sweep_figure(table: Any, layout: SweepLayout, limit: float | None,
     for k, points in enumerate(overlay):
         err = [np.clip(points.pf - points.lower, 0, None), np.clip(points.upper - points.pf, 0, None)]
         lx.errorbar(points.values * layout.x_scale, points.pf, yerr=err, fmt="D", ms=6, capsize=4,
-                    color=f"C{k + 3}", mfc="none", label=points.label)
+                    color=f"C{k + 4}", mfc="none", label=points.label)
     if len(overlay):
         lowest = min(float(np.nanmin(p.lower[p.lower > 0])) for p in overlay if np.any(p.lower > 0))
         lx.set_ylim(bottom=min(lx.get_ylim()[0], 0.3 * lowest))
