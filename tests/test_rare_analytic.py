@@ -153,9 +153,11 @@ def test_convergence_figure_and_tables_show_each_estimate():
                for method in ("crude", "is", "subset")]
     figure = convergence_figure(results, reference=norm.sf(beta))
     ax = figure.axes[0]
-    for result in results:  # the curve of each method is its history: (evaluations, Pf) after each step
-        line = next(x for x in ax.get_lines() if x.get_label() == result.method)
-        np.testing.assert_array_equal(line.get_xdata(), result.diagnostics["history"][:, 0])
+    for result in results:  # the curve of each method is its history: (evaluations, Pf) after each step, the last
+        line = next(x for x in ax.get_lines() if x.get_label() == result.method)  # at the count it reports
+        history = result.diagnostics["history"]
+        np.testing.assert_array_equal(line.get_xdata(), history[:, 0] + result.evaluations - history[-1, 0])
+        assert line.get_xdata()[-1] == result.evaluations  # IS: its FORM search included
         np.testing.assert_array_equal(line.get_ydata(), result.diagnostics["history"][:, 1])
     assert ax.get_xscale() == ax.get_yscale() == "log"
     table = estimates_table(results)
