@@ -1,11 +1,11 @@
-"""`flaptaichi report`: the paper's figures 4-10 and a Markdown report from a Monte Carlo result and its sweeps.
+"""`flaptaichi report`: report.md, report.html and the figures from any combination of result files.
 
-`write_report(mc_file, extra_files, out_dir)` reads the Monte Carlo result (storage.store.read_mc) and any further
-result files, each recognised by its `format` attribute (EXTRA_FORMATS: sweeps, Sobol' sensitivity files,
-reliability files: a "Rare events" section), runs the
-studies (convergence, error curves, force families, wear projection), draws each figure with flaptaichi.report
-and writes `report.md` beside the PNGs. Every comparison value below is
-quoted from the paper or from docs/model.md's prototype ("reference") for the reader; none enters a computation.
+`write_report(first, more, out_dir)` reads every input (report.inputs: each recognised by its `format` attribute)
+before writing anything, and gives each kind its sections: the first mc file its summary, Figs. 4-9 and the
+exceedance curves; sweeps Table 2/3 (rare-event estimates overlaid); Sobol', life, reliability and rare-event sweep
+files theirs; then the provenance of every input. Each section names its conditions (report.conditions). Every
+comparison value below is quoted from the paper or from docs/model.md's prototype ("reference") for the reader;
+none enters a computation.
 """
 from __future__ import annotations
 
