@@ -19,14 +19,26 @@ png_size = report_inputs.png_size
 SCREENSHOT_COPY = "FLAPTAICHI_REPORT_SCREENSHOT"   # set to a path to keep the screenshot (docs/img/report.png)
 
 
-@pytest.fixture(scope="module")
-def browser() -> str:
-    found = chromium()
+def require_chromium(found: str | None, environ) -> str:
+    """The browser, or a skip; under CI=true a missing browser fails instead."""
     if found is None:
-        if os.environ.get("CI") == "true":
+        if environ.get("CI") == "true":
             pytest.fail("CI: chromium is missing; .ci/run installs it with apt-get (Debian package chromium)")
         pytest.skip("chromium is not installed (apt-get install chromium)")
     return found
+
+
+@pytest.fixture(scope="module")
+def browser() -> str:
+    return require_chromium(chromium(), os.environ)
+
+
+def test_in_ci_a_missing_browser_fails_and_elsewhere_skips():
+    with pytest.raises(pytest.fail.Exception, match="CI: chromium is missing"):
+        require_chromium(None, {"CI": "true"})
+    with pytest.raises(pytest.skip.Exception):
+        require_chromium(None, {})
+    assert require_chromium("/usr/bin/chromium", {"CI": "true"}) == "/usr/bin/chromium"
 
 
 def test_report_html_renders_in_chromium(browser, written, tmp_path):
