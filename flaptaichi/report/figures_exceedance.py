@@ -45,14 +45,16 @@ class Exceedance:
 def exceedance_curve(limit: str, values: np.ndarray, confidence: float = 0.95,
                      points: int = GRID_POINTS) -> Exceedance:
     """The empirical complementary CDF of the limit state's variable over the finite `values` (NaN: did not
-    simulate, left out), at `points` thresholds spaced by the values' quantiles up to the largest value."""
+    simulate, left out), at up to `points` sample values chosen at log-spaced exceedance levels from 1 to 1/n, and
+    the largest value (where no sample exceeds)."""
     ls = LIMIT_STATES[limit]
     v = np.asarray(values, dtype=float)
     v = np.sort(np.abs(v[np.isfinite(v)]) if ls.two_sided else v[np.isfinite(v)])
     n = v.size
     if n == 0:
         raise ValueError(f"{limit}: no sample simulated; no exceedance curve")
-    x = np.unique(np.quantile(v, np.linspace(0.0, 1.0, points)))
+    tail = np.logspace(0.0, -np.log10(n), points)  # exceedance levels 1 … 1/n, log-spaced: the tail resolved
+    x = np.unique(np.r_[np.quantile(v, 1.0 - tail, method="inverted_cdf"), v[-1]])
     k = n - np.searchsorted(v, x, side="right")
     bounds = np.array([clopper_pearson(int(kk), n, confidence) for kk in k])
     return Exceedance(limit, x, k, k / n, bounds[:, 0], bounds[:, 1], n, confidence)
