@@ -7,7 +7,7 @@ from typing import Any
 from flaptaichi.report.figures_design import tradeoff_figure
 
 
-def design_section(design: dict[str, Any], path: str, emit: Callable[[str, str, Any], None],
+def design_section(design: dict[str, Any], path: str, emit: Callable[..., list[str]],
                    index: int = 0) -> list[str]:
     """Markdown lines of one design file; emits the trade-off figure when the file has a front."""
     attrs, o = design["attrs"], design["optimum"]
@@ -29,5 +29,7 @@ def design_section(design: dict[str, Any], path: str, emit: Callable[[str, str, 
               f"optimum / (a) = {o['cost'] / a['cost']:.3f}; (b) only {b['variable']} (largest total Sobol' index), "
               f"cost {b['cost']:.4g} ({b['message']}), optimum / (b) = {o['cost'] / b['cost']:.3f}.", ""]
     if design["front"]:
-        emit(f"design_tradeoff_{index + 1}", "Tolerance design — cost versus required P_f", tradeoff_figure(design))
+        conditions = f"seed {attrs['seed']}, {attrs['steps']} steps, {attrs['status']}"
+        lines += emit(f"design_tradeoff_{index + 1}", "Tolerance design — cost versus required P_f",
+                      tradeoff_figure(design), conditions)
     return lines
