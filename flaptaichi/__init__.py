@@ -1,4 +1,21 @@
-"""flaptaichi: Monte Carlo reliability of an aircraft flap mechanism (dynamic model in Taichi, results in HDF5)."""
+"""flaptaichi: Monte Carlo reliability of an aircraft flap mechanism (dynamic model in Taichi, results in HDF5).
+
+The Python API (flaptaichi.api) is re-exported here: ``import flaptaichi as ft; ft.mc(samples=1e4)``. It is
+imported on first use, so ``import flaptaichi`` stays cheap (no Taichi until a model runs).
+"""
 from importlib.metadata import version
+from typing import Any
 
 __version__ = version("flaptaichi")
+
+API = ("load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "open_result")
+__all__ = ["__version__", *API]
+
+
+def __getattr__(name: str) -> Any:
+    """flaptaichi.mc etc.: the functions of flaptaichi.api, imported on first use."""
+    if name in API:
+        from flaptaichi import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'flaptaichi' has no attribute {name!r}")

@@ -8,13 +8,13 @@ import shlex
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 from typer._click import exceptions as click_errors  # typer 0.29 ships its own click
 
 from flaptaichi.calibration.targets import TargetError
-from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.cli.options import OptionError, apply_metavars, choice, count, number
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError, load_config
@@ -220,10 +220,18 @@ def info(file: Path = typer.Argument(..., help="A result file written by flaptai
         typer.echo(line)
 
 
+def click_command() -> Any:
+    """The click command of the typer app, every parameter with its metavar (cli.options.apply_metavars): what
+    `flaptaichi` runs and what --help and the CLI reference show."""
+    command = typer.main.get_command(app)
+    apply_metavars(command)
+    return command
+
+
 def main() -> None:  # pragma: no cover - entry point
     """The `flaptaichi` command; a usage error (unknown command or option, missing argument) is one line, exit 2."""
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-    command = typer.main.get_command(app)
+    command = click_command()
     try:
         code = command.main(prog_name="flaptaichi", standalone_mode=False)
     except click_errors.NoArgsIsHelpError as exc:

@@ -214,18 +214,38 @@ def _non_negative(v: float) -> str | None:
 
 
 def _in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Check:
+    text = f"{'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+
     def check(v: float) -> str | None:
         ok = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-        return None if ok else f"must be in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+        return None if ok else f"must be in {text}"
+    check.allowed = text  # type: ignore[attr-defined]  # (read by allowed_text)
     return check
 
 
 def _within(allowed: constraints.Range) -> Check:
-    return lambda v: None if allowed.contains(v) else f"must be in {allowed.text()}"
+    def check(v: float) -> str | None:
+        return None if allowed.contains(v) else f"must be in {allowed.text()}"
+    check.allowed = allowed.text()  # type: ignore[attr-defined]
+    return check
+
+
+def _one_of(values: tuple[str, ...]) -> Check:
+    allowed = f"one of {', '.join(values)}" if len(values) > 1 else repr(values[0])
+
+    def check(v: str) -> str | None:
+        return None if v in values else f"must be {allowed}"
+    check.allowed = allowed  # type: ignore[attr-defined]
+    return check
 
 
 def _any(v: Any) -> str | None:
     return None
+
+
+def allowed_text(check: Check | None) -> str:
+    """What a schema check allows, in words (config show, the config reference)."""
+    return {_positive: "> 0", _non_negative: ">= 0", _any: "any", None: ""}.get(check) or getattr(check, "allowed", "")
 
 
 def _dist(positive_nominal: bool) -> dict[str, tuple[type, Check]]:
@@ -247,7 +267,7 @@ SCHEMA: dict[str, Any] = {
     },
     "clearance": {"hinges": (list, None), "tolerance": (float, _non_negative)},
     "motion": {
-        "kind": (str, lambda v: None if v == "cycloidal" else "must be 'cycloidal'"),
+        "kind": (str, _one_of(("cycloidal",))),
         "stroke_time": (float, _positive),
         "retracted_crank_deg": (float, _in_range(-360.0, 360.0)),
         "takeoff_deflection_deg": (float, _positive),
@@ -260,7 +280,7 @@ SCHEMA: dict[str, Any] = {
             "s": (float, _any),
         },
         "assembly_increment_deg": (float, _in_range(0.0, 10.0, lo_open=True)),
-        "stroke": (str, lambda v: None if v in STROKES else f"must be one of {', '.join(STROKES)}"),
+        "stroke": (str, _one_of(STROKES)),
     },
     "time": {"steps": (int, _within(constraints.STEPS))},
     "numerics": {
@@ -270,7 +290,7 @@ SCHEMA: dict[str, Any] = {
         "velocity_deadband": (float, _non_negative),
         "pivot_tol": (float, _non_negative),
         "project": (bool, _any),
-        "integrator": (str, lambda v: None if v in INTEGRATORS else f"must be one of {', '.join(INTEGRATORS)}"),
+        "integrator": (str, _one_of(INTEGRATORS)),
     },
     "friction": {"mu": (float, _within(constraints.MU)), "mu_cov": (float, _in_range(0.0, 0.2))},
     "wear": {"delta": (float, _within(constraints.WEAR))},
@@ -291,7 +311,7 @@ SCHEMA: dict[str, Any] = {
         "seizure_torque": (float, _positive),
         "seizure_window_deg": (list, None),
         "confidence": (float, _in_range(0.0, 1.0, lo_open=True, hi_open=True)),
-        "unsimulated": (str, lambda v: None if v in UNSIMULATED else f"must be one of {', '.join(UNSIMULATED)}"),
+        "unsimulated": (str, _one_of(UNSIMULATED)),
     },
 }
 

@@ -1,0 +1,112 @@
+"""What the Python API returns: one result object per study, each with `.summary()` (the text the command line
+prints) and `.to_xarray()` (the file as an xarray DataTree, or the in-memory result as a Dataset)."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+from flaptaichi.storage.errors import StoreError
+
+
+def open_tree(path: str | Path) -> Any:
+    """A flaptaichi HDF5 file as an `xarray.DataTree` (h5netcdf engine); an axis without a dimension scale gets
+    a phony dimension name."""
+    try:
+        import xarray
+    except ImportError:
+        raise StoreError("to_xarray needs xarray and h5netcdf: pip install xarray h5netcdf") from None
+    try:
+        return xarray.open_datatree(path, engine="h5netcdf")
+    except ValueError:  # datasets without dimension scales (the older writers)
+        return xarray.open_datatree(path, engine="h5netcdf", phony_dims="sort")
+
+
+@dataclasses.dataclass
+class Result:
+    """A study's output: `path` (its file; None where nothing was written) and the lines `flaptaichi` prints."""
+
+    path: Path | None
+    lines: list[str]
+
+    def summary(self) -> str:
+        """The text the command line prints for the same arguments."""
+        return "\n".join(self.lines)
+
+    def to_xarray(self) -> Any:
+        """The result file as an xarray DataTree."""
+        if self.path is None:
+            raise StoreError("this result has no file (it was not written)")
+        return open_tree(self.path)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+@dataclasses.dataclass
+class MCRun(Result):
+    """`mc`: the run's summary (MCSummary: counts, wall time, the reliabilities)."""
+
+    run: Any = None
+
+    @property
+    def reliability(self) -> dict[str, Any]:
+        """ReliabilityEstimate per limit state."""
+        return self.run.reliability
+
+
+@dataclasses.dataclass
+class ReliabilityRun(Result):
+    """`reliability`: the ProbabilityResult of each limit state estimated (and of the series system)."""
+
+    estimates: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def converged(self) -> bool:
+        return all(e.converged for e in self.estimates.values())
+
+    @property
+    def result(self) -> Any:
+        """The estimate (the only one, or the series system's)."""
+        return self.estimates["series"] if "series" in self.estimates else next(iter(self.estimates.values()))
+
+
+@dataclasses.dataclass
+class SensitivityRun(Result):
+    """`sensitivity`: the Sobol' result (`sobol`) or the reliability-sensitivity study (`study`)."""
+
+    sobol: Any = None
+    study: Any = None
+
+    def to_xarray(self) -> Any:
+        if self.path is not None:
+            return open_tree(self.path)
+        import xarray
+
+        s = self.study.score
+        return xarray.Dataset({name: ("input", getattr(s, name)) for name in
+                               ("d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity", "elasticity_se")},
+                              coords={"input": list(s.names)}, attrs={"limit": self.study.limit})
+
+
+@dataclasses.dataclass
+class LifeRun(Result):
+    """`life`: the LifeTable (reliability versus flights) and the figure's path."""
+
+    table: Any = None
+    figure: Path | None = None
+
+
+@dataclasses.dataclass
+class CalibrationRun(Result):
+    """`calibrate`: the FitResult; its file is the TOML overlay, so to_xarray is built from memory."""
+
+    fit: Any = None
+
+    def to_xarray(self) -> Any:
+        import xarray
+
+        keys = [p.key for p in self.fit.parameters]
+        return xarray.Dataset({"value": ("key", list(self.fit.values)),
+                               "standard_error": ("key", list(self.fit.standard_errors))},
+                              coords={"key": keys}, attrs={"overlay": str(self.path)})
