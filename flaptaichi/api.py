@@ -193,16 +193,19 @@ def samples_per_level_value(value: Count) -> int:
 
 
 def reliability(*, limit: str, method: str = "subset", out: str | Path = "results/reliability.h5",
-                target_cov: Number = 0.1, max_evaluations: Count = "1e5", samples_per_level: Count = 2000,
+                samples: Count | None = None, target_cov: Number = 0.1, max_evaluations: Count = "1e5",
+                samples_per_level: Count = 2000,
                 wear: Number | None = None, mu: Number | None = None, config: str | Path | None = None,
                 set: Sets = None, steps: Count | None = None, seed: Count = 0, threads: Count | None = None,
                 resume: bool = False, force: bool = False, quiet: bool = False,
                 command: str | None = None) -> ReliabilityRun:
     """`flaptaichi reliability`: the failure probability of `limit` by `method` with its interval, c.o.v. and
     model evaluations, into the HDF5 file `out`. `.converged` is False where the c.o.v. stayed above the target
-    (the command's exit code 1)."""
+    (the command's exit code 1). With method "crude", `samples` (model samples) runs exactly that many instead of
+    stopping at `target_cov` or `max_evaluations`."""
     from flaptaichi.model.limit_states import LIMIT_STATES
     from flaptaichi.reliability.estimate import estimate
+    from flaptaichi.reliability.fixed_samples import NO_TARGET, fixed_count_result
     from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
     from flaptaichi.storage import reliability_file, store
@@ -212,6 +215,11 @@ def reliability(*, limit: str, method: str = "subset", out: str | Path = "result
     method = choice("--method", method, RELIABILITY_METHODS)
     cov = _number("--target-cov", target_cov, constraints.TARGET_COV)
     budget = _count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS)
+    if samples is not None:
+        if method != "crude":
+            raise OptionError(f"--samples = {_text(samples)!r}: only with --method crude (the other methods stop "
+                              "at --target-cov or --max-evaluations)")
+        cov, budget = NO_TARGET, _count("--samples", samples, 1, MAX_EVALUATIONS)
     per_level = samples_per_level_value(samples_per_level)
     n_seed = _count("--seed", seed, 0, MAX_SEED)
     cfg = load_config(config, set=set, mu=mu, wear=wear, steps=steps)
@@ -229,6 +237,8 @@ def reliability(*, limit: str, method: str = "subset", out: str | Path = "result
         except KeyboardInterrupt:
             checkpoint.flush()
             raise
+        if samples is not None:
+            result = fixed_count_result(result)
         if result.diagnostics.get("reason") == "no_failure":
             store.discard_checkpoint(out)
             raise OptionError(f"--max-evaluations = {_text(max_evaluations)!r}: the {limit} limit state never failed "
@@ -417,11 +427,7 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
     n = _count("--samples", samples, 100, MAX_SAMPLES)
     n_seed = _count("--seed", seed, 0, MAX_SEED)
     n_steps = _count("--max-steps", max_steps, 1, 10_000)
-    out = Path(out)
-    if out.is_dir() or not out.parent.is_dir():
-        raise OptionError(f"--out {str(out)!r}: must be a file in an existing directory")
-    if out.exists() and not force:
-        raise OptionError(f"--out {str(out)!r}: exists; use --force to overwrite it")
+    out = check_writable(Path(out), force)
     base_layer = read_layer(config) if config is not None else None
     engine.init_taichi("cpu", threads_value(threads))
 
@@ -437,6 +443,18 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
     lines = [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
              *point_lines(fit), f"wrote {out}"]
     return CalibrationRun(out, lines, fit=fit)
+
+
+def check_writable(out: Path, force: bool) -> Path:
+    """--out of a text writer (calibrate, compare): a file whose directory exists (results/ is made), written only
+    with force where it exists."""
+    if out.parent == Path("results"):
+        out.parent.mkdir(exist_ok=True)
+    if out.is_dir() or not out.parent.is_dir():
+        raise OptionError(f"--out {str(out)!r}: must be a file in an existing directory")
+    if out.exists() and not force:
+        raise OptionError(f"--out {str(out)!r}: exists; use --force to overwrite it")
+    return out
 
 
 # ------------------------------------------------------------------------------------------------ files

@@ -1,27 +1,26 @@
 """The `flaptaichi` command line: thin typer commands over the library. Bad input: one line, exit code 2."""
 from __future__ import annotations
 
-import contextlib
 import functools
 import os
 import shlex
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 from typer._click import exceptions as click_errors  # typer 0.29 ships its own click
 
+from flaptaichi import api
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import OptionError, apply_metavars, choice, count, number
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
-from flaptaichi.model.config import Config, ConfigError, load_config
-from flaptaichi.model.layout import STROKES
+from flaptaichi.model.config import Config, ConfigError
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
-from flaptaichi.run.engine import LIMIT_SELECTIONS, EngineError
-from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError, RunSpec
+from flaptaichi.run.engine import EngineError
+from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError
 from flaptaichi.storage.errors import DiskFull, is_disk_full
 from flaptaichi.storage.lock import OutputBusy
 from flaptaichi.storage.store import StoreError, partial_dir
@@ -33,7 +32,11 @@ USER_ERRORS = (ConfigError, OptionError, StoreError, RunError, EngineError, Targ
 
 # Options shared by mc and the sweeps.
 ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML file layered over the shipped config.")]
-SamplesOption = Annotated[str, typer.Option("--samples", help="Number of samples (in a sweep: per point): 1e5, "
+SetOption = Annotated[Optional[list[str]], typer.Option("--set", help="Set one config key, validated like the TOML, "
+                                                        "e.g. --set friction.mu=0.1 --set "
+                                                        "mechanism.l3.tolerance=0.003 (repeatable; over --config).")]
+SAMPLES_MEANING = "Model samples (random mechanisms, each one model evaluation)"
+SamplesOption = Annotated[str, typer.Option("--samples", help=f"{SAMPLES_MEANING} (in a sweep: per point): 1e5, "
                                             "100000 or 100_000.")]
 SeedOption = Annotated[str, typer.Option("--seed", help="Seed; sample i depends on (seed, i) only (in a sweep every "
                                          "point sees the same samples: common random numbers).")]
@@ -92,19 +95,13 @@ def user_errors(command: Callable) -> Callable:
 
 def _threads(text: Optional[str]) -> Optional[int]:
     """--threads as a count (None: all cores)."""
-    return None if text is None else count("--threads", text, 1, 1024)
+    return api.threads_value(text)
 
 
 def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None,
-            stroke: Optional[str] = None) -> Config:
-    """The --config layer with the --mu, --wear, --steps and --stroke options applied (each validated)."""
-    config = load_config(path)
-    return config.with_values(
-        stroke=None if stroke is None else choice("--stroke", stroke, STROKES),
-        mu=None if mu is None else number("--mu", mu, constraints.MU),
-        wear=None if wear is None else number("--wear", wear, constraints.WEAR),
-        steps=None if steps is None else count("--steps", steps, int(constraints.STEPS.low),
-                                                int(constraints.STEPS.high)))
+            stroke: Optional[str] = None, sets: Optional[list[str]] = None) -> Config:
+    """The --config layer, then each --set, then the --mu, --wear, --steps and --stroke options (each validated)."""
+    return api.load_config(path, set=sets, mu=mu, wear=wear, steps=steps, stroke=stroke)
 
 
 def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> float:
@@ -113,26 +110,9 @@ def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> 
     return number("--worker-timeout", text, constraints.WORKER_TIMEOUT)
 
 
-def _check_scheduler(scheduler: Optional[str]) -> None:
-    """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
-    if scheduler is not None:
-        from flaptaichi.run import cluster
-
-        cluster.parse_scheduler(scheduler)
-        cluster.require_dask()
-        cluster.check_transport(scheduler)
-
-
-@contextlib.contextmanager
-def _source(scheduler: Optional[str], worker_timeout: float) -> Iterator[dict]:
-    """{"source": the --scheduler's ChunkSource} ({} for in-process), closing the cluster connection at the end."""
-    if scheduler is None:
-        yield {}
-        return
-    from flaptaichi.run import cluster
-
-    with cluster.dask_source(scheduler, worker_timeout=worker_timeout) as source:
-        yield {"source": source}
+def command_line() -> str:
+    """The command line as typed, as the files record it."""
+    return "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
 @app.command()
@@ -140,6 +120,7 @@ def _source(scheduler: Optional[str], worker_timeout: float) -> Iterator[dict]:
 def mc(
     ctx: typer.Context,
     config: ConfigOption = None,
+    set_: SetOption = None,
     samples: SamplesOption = "1e5",
     seed: SeedOption = "0",
     out: Path = typer.Option(Path("results/mc.h5"), "--out", help="Result file (HDF5)."),
@@ -165,49 +146,23 @@ def mc(
                               "outputs, or none (reliability counts only; the inputs follow from the seed)."),
 ) -> None:
     """Run the Monte Carlo study and write one self-describing HDF5 file."""
-    from flaptaichi.cli import progress
-    from flaptaichi.run import montecarlo
-
-    if resume and force:
-        fail("--resume and --force: use one of them (--resume finishes the interrupted run, --force discards it "
-             "and starts again)")
-    cfg = _config(config, mu, wear, steps, stroke)
-    arch = choice("--arch", arch, ("cpu", "cuda"))
-    n_threads = _threads(threads)
-    _check_scheduler(scheduler)
-    timeout_s = _worker_timeout(ctx, worker_timeout, scheduler)
     if nominal:
         refuse_unused(ctx, ("samples", "seed", "chunk", "family", "resume", "scheduler", "worker_timeout", "only",
                             "limit", "store"), "to --nominal (one simulation of the nominal mechanism)")
-        path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
-        typer.echo(f"nominal trajectory written to {path}")
-        return
-    only = choice("--only", only, montecarlo.ONLY)
-    limit = choice("--limit", limit, LIMIT_SELECTIONS)
-    if only == "all" and limit != "both":
-        fail(f"--limit {limit}: only with --only limit-states (a full run evaluates both limit states)")
-    if only != "all" and cfg.motion.stroke != STROKES[0]:
-        fail(f"--stroke {cfg.motion.stroke}: --only limit-states evaluates the extension stroke; "
-             "run the retraction with --only all")
-    spec = RunSpec(cfg, samples=count("--samples", samples, 1, MAX_SAMPLES), seed=count("--seed", seed, 0, 2**63 - 1),
-                   chunk=count("--chunk", chunk, 1, 10**7),
-                   family=count("--family", family, 0, 10**5) if only == "all" else 0,
-                   arch=arch, threads=n_threads, only=only, limit=limit,
-                   store=choice("--store", store, montecarlo.STORE))
-    spec.check_memory()  # before the progress bar appears
-    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    elif scheduler is None:
+        refuse_unused(ctx, ("worker_timeout",), "without --scheduler")
     try:
-        with _source(scheduler, timeout_s) as source, progress.bar(spec.samples, quiet) as advance:
-            summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance, command=command,
-                                        **source)
+        run = api.mc(config=config, set=set_, samples=samples, seed=seed, out=out, wear=wear, mu=mu, steps=steps,
+                     stroke=stroke, chunk=chunk, threads=threads, arch=arch, family=family, resume=resume,
+                     force=force, nominal=nominal, quiet=quiet, scheduler=scheduler, worker_timeout=worker_timeout,
+                     only=only, limit=limit, store=store, command=command_line())
     except KeyboardInterrupt:
         fail(f"interrupted: finished chunks are kept in {partial_dir(out)}; "
              "run the same command with --resume to finish", code=130)
     except TaskFailed as exc:  # a chunk failed for good on the cluster
         fail(f"{exc}; the finished chunks are kept in {partial_dir(out)}; "
              "fix the cause and run the same command with --resume to finish", code=1)
-    for line in progress.summary_lines(summary):
-        typer.echo(line)
+    typer.echo(run.summary())
 
 
 @app.command()
@@ -272,6 +227,7 @@ def wear_projection(
     track: str = typer.Option(..., "--track", help="Track and roller wear Delta2 (m)."),
     config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config "
                                           "(without FILE)."),
+    set_: SetOption = None,
     steps: Optional[str] = typer.Option(None, "--steps", help="Time steps of the nominal simulation (without FILE)."),
 ) -> None:
     """Project hinge C wear on the track wear direction (paper Fig. 9): gamma, Delta1, Delta and the w3 shift."""
@@ -285,7 +241,8 @@ def wear_projection(
     d2 = number("--track", track, constraints.WEAR)
     names = ("hinge_C_force", "hinge_C_angle_deg")
     if file is not None:
-        refuse_unused(ctx, ("config", "steps"), f"with FILE (the mean curves of {str(file)!r} are used as computed)")
+        refuse_unused(ctx, ("config", "set_", "steps"),
+                      f"with FILE (the mean curves of {str(file)!r} are used as computed)")
         result = store.read_mc(file)
         cfg = result_config(result)
         channels = {name: result.stats[name]["mean"] for name in names}
@@ -294,7 +251,7 @@ def wear_projection(
         from flaptaichi.model.layout import C
         from flaptaichi.run import engine
 
-        cfg = _config(config, None, None, steps)
+        cfg = _config(config, None, None, steps, sets=set_)
         run = engine.nominal(cfg)
         channels = {name: run.channels[0, :, C[name]] for name in names}
         source = f"a nominal simulation (mu = {cfg.friction.mu:g})"
@@ -316,7 +273,7 @@ sweep_app = typer.Typer(no_args_is_help=True, help="Parameter sweeps: Table 2 (w
 app.add_typer(sweep_app, name="sweep")
 
 
-def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Optional[Path], chunk: str,
+def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str, out: Path, chunk: str,
                        threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str,
                        worker_timeout: float) -> None:
     from flaptaichi.cli import progress
@@ -325,11 +282,11 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
 
     vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
     n = count("--samples", samples, 1, MAX_SAMPLES)
-    path = out if out is not None else sweeps.default_out(parameter)
-    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    _check_scheduler(scheduler)
+    path = out
+    command = command_line()
+    api.check_scheduler(scheduler)
     try:
-        with _source(scheduler, worker_timeout) as source, progress.bar(n * len(vals), quiet) as advance:
+        with api.chunk_source(scheduler, worker_timeout) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
                                      chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
                                      force=force, progress=advance, command=command,
@@ -345,21 +302,20 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
 
 
-def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Optional[Path], threads: Optional[str],
+def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Path, threads: Optional[str],
                     quiet: bool, force: bool, rare: dict[str, str]) -> None:
     """A sweep by importance sampling or subset simulation (studies.rare_sweep)."""
     from flaptaichi.cli.options import value_range
-    from flaptaichi.cli.reliability_command import MAX_EVALUATIONS, samples_per_level_value
     from flaptaichi.run import engine
     from flaptaichi.studies import rare_sweep, sweeps
 
     vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
     kwargs = {"seed": count("--seed", seed, 0, 2**63 - 1),
               "target_cov": number("--target-cov", rare["target_cov"], constraints.TARGET_COV),
-              "max_evaluations": count("--max-evaluations", rare["max_evaluations"], 1, MAX_EVALUATIONS),
-              "samples_per_level": samples_per_level_value(rare["samples_per_level"])}
-    path = out if out is not None else sweeps.default_out(parameter)
-    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+              "max_evaluations": count("--max-evaluations", rare["max_evaluations"], 1, api.MAX_EVALUATIONS),
+              "samples_per_level": api.samples_per_level_value(rare["samples_per_level"])}
+    path = out
+    command = command_line()
     engine.init_taichi("cpu", _threads(threads))
     try:
         table = rare_sweep.run_rare_sweep(parameter, vals, cfg, rare["method"], out=path, force=force,
@@ -386,8 +342,10 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         samples: SamplesOption = "1e5",
         seed: SeedOption = "0",
         config: ConfigOption = None,
+        set_: SetOption = None,
         steps: StepsOption = None,
-        out: Optional[Path] = typer.Option(None, "--out", help=f"Sweep file (default results/sweep-{parameter}.h5)."),
+        out: Path = typer.Option(Path(f"results/sweep-{parameter}.h5"), "--out", help="Sweep file (HDF5); PATH.csv "
+                                 "and PATH.md beside it."),
         chunk: ChunkOption = "4096",
         threads: ThreadsOption = None,
         quiet: QuietOption = False,
@@ -403,6 +361,7 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         samples_per_level: str = typer.Option("2000", "--samples-per-level", help="With --method subset: N."),
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
+        held["sets"] = set_
         method = choice("--method", method, SWEEP_METHODS)
         if method == "crude":
             refuse_unused(ctx, ("target_cov", "max_evaluations", "samples_per_level"),
@@ -425,6 +384,21 @@ _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 
 _register_sweep("friction", "--wear", "0.012", "Total wear Delta (m) (paper 4.2: 0.012).",
                 "Friction coefficient mu: START:STOP:STEP or a,b,c.",
                 "Reliability against seizure vs. the friction coefficient (paper Table 3); one MC per value.")
+
+
+# ------------------------------------------------------------------------------------------------ config
+config_app = typer.Typer(no_args_is_help=True, help="The configuration: every key with its value, unit and range.")
+app.add_typer(config_app, name="config")
+
+
+@config_app.command("show")
+@user_errors
+def config_show(config: ConfigOption = None, set_: SetOption = None) -> None:
+    """Print the effective configuration (the shipped file, --config, then each --set): key = value, unit, allowed."""
+    from flaptaichi.model.keys import show_lines
+
+    for line in show_lines(_config(config, None, None, sets=set_)):
+        typer.echo(line)
 
 
 # ------------------------------------------------------------------------------------------------ report
@@ -450,4 +424,4 @@ from flaptaichi.cli import (  # noqa: E402,F401  (register their commands)
     sensitivity_command,
 )
 
-life.register(app, user_errors, _config, fail)
+life.register(app, user_errors, command_line, fail)

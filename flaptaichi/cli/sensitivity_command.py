@@ -13,8 +13,10 @@ from typing import Optional
 import typer
 
 from flaptaichi.cli.app import (
+    SAMPLES_MEANING,
     ConfigOption,
     QuietOption,
+    SetOption,
     StepsOption,
     ThreadsOption,
     _config,
@@ -66,11 +68,13 @@ def sensitivity(
     limit: Optional[str] = typer.Option(None, "--limit", help="With --reliability: deflection_accuracy or seizure."),
     scale: Optional[str] = typer.Option(None, "--scale", help="With --reliability: what-if of scaled tolerances, "
                                         "e.g. l3=0.5,w3=0.8 (sigma_i -> factor * sigma_i)."),
-    samples: Optional[str] = typer.Option(None, "--samples", help="Base samples N of the Saltelli design (default "
-                                          f"{DEFAULT_SAMPLES}); model evaluations: N (2 + inputs + groups)."),
+    samples: Optional[str] = typer.Option(None, "--samples", help=f"{SAMPLES_MEANING}: the base samples N of the "
+                                          f"Saltelli design (default {DEFAULT_SAMPLES}); model evaluations: "
+                                          "N (2 + inputs + groups)."),
     wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
     config: ConfigOption = None,
+    set_: SetOption = None,
     steps: StepsOption = None,
     seed: Optional[str] = typer.Option(None, "--seed", help=f"Seed of the design and the bootstrap (default "
                                        f"{DEFAULT_SEED})."),
@@ -91,12 +95,12 @@ def sensitivity(
     n_threads = _threads(threads)
     if reliability is not None:
         _refuse("--reliability (the file holds the configuration and the samples)", samples=samples, wear=wear,
-                mu=mu, config=config, steps=steps, seed=seed, sequence=sequence, bootstrap=bootstrap)
+                mu=mu, config=config, set=set_, steps=steps, seed=seed, sequence=sequence, bootstrap=bootstrap)
         _reliability(reliability, limit, scale, count("--chunk", chunk or "4096", 1, 10**7), out, force, n_threads)
         return
     _refuse("--output (they need --reliability)", limit=limit, scale=scale)
-    _sobol(output, _config(config, mu, wear, steps), samples, seed, sequence, bootstrap, chunk, out, force, quiet,
-           n_threads)
+    _sobol(output, _config(config, mu, wear, steps, sets=set_), samples, seed, sequence, bootstrap, chunk, out, force,
+           quiet, n_threads)
 
 
 def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Optional[Path], force: bool,
