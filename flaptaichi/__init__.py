@@ -9,13 +9,16 @@ from typing import Any
 __version__ = version("flaptaichi")
 
 API = ("load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "open_result")
+PACKAGES = ("reliability", "sensitivity")  # sub-packages of the same names, callable as the API (api_alias)
 __all__ = ["__version__", *API]
 
 
 def __getattr__(name: str) -> Any:
     """flaptaichi.mc etc.: the functions of flaptaichi.api, imported on first use."""
-    if name in API:
-        from flaptaichi import api
+    import importlib
 
-        return getattr(api, name)
+    if name in PACKAGES:
+        return importlib.import_module(f"flaptaichi.{name}")
+    if name in API:
+        return getattr(importlib.import_module("flaptaichi.api"), name)
     raise AttributeError(f"module 'flaptaichi' has no attribute {name!r}")
