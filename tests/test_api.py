@@ -7,9 +7,9 @@ import sys
 import h5py
 import numpy as np
 import pytest
-from cli_helpers import ENV, cli
 
 import flaptaichi as ft
+from cli_helpers import ENV, cli
 from flaptaichi.model.config import ConfigError
 from flaptaichi.model.constraints import OptionError
 

@@ -14,7 +14,7 @@ from typer._click import exceptions as click_errors  # typer 0.29 ships its own 
 
 from flaptaichi import api
 from flaptaichi.calibration.targets import TargetError
-from flaptaichi.cli.options import OptionError, apply_metavars, choice, count, number
+from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, apply_metavars, choice, count, number
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
@@ -35,7 +35,6 @@ ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML fil
 SetOption = Annotated[Optional[list[str]], typer.Option("--set", help="Set one config key, validated like the TOML, "
                                                         "e.g. --set friction.mu=0.1 --set "
                                                         "mechanism.l3.tolerance=0.003 (repeatable; over --config).")]
-SAMPLES_MEANING = "Model samples (random mechanisms, each one model evaluation)"
 SamplesOption = Annotated[str, typer.Option("--samples", help=f"{SAMPLES_MEANING} (in a sweep: per point): 1e5, "
                                             "100000 or 100_000.")]
 SeedOption = Annotated[str, typer.Option("--seed", help="Seed; sample i depends on (seed, i) only (in a sweep every "
@@ -410,11 +409,14 @@ def report(
         None, help="Further result files (any number): sweeps (flaptaichi sweep), Sobol' files (sensitivity), "
         "reliability files (flaptaichi reliability), life files (flaptaichi life)."),
     out: Path = typer.Option(Path("results/report"), "--out", help="Directory for report.md and the PNG figures."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing report in --out."),
 ) -> None:
     """The paper's figures 4-10 (PNG) and report.md (tables vs. paper and docs/model.md) from a result, its sweeps
     and sensitivity files."""
     from flaptaichi.report.markdown import write_report
 
+    if (out / "report.md").exists() and not force:
+        fail(f"--out {str(out)!r}: holds a report already; use --force to overwrite it")
     path = write_report(file, list(sweeps or []), out)
     typer.echo(f"report written to {path}")
 from flaptaichi.cli import (  # noqa: E402,F401  (register their commands)

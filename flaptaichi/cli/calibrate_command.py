@@ -9,7 +9,6 @@ import typer
 from flaptaichi import api
 from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.cli.app import (
-    SAMPLES_MEANING,
     ConfigOption,
     QuietOption,
     SamplesOption,
@@ -21,7 +20,7 @@ from flaptaichi.cli.app import (
     app,
     user_errors,
 )
-from flaptaichi.cli.options import count
+from flaptaichi.cli.options import SAMPLES_MEANING, count
 from flaptaichi.model.config import Config
 from flaptaichi.run.montecarlo import MAX_SAMPLES
 
@@ -87,7 +86,6 @@ def compare(
     from flaptaichi.run import engine
     from flaptaichi.storage import store
 
-    api.check_writable(out, force)
     models = {"shipped default": _config(None, None, None, steps, sets=set_)}
     stems = [path.stem for path in config or []]
     for path in config or []:  # a config is named by its file's stem, by its path where two stems are equal
@@ -97,6 +95,7 @@ def compare(
         check_expressible(points, cfg)
     n = count("--samples", samples, 1, MAX_SAMPLES)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
+    api.check_writable(out, force)
     engine.init_taichi("cpu", _threads(threads))
     steps_used = next(iter(models.values())).time.steps
     lines = comparison_lines(points, models, n, n_seed, steps_used)

@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from flaptaichi import api
+from flaptaichi.cli.options import SAMPLES_MEANING
 
 
 def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[], str], fail: Callable) -> None:
@@ -23,8 +24,8 @@ def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[],
         target_cov: str = typer.Option("0.1", "--target-cov", help="is, subset: stop at this c.o.v. of Pf ..."),
         max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="... or after this many model "
                                             "evaluations, per flight count and limit state."),
-        samples: str = typer.Option("1e5", "--samples", help="Model samples (random mechanisms, each followed over "
-                                    "its life): 1e5, 100000 or 100_000."),
+        samples: str = typer.Option("1e5", "--samples", help=f"{SAMPLES_MEANING}, each followed over its life: "
+                                    "1e5, 100000 or 100_000."),
         model: str = typer.Option("projection", "--model", help="projection (the paper's Δ lowers w3) or vector "
                                   "(each hinge's wear vector offsets that hinge, the track wear lowers w3)."),
         seed: str = typer.Option("0", "--seed", help="Seed; sample i and its wear coefficients depend on (seed, i)."),

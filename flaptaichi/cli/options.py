@@ -74,6 +74,9 @@ def value_range(option: str, text: str, allowed: Range) -> list[float]:
     return values
 
 
+SAMPLES_MEANING = "Model samples (random mechanisms)"  # what --samples counts, in every command's help
+
+
 # ------------------------------------------------------------------------------------------------ metavars
 # What --help shows for the options that typer reads as text (docs/reference/cli-convention.md): one name, one
 # meaning, one type in every command. INTEGER options accept 1e5, 100000 and 100_000 (count above).

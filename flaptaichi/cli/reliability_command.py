@@ -12,7 +12,6 @@ import typer
 
 from flaptaichi import api
 from flaptaichi.cli.app import (
-    SAMPLES_MEANING,
     ConfigOption,
     QuietOption,
     SeedOption,
@@ -25,6 +24,7 @@ from flaptaichi.cli.app import (
     refuse_unused,
     user_errors,
 )
+from flaptaichi.cli.options import SAMPLES_MEANING
 from flaptaichi.storage.store import partial_dir
 
 

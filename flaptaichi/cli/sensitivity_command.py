@@ -13,7 +13,6 @@ from typing import Optional
 import typer
 
 from flaptaichi.cli.app import (
-    SAMPLES_MEANING,
     ConfigOption,
     QuietOption,
     SetOption,
@@ -25,7 +24,7 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import OptionError, choice, count
+from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, choice, count
 
 DEFAULT_SAMPLES = "1024"
 DEFAULT_SEED = "0"
