@@ -497,14 +497,19 @@ def read_layer(path: str | Path) -> dict[str, Any]:
     return _read_toml(Path(path))[0]
 
 
+def check_sections(layer: dict[str, Any]) -> None:
+    """ConfigError naming the first top-level key of a layer that is not a section."""
+    for key in layer:
+        if key not in SCHEMA:
+            raise _fail(key, layer[key], f"unknown section; allowed: {', '.join(SCHEMA)}")
+
+
 def load_config(path: str | Path | None = None) -> Config:
     """The shipped configuration, with the user's TOML file at `path` (if any) layered over it."""
     base, base_text = _read_toml(default_config_path())
     if path is None:
         return parse_config(base, toml_text=base_text)
     layer, text = _read_toml(Path(path))
-    for key in layer:
-        if key not in SCHEMA:
-            raise _fail(key, layer[key], f"unknown section; allowed: {', '.join(SCHEMA)}")
+    check_sections(layer)
     config = parse_config(_merge(base, layer))
     return dataclasses.replace(config, toml_text=to_toml(config))

@@ -20,6 +20,7 @@ from flaptaichi.model.config import (
     _parse_toml,
     _to_raw,
     allowed_text,
+    check_sections,
     parse_config,
     to_toml,
     toml_value,
@@ -115,6 +116,7 @@ def with_sets(config: Config, texts: Iterable[str]) -> Config:
     if not keys:
         return config
     try:
+        check_sections(layer)
         new = parse_config(_merge(_to_raw(config), layer))
     except ConfigError as exc:
         raise ConfigError(str(exc).replace("config: ", "--set: ", 1)) from None
