@@ -194,24 +194,23 @@ def samples_per_level_value(value: Count) -> int:
 
 def reliability(*, limit: str, method: str = "subset", out: str | Path = "results/reliability.h5",
                 samples: Count | None = None, target_cov: Number = 0.1, max_evaluations: Count = "1e5",
-                samples_per_level: Count = 2000,
-                wear: Number | None = None, mu: Number | None = None, config: str | Path | None = None,
-                set: Sets = None, steps: Count | None = None, seed: Count = 0, threads: Count | None = None,
-                resume: bool = False, force: bool = False, quiet: bool = False,
+                samples_per_level: Count = 2000, wear: Number | None = None, mu: Number | None = None,
+                config: str | Path | None = None, set: Sets = None, steps: Count | None = None, seed: Count = 0,
+                threads: Count | None = None, resume: bool = False, force: bool = False, quiet: bool = False,
                 command: str | None = None) -> ReliabilityRun:
     """`flaptaichi reliability`: the failure probability of `limit` by `method` with its interval, c.o.v. and
-    model evaluations, into the HDF5 file `out`. `.converged` is False where the c.o.v. stayed above the target
-    (the command's exit code 1). With method "crude", `samples` (model samples) runs exactly that many instead of
-    stopping at `target_cov` or `max_evaluations`."""
+    model evaluations, into the HDF5 file `out`. `limit="both"`: one estimate per limit state and one of the
+    series system (either fails), into PATH-deflection_accuracy.h5, PATH-seizure.h5 and PATH-series.h5.
+    `.converged` is False where a c.o.v. stayed above the target (the command's exit code 1). With method
+    "crude", `samples` (model samples) runs exactly that many instead of stopping at `target_cov` or
+    `max_evaluations`."""
     from flaptaichi.model.limit_states import LIMIT_STATES
-    from flaptaichi.reliability.estimate import estimate
-    from flaptaichi.reliability.fixed_samples import NO_TARGET, fixed_count_result
+    from flaptaichi.reliability.fixed_samples import NO_TARGET
     from flaptaichi.reliability.model import check_config
+    from flaptaichi.reliability.series import SERIES
     from flaptaichi.run import engine
-    from flaptaichi.storage import reliability_file, store
-    from flaptaichi.storage.lock import output_lock
 
-    limit = choice("--limit", limit, tuple(LIMIT_STATES))
+    limit = choice("--limit", limit, ("both", *LIMIT_STATES))
     method = choice("--method", method, RELIABILITY_METHODS)
     cov = _number("--target-cov", target_cov, constraints.TARGET_COV)
     budget = _count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS)
@@ -220,34 +219,58 @@ def reliability(*, limit: str, method: str = "subset", out: str | Path = "result
             raise OptionError(f"--samples = {_text(samples)!r}: only with --method crude (the other methods stop "
                               "at --target-cov or --max-evaluations)")
         cov, budget = NO_TARGET, _count("--samples", samples, 1, MAX_EVALUATIONS)
-    per_level = samples_per_level_value(samples_per_level)
-    n_seed = _count("--seed", seed, 0, MAX_SEED)
+    run = {"method": method, "seed": _count("--seed", seed, 0, MAX_SEED), "cov": cov, "budget": budget,
+           "per_level": samples_per_level_value(samples_per_level), "fixed": samples is not None,
+           "max_evaluations": _text(max_evaluations)}
     cfg = load_config(config, set=set, mu=mu, wear=wear, steps=steps)
     n_threads = threads_value(threads)
     check_config(cfg)  # before the checkpoint exists
     out = Path(out)
-    identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
+    if limit != "both":
+        targets = {limit: out}
+    else:
+        _refuse_resume_force(resume, force)
+        targets = {name: out.with_name(f"{out.stem}-{name}{out.suffix}") for name in (*LIMIT_STATES, SERIES)}
+    engine.init_taichi("cpu", n_threads)
+    estimates, lines = {}, []
+    for name, path in targets.items():
+        estimates[name], written = _estimate_into(cfg, name, path, run, resume, force, quiet,
+                                                  _command("reliability", command))
+        lines += [estimates[name].summary(), written]
+    return ReliabilityRun(out if limit != "both" else None, lines, estimates=estimates, files=targets)
+
+
+def _estimate_into(cfg: Config, limit: str, out: Path, run: dict[str, Any], resume: bool, force: bool,
+                   quiet: bool, command: str) -> tuple[Any, str]:
+    """One limit state's (or the series system's) estimate into `out`, or the finished one read back when
+    resuming a `--limit both` run that wrote it already; (result, the line saying so)."""
+    from flaptaichi.reliability.estimate import estimate
+    from flaptaichi.reliability.fixed_samples import fixed_count_result
+    from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage.lock import output_lock
+
+    identity = reliability_file.identity(cfg, limit, run["method"], run["seed"], run["cov"], run["budget"],
+                                         run["per_level"])
     with output_lock(out):  # one writer per output, as mc
+        if resume and out.exists() and reliability_file.matches(out, identity):
+            return reliability_file.read_result(out), f"{out}: finished before, read back"
         checkpoint = reliability_file.prepare(out, identity, resume, force)
-        engine.init_taichi("cpu", n_threads)
         try:
-            result = estimate(cfg, limit, method, seed=n_seed, target_cov=cov, max_evaluations=budget,
-                              samples_per_level=per_level, checkpoint=checkpoint,
-                              progress=None if quiet else print)
+            result = estimate(cfg, limit, run["method"], seed=run["seed"], target_cov=run["cov"],
+                              max_evaluations=run["budget"], samples_per_level=run["per_level"],
+                              checkpoint=checkpoint, progress=None if quiet else print)
         except KeyboardInterrupt:
             checkpoint.flush()
             raise
-        if samples is not None:
+        if run["fixed"]:
             result = fixed_count_result(result)
         if result.diagnostics.get("reason") == "no_failure":
             store.discard_checkpoint(out)
-            raise OptionError(f"--max-evaluations = {_text(max_evaluations)!r}: the {limit} limit state never failed "
-                              f"within {result.evaluations:,} evaluations ({method}: {result.message}); raise "
+            raise OptionError(f"--max-evaluations = {run['max_evaluations']!r}: the {limit} limit state never failed "
+                              f"within {result.evaluations:,} evaluations ({run['method']}: {result.message}); raise "
                               "--max-evaluations or use --method form")
-        reliability_file.write_result(out, result, reliability_file.run_attributes(
-            cfg, identity, _command("reliability", command)))
-    lines = [result.summary(), f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)"]
-    return ReliabilityRun(out, lines, estimates={limit: result})
+        reliability_file.write_result(out, result, reliability_file.run_attributes(cfg, identity, command))
+    return result, f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)"
 
 
 # ------------------------------------------------------------------------------------------------ sensitivity
@@ -472,6 +495,7 @@ def open_result(path: str | Path) -> Result:
         return Result(path, info_lines(path))
     if kind == reliability_file.FORMAT:
         result = reliability_file.read_result(path)
-        return ReliabilityRun(path, [result.summary()], estimates={result.limit_state: result})
+        return ReliabilityRun(path, [result.summary()], estimates={result.limit_state: result},
+                              files={result.limit_state: path})
     open_tree(path)  # a readable tree, or a StoreError now
     return Result(path, [f"{path}: a {kind} file"])

@@ -60,6 +60,15 @@ class ReliabilityRun(Result):
     """`reliability`: the ProbabilityResult of each limit state estimated (and of the series system)."""
 
     estimates: dict[str, Any] = dataclasses.field(default_factory=dict)
+    files: dict[str, Path] = dataclasses.field(default_factory=dict)
+
+    def to_xarray(self) -> Any:
+        """The file as an xarray DataTree; with several estimates (--limit both) one child per file."""
+        if len(self.files) <= 1:
+            return super().to_xarray()
+        import xarray
+
+        return xarray.DataTree.from_dict({f"/{name}": open_tree(path) for name, path in self.files.items()})
 
     @property
     def converged(self) -> bool:

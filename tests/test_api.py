@@ -138,3 +138,26 @@ def test_load_config_layers_file_set_and_options(tmp_path):
     cfg = ft.load_config(layer, set=["friction.mu=0.3", "mechanism.l3.tolerance=0.003"], steps="4e1")
     assert (cfg.friction.mu, cfg.wear.delta, cfg.mechanism.l3.tolerance, cfg.time.steps) == (0.3, 0.004, 0.003, 40)
     assert ft.load_config(layer, set=["friction.mu=0.3"], mu=0.1).friction.mu == 0.1  # the option over --set
+
+
+def test_reliability_both_gives_each_limit_state_and_their_union(tmp_path, taichi_cpu):
+    """--limit both: the series system's failures (crude, the draws of mc) are the samples where either limit state
+    fails in an mc run of the same seed, counted from its per-sample outputs."""
+    common = {"mu": 0.2, "set": {"limits.deflection_error_deg": 1.0}, "steps": 40, "threads": 2, "quiet": True}
+    run = ft.reliability(limit="both", method="crude", samples=2000, out=tmp_path / "r.h5", **common)
+    assert set(run.estimates) == {"deflection_accuracy", "seizure", "series"} and run.converged
+    mc = ft.mc(samples=2000, only="limit-states", store="outputs", out=tmp_path / "mc.h5", **common)
+    with h5py.File(mc.path, "r") as f:
+        out = {name: f[f"samples/outputs/{name}"][()] for name in ("takeoff_deflection_error_deg", "seizure_torque",
+                                                                     "status")}
+    deflection = np.abs(out["takeoff_deflection_error_deg"]) > 1.0
+    seizure = out["seizure_torque"] > 9.0
+    assert not out["status"].any()
+    for name, failed in (("deflection_accuracy", deflection), ("seizure", seizure), ("series", deflection | seizure)):
+        assert run.estimates[name].diagnostics["failures"] == failed.sum() > 0, name
+    assert (deflection & seizure).sum() < min(deflection.sum(), seizure.sum())  # the union is not a sum of copies
+    assert set(run.to_xarray().children) == {"deflection_accuracy", "seizure", "series"}
+    assert (tmp_path / "r-series.h5").exists()
+    resumed = ft.reliability(limit="both", method="crude", samples=2000, out=tmp_path / "r.h5", resume=True, **common)
+    assert [e.failure_probability for e in resumed.estimates.values()] == \
+        [e.failure_probability for e in run.estimates.values()]  # finished files are read back, not recomputed

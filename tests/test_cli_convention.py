@@ -15,7 +15,7 @@ from flaptaichi.cli.options import SAMPLES_MEANING, count
 KNOWN_GAPS = {
     ("calibrate", "--resume"), ("compare", "--resume"), ("compare", "--quiet"), ("sensitivity", "--resume"),
     ("sweep wear", "--resume"), ("sweep friction", "--resume"),
-    ("reliability", "--limit both"), ("sensitivity", "--limit both"),
+    ("sensitivity", "--limit both"),
 }
 # A valid value for each required parameter, so that a command reaches its configuration.
 REQUIRED = {"--limit": "seizure", "--values": "0.1", "--hinge": "0.001", "--track": "0.001",

@@ -32,7 +32,8 @@ from flaptaichi.storage.store import partial_dir
 @user_errors
 def reliability(
     ctx: typer.Context,
-    limit: str = typer.Option(..., "--limit", help="deflection_accuracy or seizure."),
+    limit: str = typer.Option(..., "--limit", help="deflection_accuracy, seizure or both (one estimate per limit "
+                              "state and the series system's: PATH-<limit>.h5 and PATH-series.h5)."),
     method: str = typer.Option("subset", "--method", help="crude, form, sorm, is or subset."),
     out: Path = typer.Option(Path("results/reliability.h5"), "--out", help="Result file (HDF5)."),
     samples: Optional[str] = typer.Option(None, "--samples", help=f"With --method crude: {SAMPLES_MEANING}, "
@@ -65,7 +66,7 @@ def reliability(
                               config=config, set=set_, steps=steps, seed=seed, threads=threads, resume=resume,
                               force=force, quiet=quiet, command=command_line())
     except KeyboardInterrupt:
-        fail(f"interrupted: the run so far is kept in {partial_dir(out)}; "
+        fail(f"interrupted: the run so far is kept in {partial_dir(out) if limit != 'both' else out.parent}; "
              "run the same command with --resume to finish", code=130)
     typer.echo(run.summary())
     if not run.converged:

@@ -15,6 +15,7 @@ from flaptaichi.reliability.form import form
 from flaptaichi.reliability.importance_sampling import importance_sampling
 from flaptaichi.reliability.model import FlapLimitFunction, LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.reliability.series import SERIES, SeriesLimitFunction
 from flaptaichi.reliability.sorm import sorm
 from flaptaichi.reliability.streams import Checkpoint
 from flaptaichi.reliability.subset import SAMPLES_PER_LEVEL, subset_simulation
@@ -64,12 +65,13 @@ def estimate(config: Config, limit: str, method: str, *, seed: int = 0, target_c
              max_evaluations: int = 100_000, samples_per_level: int = SAMPLES_PER_LEVEL,
              checkpoint: Checkpoint | None = None,
              progress: Callable[[str], None] | None = None) -> ProbabilityResult:
-    """Failure probability of the flap limit state `limit` of `config` by `method`, at config.time.steps.
+    """Failure probability of the flap limit state `limit` of `config` by `method`, at config.time.steps (limit
+    "series": the series system of both, reliability.series).
 
     The wall time (s) and the model's settings go into the result's diagnostics.
     """
     t0 = time.perf_counter()
-    g = FlapLimitFunction(config, limit)
+    g = SeriesLimitFunction(config) if limit == SERIES else FlapLimitFunction(config, limit)
     result = run_method(g, method, seed=seed, target_cov=target_cov, max_evaluations=max_evaluations,
                         limit_state=limit, confidence=config.limits.confidence,
                         samples_per_level=samples_per_level, checkpoint=checkpoint, progress=progress)
