@@ -137,6 +137,7 @@ def mc(*, config: str | Path | None = None, set: Sets = None, samples: Count = "
     from flaptaichi.run import montecarlo
     from flaptaichi.run.engine import LIMIT_SELECTIONS
     from flaptaichi.storage.files import check_output_path
+    from flaptaichi.storage.lock import output_lock
 
     _refuse_resume_force(resume, force)
     cfg = load_config(config, set=set, mu=mu, wear=wear, steps=steps, stroke=stroke)
@@ -160,9 +161,10 @@ def mc(*, config: str | Path | None = None, set: Sets = None, samples: Count = "
                               family=_count("--family", family, 0, 10**5) if only == "all" else 0,
                               arch=arch, threads=n_threads, only=only, limit=limit,
                               store=choice("--store", store, montecarlo.STORE))
-    spec.check_memory()  # before the progress bar appears, as the output checks:
-    check_output_path(out)
-    montecarlo.check_output(spec, out, resume, force)
+    spec.check_memory()  # before the progress bar appears, as the output checks (under the output's lock, so a
+    check_output_path(out)  # run in progress on `out` is OutputBusy, not its half-written checkpoint)
+    with output_lock(out):
+        montecarlo.check_output(spec, out, resume, force)
     with chunk_source(scheduler, timeout_s) as source, bar(spec.samples, quiet) as advance:
         summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance,
                                     command=_command("mc", command), **source)
