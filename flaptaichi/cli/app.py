@@ -15,6 +15,8 @@ from typer._click import exceptions as click_errors  # typer 0.29 ships its own 
 
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.cli.options import SchedulerOption as SchedulerOption  # (shared by every long job)
+from flaptaichi.cli.options import WorkerTimeoutOption as WorkerTimeoutOption
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError, load_config
@@ -41,10 +43,6 @@ StepsOption = Annotated[Optional[str], typer.Option("--steps", help="Time steps 
 ChunkOption = Annotated[str, typer.Option("--chunk", help="Samples per kernel launch and checkpoint.")]
 ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU threads (default: all cores).")]
 QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
-SchedulerOption = Annotated[Optional[str], typer.Option("--scheduler", help="Run the chunks on Dask: local:N or "
-                                                        "tcp://HOST:PORT (needs the cluster extra).")]
-WorkerTimeoutOption = Annotated[str, typer.Option("--worker-timeout", help="With --scheduler: seconds without any "
-                                                 "Dask worker after which the run ends (finished chunks kept).")]
 OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: curves, statistics, family) or "
                                          "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
@@ -108,19 +106,15 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
 
 
 def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> float:
-    if scheduler is None:
-        refuse_unused(ctx, ("worker_timeout",), "without --scheduler")
-    return number("--worker-timeout", text, constraints.WORKER_TIMEOUT)
+    from flaptaichi.cli.options import worker_timeout_value
+
+    return worker_timeout_value(ctx, text, scheduler)
 
 
 def _check_scheduler(scheduler: Optional[str]) -> None:
-    """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
-    if scheduler is not None:
-        from flaptaichi.run import cluster
+    from flaptaichi.cli.options import check_scheduler
 
-        cluster.parse_scheduler(scheduler)
-        cluster.require_dask()
-        cluster.check_transport(scheduler)
+    check_scheduler(scheduler)
 
 
 @contextlib.contextmanager

@@ -9,8 +9,19 @@ from typing import Optional
 
 import typer
 
-from flaptaichi.cli.options import OptionError, choice, count, number, value_range
+from flaptaichi.cli.options import (
+    WORKER_TIMEOUT_DEFAULT,
+    OptionError,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    choice,
+    count,
+    executor,
+    number,
+    value_range,
+)
 from flaptaichi.model import constraints
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.run.engine import LIMIT_SELECTIONS
 from flaptaichi.run.montecarlo import MAX_SAMPLES
 
@@ -32,6 +43,7 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
     @app.command()
     @user_errors
     def life(
+        ctx: typer.Context,
         flights: str = typer.Option("0:120000:10000", "--flights", help="Flight counts: START:STOP:STEP or a,b,c."),
         limit: str = typer.Option("both", "--limit", help="both, deflection_accuracy or seizure."),
         method: str = typer.Option("crude", "--method", help="crude (common random numbers across n); is or subset "
@@ -55,6 +67,8 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
         resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
         force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
         quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+        scheduler: SchedulerOption = None,
+        worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
     ) -> None:
         """Reliability of both limit states versus flights, from the Archard wear of each sample's own loads."""
         from flaptaichi.cli import progress
@@ -74,12 +88,15 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
         command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         study.check_output(spec, out, resume, force)
         try:
-            with progress.bar(spec.samples, quiet) as advance:
+            with executor(ctx, scheduler, worker_timeout) as units, progress.bar(spec.samples, quiet) as advance:
                 table = study.run_life(spec, out, target=level, force=force, resume=resume, progress=advance,
-                                       command=command)
+                                       command=command, executor=units)
         except KeyboardInterrupt:
             fail(f"interrupted: finished chunks are kept in {out}.partial; "
                  "run the same command with --resume to finish", code=130)
+        except TaskFailed as exc:  # a chunk failed for good on the cluster, or no worker came
+            fail(f"{exc}; the finished chunks are kept in {out}.partial; "
+                 "fix the cause and run the same command with --resume to finish", code=1)
         figure = save(fig_life(table), out.with_suffix(".png"))
         for line in table.lines():
             typer.echo(line)

@@ -25,9 +25,19 @@ from flaptaichi.cli.app import (
     refuse_unused,
     user_errors,
 )
-from flaptaichi.cli.options import OptionError, choice, count, number
+from flaptaichi.cli.options import (
+    WORKER_TIMEOUT_DEFAULT,
+    OptionError,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    choice,
+    count,
+    executor,
+    number,
+)
 from flaptaichi.model import constraints
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 METHOD_CHOICES = ("crude", "form", "sorm", "is", "subset")
 MAX_EVALUATIONS = 10**10
@@ -60,6 +70,8 @@ def reliability(
     resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
     quiet: QuietOption = False,
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Failure probability of one limit state with its interval, c.o.v. and model evaluations (HDF5 file)."""
     from flaptaichi.reliability.estimate import estimate
@@ -71,7 +83,8 @@ def reliability(
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     method = choice("--method", method, METHOD_CHOICES)
     if method in ("form", "sorm"):
-        refuse_unused(ctx, ("target_cov", "max_evaluations", "samples_per_level", "seed"),
+        refuse_unused(ctx, ("target_cov", "max_evaluations", "samples_per_level", "seed", "scheduler",
+                            "worker_timeout"),
                       f"with --method {method} (no sampling: a design-point search)")
     elif method != "subset":
         refuse_unused(ctx, ("samples_per_level",), f"with --method {method} (subset simulation only)")
@@ -83,17 +96,18 @@ def reliability(
     n_threads = _threads(threads)
     check_config(cfg)  # before the checkpoint exists
     identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
-    with output_lock(out):  # one writer per output, as mc
+    with output_lock(out), executor(ctx, scheduler, worker_timeout) as units:  # one writer per output, as mc
         checkpoint = reliability_file.prepare(out, identity, resume, force)
         engine.init_taichi("cpu", n_threads)
         try:
             result = estimate(cfg, limit, method, seed=n_seed, target_cov=cov, max_evaluations=budget,
                               samples_per_level=per_level, checkpoint=checkpoint,
-                              progress=None if quiet else typer.echo)
-        except KeyboardInterrupt:
+                              progress=None if quiet else typer.echo, executor=units)
+        except (KeyboardInterrupt, TaskFailed) as exc:
             checkpoint.flush()
-            fail(f"interrupted: the run so far is kept in {store.partial_dir(out)}; "
-                 "run the same command with --resume to finish", code=130)
+            interrupted = isinstance(exc, KeyboardInterrupt)
+            fail(f"{'interrupted' if interrupted else exc}: the run so far is kept in {store.partial_dir(out)}; "
+                 "run the same command with --resume to finish", code=130 if interrupted else 1)
         if result.diagnostics.get("reason") == "no_failure":
             store.discard_checkpoint(out)
             fail(f"--max-evaluations = {max_evaluations!r}: the {limit} limit state never failed within "

@@ -16,8 +16,10 @@ from flaptaichi.reliability.importance_sampling import importance_sampling
 from flaptaichi.reliability.model import FlapLimitFunction, LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.reliability.sorm import sorm
+from flaptaichi.reliability.split import split_calls
 from flaptaichi.reliability.streams import Checkpoint
 from flaptaichi.reliability.subset import SAMPLES_PER_LEVEL, subset_simulation
+from flaptaichi.run.units import IN_PROCESS, Executor
 
 METHODS = ("crude", "form", "sorm", "is", "subset")
 
@@ -62,14 +64,15 @@ def _importance_sampling(g: LimitFunction, max_evaluations: int, sampling: dict,
 
 def estimate(config: Config, limit: str, method: str, *, seed: int = 0, target_cov: float = 0.1,
              max_evaluations: int = 100_000, samples_per_level: int = SAMPLES_PER_LEVEL,
-             checkpoint: Checkpoint | None = None,
-             progress: Callable[[str], None] | None = None) -> ProbabilityResult:
-    """Failure probability of the flap limit state `limit` of `config` by `method`, at config.time.steps.
+             checkpoint: Checkpoint | None = None, progress: Callable[[str], None] | None = None,
+             executor: Executor = IN_PROCESS) -> ProbabilityResult:
+    """Failure probability of the flap limit state `limit` of `config` by `method`, at config.time.steps; model
+    calls large enough to pay for a task's round trip are split over `executor` (reliability.split).
 
     The wall time (s) and the model's settings go into the result's diagnostics.
     """
     t0 = time.perf_counter()
-    g = FlapLimitFunction(config, limit)
+    g = split_calls(FlapLimitFunction(config, limit), executor)
     result = run_method(g, method, seed=seed, target_cov=target_cov, max_evaluations=max_evaluations,
                         limit_state=limit, confidence=config.limits.confidence,
                         samples_per_level=samples_per_level, checkpoint=checkpoint, progress=progress)

@@ -1,9 +1,11 @@
-"""Chunks as Dask tasks: `--scheduler tcp://host:8786` (a running cluster) or `--scheduler local:N`.
+"""Units as Dask tasks: `--scheduler tcp://host:8786` (a running cluster) or `--scheduler local:N`.
 
-`dask_source(scheduler)` is a montecarlo.ChunkSource. Each task runs montecarlo.compute_chunk on a worker (Taichi
-initialised once per worker process, one CPU thread unless --threads says otherwise) and returns the chunk dict;
-the client is the only writer: run_mc saves each chunk as it arrives, in any order, and assembles the file in
-chunk-index order, so the result is bit-identical to a single-process run with the same seed and chunk size.
+`dask_source(scheduler)` is the cluster's `run.units.Executor`: `map(task, units, shared)` runs each unit of a job
+(an mc chunk, a life chunk, a block of Saltelli rows, a sample block of a calibration prediction, a sweep point, a
+piece of a large model call) as one task on a worker (Taichi initialised once per worker process, one CPU thread
+unless --threads says otherwise) and yields the results as they complete. Called as a montecarlo.ChunkSource it
+runs montecarlo.compute_chunk. The client is the only writer: every job saves each unit as it arrives, in any
+order, and assembles in unit order, so the result is bit-identical to a single-process run with the same seed.
 
 Dask itself is an optional extra (`pip install 'flaptaichi[cluster]'`): nothing here imports it at module import
 time, and the single-machine path never does.
@@ -18,7 +20,7 @@ import re
 import threading
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -92,13 +94,14 @@ def worker_threads(spec: RunSpec) -> RunSpec:
     return spec if spec.threads else dataclasses.replace(spec, threads=1)
 
 
-def run_chunk_task(spec: RunSpec, nominal: NominalRun, index: int) -> dict[str, np.ndarray]:
-    """The task: compute chunk `index` on this worker (Taichi initialised once per process)."""
-    from flaptaichi.run import engine, montecarlo
+def run_unit_task(task: Callable[..., Any], shared: tuple, unit: Any) -> Any:
+    """The task: task(*shared, unit) on this worker; Taichi (initialised once per process) gets one CPU thread
+    where the job does not name a thread count."""
+    from flaptaichi.run import engine
 
     with _WORKER_LOCK:
-        engine.init_taichi(spec.arch, spec.threads)
-        return montecarlo.compute_chunk(spec, nominal, index)
+        engine.use_threads_by_default(1)
+        return task(*shared, unit)
 
 
 def slim_nominal(nominal: NominalRun) -> NominalRun:
@@ -116,7 +119,8 @@ def _one_line(exc: BaseException) -> str:
 
 
 class DaskSource:
-    """A montecarlo.ChunkSource running each chunk as a Dask task; yields the chunk dicts as they complete.
+    """The cluster executor (run.units.Executor) and a montecarlo.ChunkSource: each unit or chunk one Dask task,
+    yielded as it completes.
 
     `scheduler` is 'local:N' (a LocalCluster of N worker processes, one thread each, started on first use), a
     scheduler address (tcp://HOST:PORT, tls://, ucx://), or an existing distributed.Client (used as it is and
@@ -135,9 +139,23 @@ class DaskSource:
         self._stack = contextlib.ExitStack()
 
     def __call__(self, spec: RunSpec, nominal: NominalRun, indices: list[int]) -> Iterator[dict[str, np.ndarray]]:
-        if not indices:
+        from flaptaichi.run import montecarlo
+
+        shared = (worker_threads(spec), slim_nominal(nominal))
+        for _, chunk in self.map(montecarlo.compute_chunk, indices, shared, what="chunk"):
+            yield chunk
+
+    def map(self, task: Callable[..., Any], units: Sequence[Any], shared: tuple = (),
+            what: str = "unit") -> Iterator[tuple[int, Any]]:
+        """(position, task(*shared, unit)) for every unit, each one Dask task, as they complete (run.units)."""
+        if not units:
             return
-        yield from _run_tasks(self.client(), spec, nominal, indices, self.retries, self.worker_timeout)
+        yield from _run_tasks(self.client(), task, list(units), shared, self.retries, self.worker_timeout, what)
+
+    @property
+    def slots(self) -> int:
+        """The cluster's worker threads now (at least 1)."""
+        return max(1, sum(self.client().nthreads().values()))
 
     def client(self) -> Any:
         """The distributed.Client, connecting (or starting the local cluster) on first use."""
@@ -184,7 +202,7 @@ class NoWorkers(TaskFailed):
     """The cluster had no worker for longer than the worker timeout."""
 
 
-def _completed(client: Any, futures: dict[Any, int], worker_timeout: float) -> Iterator[Any]:
+def _completed(client: Any, futures: dict[Any, int], worker_timeout: float, what: str) -> Iterator[Any]:
     """The futures as they complete; NoWorkers once the cluster has been without any worker for `worker_timeout` s
     in all since the last chunk completed (so workers that keep dying and coming back end the run too)."""
     from distributed import as_completed
@@ -203,19 +221,22 @@ def _completed(client: Any, futures: dict[Any, int], worker_timeout: float) -> I
         if not workers:
             without_workers_s += time.monotonic() - started
             if without_workers_s > worker_timeout:
-                raise NoWorkers(f"no Dask worker for {worker_timeout:g} s ({len(futures)} chunks not done; "
+                raise NoWorkers(f"no Dask worker for {worker_timeout:g} s ({len(futures)} {what}s not done; "
                                 "see --worker-timeout)")
 
 
-def _run_tasks(client: Any, spec: RunSpec, nominal: NominalRun, indices: list[int],
-               retries: int, worker_timeout: float = WORKER_TIMEOUT_S) -> Iterator[dict[str, np.ndarray]]:
-    task_spec, task_nominal = worker_threads(spec), slim_nominal(nominal)
+def _label(what: str, unit: Any, position: int) -> str:
+    return f"{what} {unit if isinstance(unit, int) else position}"
+
+
+def _run_tasks(client: Any, task: Callable[..., Any], units: list[Any], shared: tuple, retries: int,
+               worker_timeout: float, what: str) -> Iterator[tuple[int, Any]]:
     run = uuid.uuid4().hex[:12]
-    futures = {client.submit(run_chunk_task, task_spec, task_nominal, index, key=f"flaptaichi-chunk-{run}-{index}",
-                             pure=False, retries=retries): index for index in indices}
+    futures = {client.submit(run_unit_task, task, shared, unit, key=f"flaptaichi-{what}-{run}-{position}",
+                             pure=False, retries=retries): position for position, unit in enumerate(units)}
     try:
-        for future in _completed(client, futures, worker_timeout):
-            index = futures.pop(future)
+        for future in _completed(client, futures, worker_timeout, what):
+            position = futures.pop(future)
             try:
                 # result() also waits for a result recomputed because its worker died after finishing it
                 chunk = future.result()
@@ -223,20 +244,20 @@ def _run_tasks(client: Any, spec: RunSpec, nominal: NominalRun, indices: list[in
                 raise
             except BaseException as exc:  # the task's error after its retries, KilledWorker, cancelled
                 yield from _finished(futures)  # keep what has already finished (the caller saves it), then stop
-                raise TaskFailed(f"chunk {index} failed on the cluster after {retries + 1} tries: "
-                                 f"{_one_line(exc)}") from None
+                raise TaskFailed(f"{_label(what, units[position], position)} failed on the cluster after "
+                                 f"{retries + 1} tries: {_one_line(exc)}") from None
             future.release()
-            yield chunk
+            yield position, chunk
     finally:
         if futures:
             client.cancel(list(futures))
 
 
-def _finished(futures: dict[Any, int]) -> Iterator[dict[str, np.ndarray]]:
+def _finished(futures: dict[Any, int]) -> Iterator[tuple[int, Any]]:
     for future in [f for f in futures if f.status == "finished"]:
-        futures.pop(future)
+        position = futures.pop(future)
         try:
-            chunk = future.result(timeout=60)
+            value = future.result(timeout=60)
         except Exception:
             continue
-        yield chunk
+        yield position, value

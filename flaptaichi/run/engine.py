@@ -34,8 +34,14 @@ class EngineError(RuntimeError):
     """Taichi cannot run on the asked device, or the nominal mechanism does not reach its deflections."""
 
 
+def use_threads_by_default(threads: int) -> None:
+    """The CPU thread count of init_taichi(threads=None) in this process (a Dask worker: 1, not all cores)."""
+    _TAICHI["default_threads"] = threads
+
+
 def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
     """Initialise Taichi once per process (f64; explicit CPU thread count). Re-init only if arch/threads change."""
+    threads = threads or _TAICHI.get("default_threads")
     want = (arch, threads)
     if _TAICHI.get("key") == want:
         return

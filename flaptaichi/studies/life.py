@@ -15,7 +15,8 @@ same samples: common random numbers):
    lowers w3 by the track depth.
 
 Work is done in chunks of samples (each sample's whole life in one chunk), checkpointed like `mc`, so a killed
-run resumes and the numbers do not depend on the chunk size.
+run resumes and the numbers do not depend on the chunk size. The chunks are the units of the executor
+(`run.units`: this process, or a Dask cluster with --scheduler); the client saves each as it arrives.
 """
 from __future__ import annotations
 
@@ -36,8 +37,10 @@ from flaptaichi.reliability import crude
 from flaptaichi.reliability.estimate import run_method
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.reliability.split import split_calls
 from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
+from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.life_limit import LifeLimitFunction
@@ -45,6 +48,7 @@ from flaptaichi.studies.life_table import RARE_COLUMNS, LifeTable, nan_if_none, 
 from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, life_history
 
 METHODS = ("crude", "is", "subset")  # crude: the chunks alone; is, subset: a rare-event estimate per point too
+LIFE_PIECE_ROWS = 256  # rows of a life limit-function call worth a cluster task (13 wear passes per row; bench)
 
 
 @dataclass(frozen=True)
@@ -179,17 +183,19 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
 
 
 def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: bool = False, resume: bool = False,
-             progress: Callable[[int], None] | None = None, command: str = "") -> LifeTable:
+             progress: Callable[[int], None] | None = None, command: str = "",
+             executor: Executor = IN_PROCESS) -> LifeTable:
     """Run the life study into `out` (HDF5) and write PATH.csv and PATH.md beside it; returns the table.
     A killed run keeps its finished chunks in PATH.partial/ and the same call with resume=True finishes it; the
-    output's lock (storage.lock) is held throughout, so a second run on the same PATH refuses at once."""
+    output's lock (storage.lock) is held throughout, so a second run on the same PATH refuses at once. The chunks
+    (and the large model calls of the rare-event estimates) run on `executor`."""
     out = Path(out)
     with output_lock(out):
-        return _run_locked(spec, out, target, force, resume, progress, command)
+        return _run_locked(spec, out, target, force, resume, progress, command, executor)
 
 
 def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: bool,
-                progress: Callable[[int], None] | None, command: str) -> LifeTable:
+                progress: Callable[[int], None] | None, command: str, executor: Executor) -> LifeTable:
     t0 = time.perf_counter()
     done: set[int] = set()
     if check_output(spec, out, resume, force):
@@ -202,15 +208,15 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
     nominal_takeoff = nominal_run(spec.config).takeoff_deflection_deg
     if progress:
         progress(sum(spec.chunk_range(i)[1] for i in done))
-    for index in range(spec.n_chunks):
-        if index not in done:
-            store.save_chunk(out, index, life_chunk(spec, strokes, nominal_takeoff, index).to_arrays())
-            if progress:
-                progress(spec.chunk_range(index)[1])
+    todo = [index for index in range(spec.n_chunks) if index not in done]
+    for _, chunk in executor.map(life_chunk, todo, (spec, strokes, nominal_takeoff)):
+        store.save_chunk(out, chunk.index, chunk.to_arrays())
+        if progress:
+            progress(spec.chunk_range(chunk.index)[1])
     chunks = [LifeChunk.from_arrays(arrays) for _, arrays in store.iter_chunks(out, spec.n_chunks)]
     table = merge(spec, chunks, spec.config.limits)
     if spec.method != "crude":
-        table.rare = rare_estimates(spec, out)
+        table.rare = rare_estimates(spec, out, executor)
         table.evaluations += sum(r.evaluations for results in table.rare.values() for r in results)
     table.attrs = {
         "config_toml": spec.config.toml_text, "config_sha256": config_digest(spec.config), "seed": spec.seed,
@@ -225,16 +231,18 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
     return table
 
 
-def rare_estimates(spec: LifeSpec, out: Path) -> dict[str, list[ProbabilityResult]]:
+def rare_estimates(spec: LifeSpec, out: Path, executor: Executor = IN_PROCESS) -> dict[str, list[ProbabilityResult]]:
     """The rare-event estimate (spec.method) of each limit state at each flight count, on the life's limit function
-    of u (studies.life_limit); each kept in PATH.partial/ when finished and resumed from its state if interrupted."""
+    of u (studies.life_limit); each kept in PATH.partial/ when finished and resumed from its state if interrupted.
+    Model calls of at least LIFE_PIECE_ROWS points are split over `executor` (reliability.split)."""
     results: dict[str, list[ProbabilityResult]] = {name: [] for name in spec.limit_states}
     for j, flights in enumerate(spec.flights):
         for m, name in enumerate(spec.limit_states):
             checkpoint = life_file.EstimateCheckpoint(out, j * len(spec.limit_states) + m)
             done = checkpoint.finished()
             if done is None:
-                g = LifeLimitFunction(spec.config, name, flights, spec.model, spec.block_flights)
+                g = split_calls(LifeLimitFunction(spec.config, name, flights, spec.model, spec.block_flights),
+                                executor, LIFE_PIECE_ROWS)
                 try:
                     result = run_method(g, spec.method, seed=spec.seed, target_cov=spec.target_cov,
                                         max_evaluations=spec.max_evaluations, limit_state=name,
