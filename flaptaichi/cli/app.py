@@ -332,7 +332,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
 
 
 def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Optional[Path], threads: Optional[str],
-                    quiet: bool, force: bool, rare: dict[str, str]) -> None:
+                    quiet: bool, force: bool, rare: dict[str, str], units) -> None:
     """A sweep by importance sampling or subset simulation (studies.rare_sweep)."""
     from flaptaichi.cli.options import value_range
     from flaptaichi.cli.reliability_command import MAX_EVALUATIONS, samples_per_level_value
@@ -349,10 +349,14 @@ def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Optional[P
     engine.init_taichi("cpu", _threads(threads))
     try:
         table = rare_sweep.run_rare_sweep(parameter, vals, cfg, rare["method"], out=path, force=force,
-                                          command=command, progress=None if quiet else typer.echo, **kwargs)
+                                          command=command, progress=None if quiet else typer.echo,
+                                          executor=units, **kwargs)
     except KeyboardInterrupt:
         fail(f"interrupted: finished points and the running point's state are kept in {sweeps.points_dir(path)}; "
              "run the same command again to finish", code=130)
+    except TaskFailed as exc:  # a point failed for good on the cluster, or no worker came
+        fail(f"{exc}; finished points are kept in {sweeps.points_dir(path)}; "
+             "fix the cause and run the same command again to finish", code=1)
     for line in table.lines():
         typer.echo(line)
     typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
@@ -396,13 +400,15 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
             _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
                                threads, quiet, force, scheduler, only, _worker_timeout(ctx, worker_timeout, scheduler))
             return
-        refuse_unused(ctx, ("samples", "chunk", "only", "scheduler", "worker_timeout")
-                      + (("samples_per_level",) if method == "is" else ()),
-                      f"with --method {method} (a rare-event estimate per point, in this process)")
+        refuse_unused(ctx, ("samples", "chunk", "only") + (("samples_per_level",) if method == "is" else ()),
+                      f"with --method {method} (a rare-event estimate per point)")
         rare = {"method": method, "target_cov": target_cov, "max_evaluations": max_evaluations,
                 "samples_per_level": samples_per_level}
-        _run_rare_sweep(parameter, values, _config(config, steps=steps, **held), seed, out, threads, quiet, force,
-                        rare)
+        from flaptaichi.cli.options import executor
+
+        with executor(ctx, scheduler, worker_timeout) as units:  # one task per point on a cluster
+            _run_rare_sweep(parameter, values, _config(config, steps=steps, **held), seed, out, threads, quiet,
+                            force, rare, units)
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",

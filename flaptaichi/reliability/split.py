@@ -46,7 +46,7 @@ class SplitLimitFunction(LimitFunction):
             return self.g._components(u)
         bounds = np.linspace(0, len(u), pieces + 1).astype(int)
         pieces_u = [u[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-        parts = in_order(self.executor, piece_components, pieces_u, (self.g,))
+        parts = in_order(self.executor, piece_components, pieces_u, (self.g,), "piece")
         return np.concatenate([m for m, _ in parts]), np.concatenate([v for _, v in parts])
 
     def standard_normals(self, seed: int, start: int, count: int) -> np.ndarray:

@@ -22,8 +22,10 @@ class Executor(Protocol):
         """Units that can run at the same time (1 in this process; the cluster's worker threads)."""
         ...
 
-    def map(self, task: Callable[..., Any], units: Sequence[Any], shared: tuple = ()) -> Iterator[tuple[int, Any]]:
-        """(position in `units`, task(*shared, unit)) for every unit, as each finishes."""
+    def map(self, task: Callable[..., Any], units: Sequence[Any], shared: tuple = (),
+            what: str = "unit") -> Iterator[tuple[int, Any]]:
+        """(position in `units`, task(*shared, unit)) for every unit, as each finishes (`what`: the unit's name in
+        messages)."""
         ...
 
 
@@ -32,7 +34,8 @@ class InProcess:
 
     slots = 1
 
-    def map(self, task: Callable[..., Any], units: Sequence[Any], shared: tuple = ()) -> Iterator[tuple[int, Any]]:
+    def map(self, task: Callable[..., Any], units: Sequence[Any], shared: tuple = (),
+            what: str = "unit") -> Iterator[tuple[int, Any]]:
         for position, unit in enumerate(units):
             yield position, task(*shared, unit)
 
@@ -40,9 +43,10 @@ class InProcess:
 IN_PROCESS = InProcess()
 
 
-def in_order(executor: Executor, task: Callable[..., Any], units: Sequence[Any], shared: tuple = ()) -> list[Any]:
+def in_order(executor: Executor, task: Callable[..., Any], units: Sequence[Any], shared: tuple = (),
+             what: str = "unit") -> list[Any]:
     """task(*shared, unit) for every unit, in unit order (a job that needs all of them before going on)."""
     results: list[Any] = [None] * len(units)
-    for position, value in executor.map(task, units, shared):
+    for position, value in executor.map(task, units, shared, what):
         results[position] = value
     return results

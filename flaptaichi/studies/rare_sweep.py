@@ -4,9 +4,12 @@ also where crude Monte Carlo sees no failure (`flaptaichi sweep wear|friction --
 Each point is one `reliability.estimate.estimate` run with the same seed, kept as a reliability file
 `PATH.points/<parameter>-<value>.h5` (`storage.reliability_file`): a finished point of the same settings is not
 recomputed and an interrupted one resumes from its checkpoint, so running the same command again finishes a
-killed sweep. Then the sweep file PATH (format `reliability_file.SWEEP_FORMAT`: one dataset per column over
-`/value`) and PATH.csv / PATH.md with the columns `COLUMNS`. A point whose estimator did not converge has no
-number (NaN in the files, "no estimate" and the reason on the terminal).
+killed sweep. On a cluster (`executor`, --scheduler) each unfinished point is one task (its estimate runs on a
+worker without a checkpoint; the client writes the point file when it arrives, so a killed sweep keeps every
+finished point and recomputes the running ones from their start, to the same numbers). Then the sweep file PATH
+(format `reliability_file.SWEEP_FORMAT`: one dataset per column over `/value`) and PATH.csv / PATH.md with the
+columns `COLUMNS`. A point whose estimator did not converge has no number (NaN in the files, "no estimate" and the
+reason on the terminal).
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.run.montecarlo import config_digest
+from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.storage import provenance, reliability_file, store
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
@@ -88,7 +92,7 @@ class RareSweepTable:
 def run_rare_sweep(parameter: str, values: list[float], config: Config, method: str, *, seed: int = 0,
                    target_cov: float = 0.1, max_evaluations: int = 100_000, samples_per_level: int = 2000,
                    out: str | Path, force: bool = False, command: str = "",
-                   progress: Callable[[str], None] | None = None) -> RareSweepTable:
+                   progress: Callable[[str], None] | None = None, executor: Executor = IN_PROCESS) -> RareSweepTable:
     """Estimate the sweep's limit state at every value by `method` and write the sweep file `out` (+ .csv, .md).
 
     `config` holds the fixed settings (mu for a wear sweep, wear for a friction sweep, steps). Resumable point
@@ -101,16 +105,20 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     limit = PARAMETERS[parameter]["limit_state"]
     if force:
         store.discard(out)
-    points = []
+    settings = (limit, method, seed, target_cov, max_evaluations, samples_per_level)
+    configs = [point_config(parameter, value, config) for value in values]
     with output_lock(out):  # one writer per sweep, as the crude sweeps
         points_dir(out).mkdir(parents=True, exist_ok=True)
-        for value in values:
-            cfg = point_config(parameter, value, config)
-            result = _point(cfg, limit, method, seed, target_cov, max_evaluations, samples_per_level,
-                            point_file(out, parameter, value), force, command, progress)
-            points.append(RarePoint(float(value), result, paper_value(parameter, value, cfg)))
-            if progress:
-                progress(f"{parameter} = {value:g}: {result.summary()}")
+        if executor is IN_PROCESS:
+            results = []
+            for value, cfg in zip(values, configs, strict=True):
+                results.append(_point(cfg, *settings, point_file(out, parameter, value), force, command, progress))
+                if progress:
+                    progress(f"{parameter} = {value:g}: {results[-1].summary()}")
+        else:
+            results = _points_on(executor, parameter, values, configs, settings, out, force, command, progress)
+    points = [RarePoint(float(value), result, paper_value(parameter, value, cfg))
+              for value, cfg, result in zip(values, configs, results, strict=True)]
     attrs = {"parameter": parameter, "limit_state": limit, "method": method, "seed": seed, "target_cov": target_cov,
              "max_evaluations": max_evaluations, "samples_per_level": samples_per_level, "steps": config.time.steps,
              "config_toml": config.toml_text, "config_sha256": config_digest(config), "command": command,
@@ -135,3 +143,34 @@ def _point(config: Config, limit: str, method: str, seed: int, target_cov: float
                       samples_per_level=samples_per_level, checkpoint=checkpoint, progress=progress)
     reliability_file.write_result(path, result, reliability_file.run_attributes(config, run, command))
     return result
+
+
+def point_estimate(limit: str, method: str, seed: int, target_cov: float, max_evaluations: int,
+                   samples_per_level: int, config: Config) -> ProbabilityResult:
+    """The task of one point on a cluster: its estimate, without a checkpoint (the client writes the file)."""
+    return estimate(config, limit, method, seed=seed, target_cov=target_cov, max_evaluations=max_evaluations,
+                    samples_per_level=samples_per_level)
+
+
+def _points_on(executor: Executor, parameter: str, values: list[float], configs: list[Config], settings: tuple,
+               out: Path, force: bool, command: str,
+               progress: Callable[[str], None] | None) -> list[ProbabilityResult]:
+    """Every point's estimate: the finished files read, the others one task each, written as they arrive."""
+    results: list[ProbabilityResult | None] = [None] * len(values)
+    todo = []
+    for i, (value, cfg) in enumerate(zip(values, configs, strict=True)):
+        path, run = point_file(out, parameter, value), reliability_file.identity(cfg, *settings)
+        if path.exists() and not force and reliability_file.matches(path, run):
+            results[i] = reliability_file.read_result(path)
+        else:
+            reliability_file.prepare(path, run, resume=store.partial_dir(path).exists() and not force, force=force)
+            todo.append(i)
+    for position, result in executor.map(point_estimate, [configs[i] for i in todo], settings, what="point"):
+        i = todo[position]
+        run = reliability_file.identity(configs[i], *settings)
+        reliability_file.write_result(point_file(out, parameter, values[i]), result,
+                                      reliability_file.run_attributes(configs[i], run, command))
+        results[i] = result
+        if progress:
+            progress(f"{parameter} = {values[i]:g}: {result.summary()}")
+    return results
