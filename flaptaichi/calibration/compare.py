@@ -6,6 +6,7 @@ from __future__ import annotations
 from flaptaichi.calibration.predict import VARIABLES, PointValue, predict
 from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.model.config import Config
+from flaptaichi.run.units import IN_PROCESS, Executor
 
 
 def _condition(point: TargetPoint, varying: list[str]) -> str:
@@ -23,10 +24,11 @@ def _value(value: PointValue) -> tuple[str, str, str]:
 
 
 def comparison_lines(points: list[TargetPoint], models: dict[str, Config], samples: int, seed: int,
-                     steps: int) -> list[str]:
+                     steps: int, executor: Executor = IN_PROCESS) -> list[str]:
     """Markdown: per target file, limit state and statistic, a row of targets and per model its value, interval
-    and c.o.v. at `samples` samples per condition (seed `seed`); then the model evaluations it took."""
-    predictions = {label: predict(config, points, samples, seed, steps, bandwidth=0.0)
+    and c.o.v. at `samples` samples per condition (seed `seed`); then the model evaluations it took. The sample
+    blocks run on `executor`."""
+    predictions = {label: predict(config, points, samples, seed, steps, bandwidth=0.0, executor=executor)
                    for label, config in models.items()}
     lines: list[str] = []
     for group in dict.fromkeys((p.source, p.limit_state, p.statistic) for p in points):

@@ -30,6 +30,7 @@ from flaptaichi.calibration.parameters import Parameter, apply
 from flaptaichi.calibration.predict import Prediction, predict
 from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.model.config import Config
+from flaptaichi.run.units import IN_PROCESS, Executor
 
 DIFF_STEP = 0.01          # finite-difference step, as a fraction of each parameter's range
 SINGULAR = 1e-10          # singular value (relative to the largest) below which J is singular
@@ -139,15 +140,16 @@ def _warnings(params: list[Parameter], z: np.ndarray, se_unit: np.ndarray, touch
 
 def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter], samples: int, seed: int = 0,
               steps: int | None = None, bandwidth: float = 0.05, max_steps: int = MAX_STEPS,
-              progress: Callable[[int, float], None] | None = None) -> FitResult:
-    """Fit the parameters to the targets (module docstring); `progress(evaluation, chi2)` after each."""
+              progress: Callable[[int, float], None] | None = None, executor: Executor = IN_PROCESS) -> FitResult:
+    """Fit the parameters to the targets (module docstring); `progress(evaluation, chi2)` after each. Each
+    objective evaluation's sample blocks run on `executor` (run.units)."""
     steps = steps or config.time.steps
     counter = {"objective": 0, "rows": 0}
     cache: dict[bytes, tuple[np.ndarray, Prediction]] = {}
 
     def run(z: np.ndarray) -> Prediction:
         cfg = apply(config, {p.key: p.from_unit(float(v)) for p, v in zip(params, z, strict=True)})
-        prediction = predict(cfg, points, samples, seed, steps, bandwidth)
+        prediction = predict(cfg, points, samples, seed, steps, bandwidth, executor)
         counter["objective"] += 1
         counter["rows"] += prediction.evaluations
         return prediction

@@ -22,6 +22,7 @@ from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import MU_INPUT, nominal_inputs, parameter_table, sample_inputs
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run import engine
+from flaptaichi.run.units import IN_PROCESS, Executor, in_order
 
 #: The limit-state variable of each limit state, and the kernel's limit selection that computes it alone.
 VARIABLES = {"deflection_accuracy": "takeoff_deflection_error_deg", "seizure": "seizure_torque"}
@@ -55,45 +56,58 @@ def _blocks(samples: int) -> list[tuple[int, int]]:
     return [(start, min(BLOCK, samples - start)) for start in range(0, samples, BLOCK)]
 
 
+def deflection_block(config: Config, conditions: list[tuple[float, float]], seed: int, steps: int,
+                     datum_deg: float, block: tuple[int, int]) -> list[np.ndarray]:
+    """The unit of work: take-off deflection errors (deg) of one block (start, count) of samples per condition,
+    every condition in one kernel call, no dynamics (the simulated samples only)."""
+    start, count = block
+    worn = [config.with_values(wear=w, mu=m) for w, m in conditions]
+    params = np.concatenate([parameter_table(c, sample_inputs(c, seed, start, count)) for c in worn])
+    chunk = engine.limit_state_chunk(params, engine.run_settings(config), steps, limit="deflection_accuracy")
+    values = chunk.takeoff_deflection_deg - datum_deg
+    rows = [slice(i * count, (i + 1) * count) for i in range(len(conditions))]
+    return [values[r][chunk.status[r] == 0] for r in rows]
+
+
 def _deflection_errors(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                       steps: int) -> tuple[list[np.ndarray], int]:
-    """Take-off deflection errors (deg) per condition from the unworn nominal's datum: every condition in one
-    kernel call per block of samples, no dynamics."""
+                       steps: int, executor: Executor) -> tuple[list[np.ndarray], int]:
+    """Take-off deflection errors (deg) per condition from the unworn nominal's datum, the sample blocks on
+    `executor`."""
     settings = engine.run_settings(config)
     nominal = config.with_values(wear=0.0)
     datum = engine.limit_state_chunk(parameter_table(nominal, nominal_inputs(nominal)), settings, steps,
                                      limit="deflection_accuracy")
     if datum.status[0] != 0:
         raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(datum.status[0])})")
-    worn = [config.with_values(wear=w, mu=m) for w, m in conditions]
-    parts: list[list[np.ndarray]] = [[] for _ in conditions]
-    for start, count in _blocks(samples):
-        params = np.concatenate([parameter_table(c, sample_inputs(c, seed, start, count)) for c in worn])
-        chunk = engine.limit_state_chunk(params, settings, steps, limit="deflection_accuracy")
-        values = chunk.takeoff_deflection_deg - datum.takeoff_deflection_deg[0]
-        for i in range(len(conditions)):
-            rows = slice(i * count, (i + 1) * count)
-            parts[i].append(values[rows][chunk.status[rows] == 0])
-    return [np.concatenate(p) for p in parts], samples * len(conditions) + 1
+    shared = (config, conditions, seed, steps, float(datum.takeoff_deflection_deg[0]))
+    blocks = in_order(executor, deflection_block, _blocks(samples), shared, "block")
+    return [np.concatenate([b[i] for b in blocks]) for i in range(len(conditions))], samples * len(conditions) + 1
+
+
+def seizure_block(config: Config, conditions: list[tuple[float, float]], seed: int, steps: int,
+                  unit: tuple[float, int, int]) -> list[np.ndarray]:
+    """The unit of work: T (N m) of one block of samples at one wear (wear, start, count), for every mu of that
+    wear in one kernel call sharing its kinematics (the simulated samples only). With a random mu
+    (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as in `sample_inputs`."""
+    wear, start, count = unit
+    mus = [m for w, m in conditions if w == wear]
+    worn = [config.with_values(wear=wear, mu=m) for m in mus]
+    params = parameter_table(worn[0], sample_inputs(worn[0], seed, start, count))
+    table = np.stack([sample_inputs(c, seed, start, count)[MU_INPUT] for c in worn], axis=1) \
+        if config.friction.mu_cov > 0 else np.array(mus)
+    torque, status = engine.seizure_torque_multi_mu(params, engine.run_settings(config), steps, table)
+    return [torque[status[:, j] == 0, j] for j in range(len(mus))]
 
 
 def _seizure_torques(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                     steps: int) -> tuple[list[np.ndarray], int]:
-    """T (N m) per condition: one kernel call per wear and block of samples, every mu of that wear sharing its
-    kinematics. With a random mu (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as
-    in `sample_inputs`."""
-    settings = engine.run_settings(config)
+                     steps: int, executor: Executor) -> tuple[list[np.ndarray], int]:
+    """T (N m) per condition: one unit per wear and block of samples, on `executor`."""
+    units = [(wear, start, count) for wear in sorted({w for w, _ in conditions}) for start, count in _blocks(samples)]
     parts: dict[tuple[float, float], list[np.ndarray]] = {c: [] for c in conditions}
-    for wear in sorted({w for w, _ in conditions}):
-        mus = [m for w, m in conditions if w == wear]
-        worn = [config.with_values(wear=wear, mu=m) for m in mus]
-        for start, count in _blocks(samples):
-            params = parameter_table(worn[0], sample_inputs(worn[0], seed, start, count))
-            table = np.stack([sample_inputs(c, seed, start, count)[MU_INPUT] for c in worn], axis=1) \
-                if config.friction.mu_cov > 0 else np.array(mus)
-            torque, status = engine.seizure_torque_multi_mu(params, settings, steps, table)
-            for j, m in enumerate(mus):
-                parts[(wear, m)].append(torque[status[:, j] == 0, j])
+    for (wear, _, _), torques in zip(units, in_order(executor, seizure_block, units, (config, conditions, seed, steps),
+                                                     "block"), strict=True):
+        for m, t in zip([m for w, m in conditions if w == wear], torques, strict=True):
+            parts[(wear, m)].append(t)
     return [np.concatenate(parts[c]) for c in conditions], samples * len(conditions)
 
 
@@ -116,8 +130,9 @@ def _point_value(point: TargetPoint, config: Config, x: np.ndarray, bandwidth: f
 
 
 def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, steps: int,
-            bandwidth: float = 0.05) -> Prediction:
-    """The model's value at each target with `samples` samples per condition (seed `seed`, `steps` time steps)."""
+            bandwidth: float = 0.05, executor: Executor = IN_PROCESS) -> Prediction:
+    """The model's value at each target with `samples` samples per condition (seed `seed`, `steps` time steps);
+    the blocks of BLOCK samples are the units of `executor` (run.units)."""
     values: dict[int, PointValue] = {}
     evaluations = 0
     for name in VARIABLES:
@@ -125,7 +140,7 @@ def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, 
         if not mine:
             continue
         conditions = sorted({(points[i].wear, points[i].mu) for i in mine})
-        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps)
+        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps, executor)
         evaluations += rows
         for i in mine:
             x = per_condition[conditions.index((points[i].wear, points[i].mu))]

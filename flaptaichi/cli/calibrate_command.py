@@ -19,7 +19,7 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import count
+from flaptaichi.cli.options import WORKER_TIMEOUT_DEFAULT, SchedulerOption, WorkerTimeoutOption, count, executor
 from flaptaichi.model.config import Config
 from flaptaichi.run.montecarlo import MAX_SAMPLES
 
@@ -40,6 +40,7 @@ def _targets(files: list[str], cfg: Config) -> list[TargetPoint]:
 @app.command()
 @user_errors
 def calibrate(
+    ctx: typer.Context,
     target: TargetOption,
     vary: Annotated[list[str], typer.Option("--vary", help="Config key to fit (dotted TOML path, e.g. "
                                             "friction.mu_cov=0:0.15); without =LOW:HIGH, ±50 % of its value.")],
@@ -53,6 +54,8 @@ def calibrate(
     max_steps: str = typer.Option("40", "--max-steps", help="Most least-squares steps before giving up."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing --out."),
     quiet: QuietOption = False,
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Fit config keys so the model matches target reliabilities or output statistics (bounded least squares in
     probit space, the limit-state kernel, common random numbers); write the fitted values as a TOML overlay."""
@@ -86,7 +89,9 @@ def calibrate(
         if not quiet:
             typer.echo(f"evaluation {evaluation}: chi2 = {chi2:.4g}", err=True)
 
-    fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress)
+    with executor(ctx, scheduler, worker_timeout) as units:  # each evaluation's sample blocks: one task each
+        fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress,
+                          executor=units)
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
     partial = out.with_name(out.name + ".tmp")
     partial.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
@@ -99,6 +104,7 @@ def calibrate(
 @app.command()
 @user_errors
 def compare(
+    ctx: typer.Context,
     target: TargetOption,
     config: Annotated[Optional[list[Path]], typer.Option("--config", help="A TOML layer to compare (e.g. a "
                                                          "calibrate overlay); repeat for several.")] = None,
@@ -107,6 +113,8 @@ def compare(
                              "on fresh samples)."),
     steps: StepsOption = None,
     threads: ThreadsOption = None,
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Targets beside the model (the shipped config and each --config): crude Monte Carlo reliabilities with
     their Clopper-Pearson intervals and c.o.v., or the output statistics, as Markdown tables."""
@@ -125,5 +133,7 @@ def compare(
     n_seed = count("--seed", seed, 0, 2**63 - 1)
     engine.init_taichi("cpu", _threads(threads))
     steps_used = next(iter(models.values())).time.steps
-    for line in comparison_lines(points, models, n, n_seed, steps_used):
+    with executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
+        lines = comparison_lines(points, models, n, n_seed, steps_used, units)
+    for line in lines:
         typer.echo(line)

@@ -23,7 +23,15 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import OptionError, choice, count
+from flaptaichi.cli.options import (
+    WORKER_TIMEOUT_DEFAULT,
+    OptionError,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    choice,
+    count,
+    executor,
+)
 
 DEFAULT_SAMPLES = "1024"
 DEFAULT_SEED = "0"
@@ -59,6 +67,7 @@ def _refuse(mode: str, **given: object) -> None:
 @app.command()
 @user_errors
 def sensitivity(
+    ctx: typer.Context,
     output: Optional[str] = typer.Option(None, "--output", help="Sobol' indices of this per-sample output, e.g. "
                                          "takeoff_deflection_error_deg, seizure_torque, peak_hinge_C_force."),
     reliability: Optional[Path] = typer.Option(None, "--reliability", help="Reliability sensitivities from the "
@@ -84,6 +93,8 @@ def sensitivity(
     quiet: QuietOption = False,
     out: Optional[Path] = typer.Option(None, "--out", help="Result file PATH.h5 (CSV and PNG beside it); "
                                        "required with --output, optional with --reliability."),
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Which inputs drive the outputs (Sobol' indices) or the failures (score-function sensitivities, what-if)."""
     if (output is None) == (reliability is None):
@@ -91,16 +102,18 @@ def sensitivity(
     n_threads = _threads(threads)
     if reliability is not None:
         _refuse("--reliability (the file holds the configuration and the samples)", samples=samples, wear=wear,
-                mu=mu, config=config, steps=steps, seed=seed, sequence=sequence, bootstrap=bootstrap)
+                mu=mu, config=config, steps=steps, seed=seed, sequence=sequence, bootstrap=bootstrap,
+                scheduler=scheduler)
         _reliability(reliability, limit, scale, count("--chunk", chunk or "4096", 1, 10**7), out, force, n_threads)
         return
     _refuse("--output (they need --reliability)", limit=limit, scale=scale)
-    _sobol(output, _config(config, mu, wear, steps), samples, seed, sequence, bootstrap, chunk, out, force, quiet,
-           n_threads)
+    with executor(ctx, scheduler, worker_timeout) as units:  # one task per --chunk base rows on a cluster
+        _sobol(output, _config(config, mu, wear, steps), samples, seed, sequence, bootstrap, chunk, out, force,
+               quiet, n_threads, units)
 
 
 def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Optional[Path], force: bool,
-           quiet: bool, threads: Optional[int]) -> None:
+           quiet: bool, threads: Optional[int], units) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.report import figures, figures_sensitivity
     from flaptaichi.run import engine
@@ -122,7 +135,7 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     t0 = time.perf_counter()
     with progress.bar(n * flap.design_blocks(cfg), quiet) as advance:
         res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples, chunk=rows,
-                                     progress=advance)
+                                     progress=advance, executor=units)
     wall = time.perf_counter() - t0
     written = sensitivity_file.write_sobol(out, res, _sobol_attrs(cfg, model, seed_value, seq, wall),
                                            flap.group_members(cfg))

@@ -8,6 +8,7 @@ status is not 0 come back as NaN and are counted per status code.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -18,8 +19,9 @@ from flaptaichi.model.config import Config
 from flaptaichi.model.layout import HINGES, STATUS, O
 from flaptaichi.model.sampling import InputSpace, input_space, parameter_table, physical
 from flaptaichi.run import engine, montecarlo
+from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.sensitivity.design import Factor, SaltelliDesign, saltelli_design, single_factors
-from flaptaichi.sensitivity.sobol import SobolIndices, sobol_indices
+from flaptaichi.sensitivity.sobol import SobolIndices, analyse, evaluate
 
 TAKEOFF_ERROR = "takeoff_deflection_error_deg"
 #: output -> the limit-state selection of `engine.limit_state_chunk` that computes it
@@ -115,15 +117,40 @@ def design_blocks(config: Config, groups: bool = True) -> int:
     return 2 + len(names) + (len(hinge_groups(names)) if groups else 0)
 
 
+def block_values(model: FlapModel, part: SaltelliDesign) -> tuple[np.ndarray, dict[str, int]]:
+    """The unit of work: f of every block (n_blocks, rows, k) of the base rows of `part` in one model call, and
+    their status counts."""
+    fresh = dataclasses.replace(model, status_counts={name: 0 for name in STATUS})
+    return evaluate(part, fresh, part.base_samples), fresh.status_counts
+
+
+def design_values(design: SaltelliDesign, model: FlapModel, chunk: int, executor: Executor = IN_PROCESS,
+                  progress: Callable[[int], None] | None = None) -> np.ndarray:
+    """f of every block (n_blocks, N, k): one unit per `chunk` base rows (its rows of A and B travel, the blocks
+    are built where it runs), assembled in row order; the status counts go into `model`."""
+    starts = range(0, design.base_samples, chunk)
+    parts = [SaltelliDesign(design.a[s:s + chunk], design.b[s:s + chunk], design.factors) for s in starts]
+    values: list[np.ndarray] = [np.empty(0)] * len(parts)
+    for position, (y, counts) in executor.map(block_values, parts, (model,), what="block"):
+        values[position] = y
+        for name, k in counts.items():
+            model.status_counts[name] += k
+        if progress:
+            progress(y.shape[0] * y.shape[1])
+    return np.concatenate(values, axis=1)
+
+
 def flap_sobol(config: Config, outputs: Sequence[str], n: int, seed: int, *, sequence: str = "random",
                resamples: int = 500, chunk: int = 256, groups: bool = True,
-               progress: Callable[[int], None] | None = None) -> tuple[SobolIndices, FlapModel]:
+               progress: Callable[[int], None] | None = None,
+               executor: Executor = IN_PROCESS) -> tuple[SobolIndices, FlapModel]:
     """Sobol' indices of `outputs` of the flap mechanism (N base samples, intervals at the config's confidence),
-    and the model (its status counts)."""
+    and the model (its status counts). The blocks of `chunk` base rows run on `executor`."""
     model = flap_model(config, outputs)
     design = flap_design(config, n, seed, sequence, groups)
-    res = sobol_indices(design, model, model.outputs, seed, chunk=chunk, resamples=resamples,
-                        confidence=config.limits.confidence, progress=progress)
+    y = design_values(design, model, chunk, executor, progress)
+    res = analyse(y, [f.name for f in design.factors], [f.is_group for f in design.factors], model.outputs, seed,
+                  resamples, config.limits.confidence)
     return res, model
 
 
