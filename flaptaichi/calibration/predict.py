@@ -51,9 +51,9 @@ class Prediction:
 BLOCK = 65536
 
 
-def _blocks(samples: int) -> list[tuple[int, int]]:
+def _blocks(samples: int, block: int = BLOCK) -> list[tuple[int, int]]:
     """(start, count) of the sample blocks; sample i is keyed by (seed, i), so the blocks change no number."""
-    return [(start, min(BLOCK, samples - start)) for start in range(0, samples, BLOCK)]
+    return [(start, min(block, samples - start)) for start in range(0, samples, block)]
 
 
 def deflection_block(config: Config, conditions: list[tuple[float, float]], seed: int, steps: int,
@@ -70,7 +70,7 @@ def deflection_block(config: Config, conditions: list[tuple[float, float]], seed
 
 
 def _deflection_errors(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                       steps: int, executor: Executor) -> tuple[list[np.ndarray], int]:
+                       steps: int, executor: Executor, block: int) -> tuple[list[np.ndarray], int]:
     """Take-off deflection errors (deg) per condition from the unworn nominal's datum, the sample blocks on
     `executor`."""
     settings = engine.run_settings(config)
@@ -80,7 +80,7 @@ def _deflection_errors(config: Config, conditions: list[tuple[float, float]], sa
     if datum.status[0] != 0:
         raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(datum.status[0])})")
     shared = (config, conditions, seed, steps, float(datum.takeoff_deflection_deg[0]))
-    blocks = in_order(executor, deflection_block, _blocks(samples), shared, "block")
+    blocks = in_order(executor, deflection_block, _blocks(samples, block), shared, "block")
     return [np.concatenate([b[i] for b in blocks]) for i in range(len(conditions))], samples * len(conditions) + 1
 
 
@@ -100,12 +100,13 @@ def seizure_block(config: Config, conditions: list[tuple[float, float]], seed: i
 
 
 def _seizure_torques(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                     steps: int, executor: Executor) -> tuple[list[np.ndarray], int]:
+                     steps: int, executor: Executor, block: int) -> tuple[list[np.ndarray], int]:
     """T (N m) per condition: one unit per wear and block of samples, on `executor`."""
-    units = [(wear, start, count) for wear in sorted({w for w, _ in conditions}) for start, count in _blocks(samples)]
+    wears = sorted({w for w, _ in conditions})
+    units = [(wear, start, count) for wear in wears for start, count in _blocks(samples, block)]
+    values = in_order(executor, seizure_block, units, (config, conditions, seed, steps), "block")
     parts: dict[tuple[float, float], list[np.ndarray]] = {c: [] for c in conditions}
-    for (wear, _, _), torques in zip(units, in_order(executor, seizure_block, units, (config, conditions, seed, steps),
-                                                     "block"), strict=True):
+    for (wear, _, _), torques in zip(units, values, strict=True):
         for m, t in zip([m for w, m in conditions if w == wear], torques, strict=True):
             parts[(wear, m)].append(t)
     return [np.concatenate(parts[c]) for c in conditions], samples * len(conditions)
@@ -130,9 +131,9 @@ def _point_value(point: TargetPoint, config: Config, x: np.ndarray, bandwidth: f
 
 
 def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, steps: int,
-            bandwidth: float = 0.05, executor: Executor = IN_PROCESS) -> Prediction:
+            bandwidth: float = 0.05, executor: Executor = IN_PROCESS, block: int = BLOCK) -> Prediction:
     """The model's value at each target with `samples` samples per condition (seed `seed`, `steps` time steps);
-    the blocks of BLOCK samples are the units of `executor` (run.units)."""
+    the blocks of `block` samples (no number depends on it) are the units of `executor` (run.units)."""
     values: dict[int, PointValue] = {}
     evaluations = 0
     for name in VARIABLES:
@@ -140,7 +141,7 @@ def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, 
         if not mine:
             continue
         conditions = sorted({(points[i].wear, points[i].mu) for i in mine})
-        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps, executor)
+        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps, executor, block)
         evaluations += rows
         for i in mine:
             x = per_condition[conditions.index((points[i].wear, points[i].mu))]

@@ -96,7 +96,7 @@ def reliability(
     n_threads = _threads(threads)
     check_config(cfg)  # before the checkpoint exists
     identity = reliability_file.identity(cfg, limit, method, n_seed, cov, budget, per_level)
-    with output_lock(out), executor(ctx, scheduler, worker_timeout) as units:  # one writer per output, as mc
+    with executor(ctx, scheduler, worker_timeout) as units, output_lock(out):  # one writer per output, as mc
         checkpoint = reliability_file.prepare(out, identity, resume, force)
         engine.init_taichi("cpu", n_threads)
         try:
