@@ -1,6 +1,10 @@
 """Benchmark: chunks as Dask tasks on local:N against the in-process engine, for a few chunk sizes.
 
     python bench/cluster.py [--workers 2] [--chunks 64,256,1024,4096] [--steps 200] [--seconds 6]
+    python bench/cluster.py --jobs [--workers 2] [--steps 100]
+
+--jobs: every long job (mc, life, sensitivity, a calibration objective, a rare-event sweep, crude reliability) in
+this process with N threads against local:N, and the serialised bytes per unit (bench/cluster_jobs.py).
 
 For each chunk size the same chunks go through montecarlo.in_process (one Taichi thread, then N threads) and
 through cluster.dask_source('local:N') (N worker processes, one Taichi thread each; the cluster is started and
@@ -39,10 +43,16 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=None, help="time steps (default: the shipped config's)")
     parser.add_argument("--seconds", type=float, default=6.0,
                         help="aim for about this much one-thread compute per chunk size (at least 2N chunks)")
+    parser.add_argument("--jobs", action="store_true", help="the per-job table instead (bench/cluster_jobs.py)")
     args = parser.parse_args()
     config = load_config()
     if args.steps:
         config = config.with_values(steps=args.steps)
+    if args.jobs:
+        import cluster_jobs
+
+        print("\n".join(cluster_jobs.table(config, args.workers)))
+        return
     sizes = [int(s) for s in args.chunks.split(",")]
     n = args.workers
 
