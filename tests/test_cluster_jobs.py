@@ -103,13 +103,27 @@ def test_life_survives_a_worker_killed_mid_run(tmp_path, small_config, client, o
     client.wait_for_workers(2, timeout=60)
 
 
-def test_sobol_blocks_on_the_cluster_are_bit_identical(small_config, on_cluster, taichi_cpu):
+def test_sobol_blocks_on_the_cluster_are_bit_identical_and_resume(tmp_path, small_config, on_cluster, taichi_cpu):
+    """In one process; then interrupted after 2 of 4 blocks (saved in the checkpoint) and finished on the cluster."""
     from flaptaichi.sensitivity.model import flap_sobol
 
     kwargs = dict(resamples=50, chunk=16)
     here, here_model = flap_sobol(small_config, ["takeoff_deflection_error_deg"], 64, SEED, **kwargs)
+    out = tmp_path / "sobol.h5"
+    store.start_checkpoint(out, {"format": "test"})
+    arrived = []
+
+    def stop_after_two(n: int) -> None:
+        arrived.append(n)
+        if len(arrived) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        flap_sobol(small_config, ["takeoff_deflection_error_deg"], 64, SEED, checkpoint=out, progress=stop_after_two,
+                   **kwargs)
+    assert store.done_chunks(out, 4) == {0, 1}
     there, there_model = flap_sobol(small_config, ["takeoff_deflection_error_deg"], 64, SEED, executor=on_cluster,
-                                    **kwargs)
+                                    checkpoint=out, **kwargs)
     for field in ("first", "total", "first_low", "total_high", "variance", "convergence_total"):
         assert np.array_equal(getattr(here, field), getattr(there, field)), field
     assert here_model.status_counts == there_model.status_counts

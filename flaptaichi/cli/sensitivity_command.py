@@ -32,6 +32,7 @@ from flaptaichi.cli.options import (
     count,
     executor,
 )
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 DEFAULT_SAMPLES = "1024"
 DEFAULT_SEED = "0"
@@ -90,6 +91,8 @@ def sensitivity(
                                         "rows in one launch; default 256, 4096 with --reliability)."),
     threads: ThreadsOption = None,
     force: bool = typer.Option(False, "--force", help="Overwrite an existing result."),
+    resume: bool = typer.Option(False, "--resume", help="With --output: finish an interrupted run (same command "
+                                "line); its finished blocks are kept in PATH.h5.partial/."),
     quiet: QuietOption = False,
     out: Optional[Path] = typer.Option(None, "--out", help="Result file PATH.h5 (CSV and PNG beside it); "
                                        "required with --output, optional with --reliability."),
@@ -101,6 +104,8 @@ def sensitivity(
         fail("give --output NAME (Sobol' indices) or --reliability FILE.h5 (reliability sensitivities), one of them")
     n_threads = _threads(threads)
     if reliability is not None:
+        if resume:
+            fail("--resume: not used with --reliability (nothing to resume: no new model run)")
         _refuse("--reliability (the file holds the configuration and the samples)", samples=samples, wear=wear,
                 mu=mu, config=config, steps=steps, seed=seed, sequence=sequence, bootstrap=bootstrap,
                 scheduler=scheduler)
@@ -109,11 +114,11 @@ def sensitivity(
     _refuse("--output (they need --reliability)", limit=limit, scale=scale)
     with executor(ctx, scheduler, worker_timeout) as units:  # one task per --chunk base rows on a cluster
         _sobol(output, _config(config, mu, wear, steps), samples, seed, sequence, bootstrap, chunk, out, force,
-               quiet, n_threads, units)
+               quiet, n_threads, units, resume)
 
 
 def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Optional[Path], force: bool,
-           quiet: bool, threads: Optional[int], units) -> None:
+           quiet: bool, threads: Optional[int], units, resume: bool) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.report import figures, figures_sensitivity
     from flaptaichi.run import engine
@@ -131,14 +136,28 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     rows = count("--chunk", chunk or "256", 1, 10**6)
     seed_value = count("--seed", seed or DEFAULT_SEED, 0, 2**63 - 1)
     sensitivity_file.check_out(out, force)
+    from flaptaichi.run.montecarlo import config_digest
+    from flaptaichi.storage import reliability_file, store
+
+    identity = {"format": "flaptaichi-sensitivity", "config_sha256": config_digest(cfg), "output": output,
+                "samples": n, "seed": seed_value, "sequence": seq, "chunk": rows}
+    reliability_file.prepare(out, identity, resume, force)  # the checkpoint of the finished blocks
     engine.init_taichi("cpu", threads)
     t0 = time.perf_counter()
-    with progress.bar(n * flap.design_blocks(cfg), quiet) as advance:
-        res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples, chunk=rows,
-                                     progress=advance, executor=units)
+    try:
+        with progress.bar(n * flap.design_blocks(cfg), quiet) as advance:
+            res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples,
+                                         chunk=rows, progress=advance, executor=units, checkpoint=out)
+    except KeyboardInterrupt:
+        fail(f"interrupted: finished blocks are kept in {store.partial_dir(out)}; "
+             "run the same command with --resume to finish", code=130)
+    except TaskFailed as exc:  # a block failed for good on the cluster, or no worker came
+        fail(f"{exc}; the finished blocks are kept in {store.partial_dir(out)}; "
+             "fix the cause and run the same command with --resume to finish", code=1)
     wall = time.perf_counter() - t0
     written = sensitivity_file.write_sobol(out, res, _sobol_attrs(cfg, model, seed_value, seq, wall),
                                            flap.group_members(cfg))
+    store.discard_checkpoint(out)
     written.append(figures.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
     for line in sobol_lines(res, model.status_counts, wall, model.limit_selection):
         typer.echo(line)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import norm
@@ -22,6 +23,7 @@ from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.sensitivity.design import Factor, SaltelliDesign, saltelli_design, single_factors
 from flaptaichi.sensitivity.sobol import SobolIndices, analyse, evaluate
+from flaptaichi.storage import store
 
 TAKEOFF_ERROR = "takeoff_deflection_error_deg"
 #: output -> the limit-state selection of `engine.limit_state_chunk` that computes it
@@ -125,30 +127,45 @@ def block_values(model: FlapModel, part: SaltelliDesign) -> tuple[np.ndarray, di
 
 
 def design_values(design: SaltelliDesign, model: FlapModel, chunk: int, executor: Executor = IN_PROCESS,
-                  progress: Callable[[int], None] | None = None) -> np.ndarray:
+                  progress: Callable[[int], None] | None = None, checkpoint: Path | None = None) -> np.ndarray:
     """f of every block (n_blocks, N, k): one unit per `chunk` base rows (its rows of A and B travel, the blocks
-    are built where it runs), assembled in row order; the status counts go into `model`."""
+    are built where it runs), assembled in row order; the status counts go into `model`. With `checkpoint` (a
+    result path whose checkpoint is open, storage.checkpoints) every finished unit is saved there as it arrives
+    and the units already saved are read instead of computed."""
     starts = range(0, design.base_samples, chunk)
     parts = [SaltelliDesign(design.a[s:s + chunk], design.b[s:s + chunk], design.factors) for s in starts]
     values: list[np.ndarray] = [np.empty(0)] * len(parts)
-    for position, (y, counts) in executor.map(block_values, parts, (model,), what="block"):
-        values[position] = y
+
+    def arrived(index: int, y: np.ndarray, counts: dict[str, int]) -> None:
+        values[index] = y
         for name, k in counts.items():
             model.status_counts[name] += k
         if progress:
             progress(y.shape[0] * y.shape[1])
+
+    done = store.done_chunks(checkpoint, len(parts)) if checkpoint is not None else set()
+    for index in sorted(done):
+        arrays = store.load_chunk(checkpoint, index)
+        arrived(index, arrays["y"], dict(zip(STATUS, arrays["status_counts"].tolist(), strict=True)))
+    todo = [i for i in range(len(parts)) if i not in done]
+    for position, (y, counts) in executor.map(block_values, [parts[i] for i in todo], (model,), what="block"):
+        if checkpoint is not None:
+            store.save_chunk(checkpoint, todo[position],
+                             {"y": y, "status_counts": np.array([counts[name] for name in STATUS])})
+        arrived(todo[position], y, counts)
     return np.concatenate(values, axis=1)
 
 
 def flap_sobol(config: Config, outputs: Sequence[str], n: int, seed: int, *, sequence: str = "random",
                resamples: int = 500, chunk: int = 256, groups: bool = True,
-               progress: Callable[[int], None] | None = None,
-               executor: Executor = IN_PROCESS) -> tuple[SobolIndices, FlapModel]:
+               progress: Callable[[int], None] | None = None, executor: Executor = IN_PROCESS,
+               checkpoint: Path | None = None) -> tuple[SobolIndices, FlapModel]:
     """Sobol' indices of `outputs` of the flap mechanism (N base samples, intervals at the config's confidence),
-    and the model (its status counts). The blocks of `chunk` base rows run on `executor`."""
+    and the model (its status counts). The blocks of `chunk` base rows run on `executor`, each saved in
+    `checkpoint` (see design_values) when given."""
     model = flap_model(config, outputs)
     design = flap_design(config, n, seed, sequence, groups)
-    y = design_values(design, model, chunk, executor, progress)
+    y = design_values(design, model, chunk, executor, progress, checkpoint)
     res = analyse(y, [f.name for f in design.factors], [f.is_group for f in design.factors], model.outputs, seed,
                   resamples, config.limits.confidence)
     return res, model
