@@ -53,45 +53,55 @@ class Job:
 def jobs(config: Config, threads: int) -> list[Job]:
     from flaptaichi.calibration.predict import predict
     from flaptaichi.calibration.targets import read_targets
-    from flaptaichi.reliability.estimate import estimate
+    from flaptaichi.reliability.model import FlapLimitFunction
+    from flaptaichi.reliability.split import SplitLimitFunction
     from flaptaichi.sensitivity.model import flap_sobol
     from flaptaichi.studies import life
     from flaptaichi.studies.rare_sweep import run_rare_sweep
 
     def mc(executor, tmp: Path, small: bool) -> None:
-        spec = montecarlo.RunSpec(config, samples=1024 if small else 8192, chunk=1024, threads=threads)
+        spec = montecarlo.RunSpec(config, samples=1024 * (2 * threads if small else 8), chunk=1024, threads=threads)
         source = executor.chunks if isinstance(executor, Recorder) else (
             montecarlo.in_process if executor is IN_PROCESS else executor)
         montecarlo.run_mc(spec, tmp / "mc.h5", source=source, force=True)
 
     def life_job(executor, tmp: Path, small: bool) -> None:
-        spec = life.LifeSpec(config, tuple(range(0, 120_001, 10_000)), 128 if small else 1024, chunk=128,
-                             threads=threads)
+        spec = life.LifeSpec(config, tuple(range(0, 120_001, 10_000)), 128 * (2 * threads if small else 8),
+                             chunk=128, threads=threads)
         life.run_life(spec, tmp / "life.h5", force=True, executor=executor)
 
     def sobol(executor, tmp: Path, small: bool) -> None:
-        flap_sobol(config, ["takeoff_deflection_error_deg"], 256 if small else 4096, 0, chunk=256, resamples=50,
-                   executor=executor)
+        flap_sobol(config, ["takeoff_deflection_error_deg"], 256 * (2 * threads if small else 16), 0, chunk=256,
+                   resamples=50, executor=executor)
 
     points = read_targets("paper_table2") + read_targets("paper_table3")
 
     def calibration(executor, tmp: Path, small: bool) -> None:
-        predict(config, points, 20_000 if small else 200_000, 0, config.time.steps, executor=executor, block=50_000)
+        predict(config, points, 100_000 if small else 200_000, 0, config.time.steps, executor=executor, block=50_000)
 
     def rare(executor, tmp: Path, small: bool) -> None:
-        run_rare_sweep("wear", [0.008] if small else [0.006, 0.008, 0.010, 0.012], config.with_values(mu=0.05),
+        run_rare_sweep("wear", [0.008, 0.01] if small else [0.006, 0.008, 0.010, 0.012], config.with_values(mu=0.05),
                        "subset", out=tmp / "rare.h5", force=True, executor=executor)
 
-    def crude(executor, tmp: Path, small: bool) -> None:
-        estimate(config.with_values(wear=0.008, mu=0.05), "deflection_accuracy", "crude", target_cov=1e-3,
-                 max_evaluations=16_384 if small else 262_144, executor=executor)
+    def calls(size: int) -> Callable[[Any, Path, bool], None]:
+        """Model calls of `size` points (2^18 points in all), split in 2 pieces on a cluster (reliability.split)."""
+        g = FlapLimitFunction(config, "deflection_accuracy")
+        u = g.standard_normals(0, 0, size)
+
+        def run(executor, tmp: Path, small: bool) -> None:
+            model = g if executor is IN_PROCESS else SplitLimitFunction(g, executor, min_rows=size // 2)
+            for _ in range(2 * threads if small else max(2, 2**18 // size)):
+                model(u)
+
+        return run
 
     return [Job("mc (full stroke)", "mc --samples 8192 --chunk 1024", mc),
             Job("life", "life --samples 1024 --chunk 128 (13 flight counts)", life_job),
             Job("sensitivity", "sensitivity --output takeoff_deflection_error_deg --samples 4096 --chunk 256", sobol),
             Job("calibration (1 objective)", "one predict of Tables 2+3, 2e5 samples, blocks of 5e4", calibration),
             Job("sweep --method subset", "sweep wear --values 0.006:0.012:0.002 --method subset", rare),
-            Job("reliability --method crude", "reliability --method crude --max-evaluations 262144", crude)]
+            *(Job(f"model calls of {size:,}", f"reliability: calls of {size} points in 2 pieces", calls(size))
+              for size in (8192, 32768, 131072))]
 
 
 def timed(job: Job, executor, tmp: Path) -> float:

@@ -142,6 +142,34 @@ def test_calibration_sample_blocks_on_the_cluster_are_bit_identical(small_config
     assert here.evaluations == there.evaluations
 
 
+def test_calibration_killed_after_three_evaluations_resumes_on_the_cluster(tmp_path, small_config, on_cluster,
+                                                                          taichi_cpu):
+    """A fit stopped after 3 objective evaluations (kept on disk), resumed on the cluster: the same fit."""
+    from flaptaichi.calibration.evaluations import EvaluationStore
+    from flaptaichi.calibration.fit import calibrate
+    from flaptaichi.calibration.parameters import parse_vary
+    from flaptaichi.calibration.targets import read_targets
+
+    points = read_targets("paper_table3")
+    params = [parse_vary("friction.mu_cov=0:0.15", small_config)]
+    args = (small_config, points, params, 2000, SEED, small_config.time.steps)
+    whole = calibrate(*args, max_steps=4)
+    out = tmp_path / "fit.toml"
+    store.start_checkpoint(out, {"format": "test"})
+
+    def stop_after_three(evaluation: int, chi2: float) -> None:
+        if evaluation == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        calibrate(*args, max_steps=4, progress=stop_after_three, saved=EvaluationStore(out))
+    assert len(EvaluationStore(out).saved) == 3
+    resumed = calibrate(*args, max_steps=4, executor=on_cluster, saved=EvaluationStore(out))
+    assert np.array_equal(whole.values, resumed.values) and np.array_equal(whole.residuals, resumed.residuals)
+    assert (whole.objective_evaluations, whole.evaluations) == (resumed.objective_evaluations, resumed.evaluations)
+    assert whole.objective_evaluations > 3
+
+
 def test_rare_sweep_points_on_the_cluster_are_bit_identical(tmp_path, small_config, on_cluster, taichi_cpu):
     from flaptaichi.studies.rare_sweep import run_rare_sweep
 

@@ -26,6 +26,7 @@ from scipy.optimize import least_squares
 from scipy.special import ndtri
 from scipy.stats import chi2 as chi2_distribution
 
+from flaptaichi.calibration.evaluations import EvaluationStore
 from flaptaichi.calibration.parameters import Parameter, apply
 from flaptaichi.calibration.predict import Prediction, predict
 from flaptaichi.calibration.targets import TargetPoint
@@ -140,16 +141,22 @@ def _warnings(params: list[Parameter], z: np.ndarray, se_unit: np.ndarray, touch
 
 def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter], samples: int, seed: int = 0,
               steps: int | None = None, bandwidth: float = 0.05, max_steps: int = MAX_STEPS,
-              progress: Callable[[int, float], None] | None = None, executor: Executor = IN_PROCESS) -> FitResult:
+              progress: Callable[[int, float], None] | None = None, executor: Executor = IN_PROCESS,
+              saved: EvaluationStore | None = None) -> FitResult:
     """Fit the parameters to the targets (module docstring); `progress(evaluation, chi2)` after each. Each
-    objective evaluation's sample blocks run on `executor` (run.units)."""
+    objective evaluation's sample blocks run on `executor` (run.units); with `saved`, every evaluation is kept
+    there as it finishes and one already kept is read instead of computed (a resumed fit)."""
     steps = steps or config.time.steps
     counter = {"objective": 0, "rows": 0}
     cache: dict[bytes, tuple[np.ndarray, Prediction]] = {}
 
     def run(z: np.ndarray) -> Prediction:
         cfg = apply(config, {p.key: p.from_unit(float(v)) for p, v in zip(params, z, strict=True)})
-        prediction = predict(cfg, points, samples, seed, steps, bandwidth, executor)
+        prediction = saved.get(z) if saved is not None else None
+        if prediction is None:
+            prediction = predict(cfg, points, samples, seed, steps, bandwidth, executor)
+            if saved is not None:
+                saved.put(z, prediction)
         counter["objective"] += 1
         counter["rows"] += prediction.evaluations
         return prediction

@@ -21,6 +21,7 @@ from flaptaichi.cli.app import (
 )
 from flaptaichi.cli.options import WORKER_TIMEOUT_DEFAULT, SchedulerOption, WorkerTimeoutOption, count, executor
 from flaptaichi.model.config import Config
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.run.montecarlo import MAX_SAMPLES
 
 TargetOption = Annotated[list[str], typer.Option("--target", help="Target table (CSV: limit_state, wear, mu, "
@@ -53,6 +54,8 @@ def calibrate(
     threads: ThreadsOption = None,
     max_steps: str = typer.Option("40", "--max-steps", help="Most least-squares steps before giving up."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing --out."),
+    resume: bool = typer.Option(False, "--resume", help="Finish an interrupted fit (same command line): its "
+                                "finished objective evaluations are kept in PATH.partial/."),
     quiet: QuietOption = False,
     scheduler: SchedulerOption = None,
     worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
@@ -89,13 +92,25 @@ def calibrate(
         if not quiet:
             typer.echo(f"evaluation {evaluation}: chi2 = {chi2:.4g}", err=True)
 
+    from flaptaichi.calibration.evaluations import EvaluationStore, identity
+    from flaptaichi.storage import reliability_file, store
+
     with executor(ctx, scheduler, worker_timeout) as units:  # each evaluation's sample blocks: one task each
-        fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress,
-                          executor=units)
+        reliability_file.prepare(out, identity(cfg, points, params, n, n_seed, cfg.time.steps, 0.05), resume, force)
+        try:
+            fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress,
+                              executor=units, saved=EvaluationStore(out))
+        except KeyboardInterrupt:
+            fail(f"interrupted: finished objective evaluations are kept in {store.partial_dir(out)}; "
+                 "run the same command with --resume to finish", code=130)
+        except TaskFailed as exc:  # a block failed for good on the cluster, or no worker came
+            fail(f"{exc}; the finished objective evaluations are kept in {store.partial_dir(out)}; "
+                 "fix the cause and run the same command with --resume to finish", code=1)
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
     partial = out.with_name(out.name + ".tmp")
     partial.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
     partial.replace(out)  # atomic: an interrupted write leaves the previous overlay
+    store.discard_checkpoint(out)
     for line in [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
                  *point_lines(fit), f"wrote {out}"]:
         typer.echo(line)

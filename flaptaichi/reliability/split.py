@@ -17,9 +17,9 @@ import numpy as np
 from flaptaichi.reliability.model import LimitFunction
 from flaptaichi.run.units import IN_PROCESS, Executor, in_order
 
-#: points of a flap limit-state call worth one task: ~4096 x 0.1 ms (steps 200, one thread) ≈ 0.4 s of work
-#: against a task's ~5-10 ms round trip (serialisation, scheduling, transfer back; bench/cluster.py)
-MIN_ROWS = 4096
+#: points of a piece worth one task: 16,384 x 14 µs (limit-state kernel, steps 100, one thread) ≈ 0.23 s of work
+#: and 16,384 x d x 8 bytes of u sent, against a task's round trip (bench/cluster.py --jobs: "model calls of")
+MIN_ROWS = 16384
 
 
 def piece_components(g: LimitFunction, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
