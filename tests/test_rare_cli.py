@@ -82,7 +82,7 @@ def test_bad_input_is_one_line(tmp_path, args, words):
 
 @pytest.mark.parametrize(("args", "words"), [
     (("--method", "mcmc"), ("--method", "'mcmc'", "subset")),
-    (("--method", "is", "--scheduler", "local:2"), ("--scheduler", "does not apply", "--method is")),
+    (("--method", "is", "--chunk", "100"), ("--chunk", "does not apply", "--method is")),  # (--scheduler applies)
     (("--method", "subset", "--samples", "1e4"), ("--samples", "does not apply")),
     (("--target-cov", "0.2"), ("--target-cov", "does not apply", "--method crude")),
 ])
