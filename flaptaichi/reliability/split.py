@@ -17,9 +17,10 @@ import numpy as np
 from flaptaichi.reliability.model import LimitFunction
 from flaptaichi.run.units import IN_PROCESS, Executor, in_order
 
-#: points of a piece worth one task: 16,384 x 14 µs (limit-state kernel, steps 100, one thread) ≈ 0.23 s of work
-#: and 16,384 x d x 8 bytes of u sent, against a task's round trip (bench/cluster.py --jobs: "model calls of")
-MIN_ROWS = 16384
+#: points of a piece worth one task: 65,536 x 14 µs (limit-state kernel, steps 100, one thread) ≈ 0.9 s of work
+#: against a call's round trip of about 0.2 s on a loaded machine (bench/cluster.py --jobs, "model calls of":
+#: calls of 8,192 / 32,768 / 131,072 points in 2 pieces took 4.5x / 2.7x / 1.0x the in-process time)
+MIN_ROWS = 65536
 
 
 def piece_components(g: LimitFunction, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,7 @@ from flaptaichi.studies.life_table import RARE_COLUMNS, LifeTable, nan_if_none, 
 from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, life_history
 
 METHODS = ("crude", "is", "subset")  # crude: the chunks alone; is, subset: a rare-event estimate per point too
-LIFE_PIECE_ROWS = 256  # rows of a life limit-function call worth a cluster task (13 wear passes per row; bench)
+LIFE_PIECE_ROWS = 500  # rows of a life limit-function piece worth a task: ~3.5 s (wear passes) vs ~0.2 s round trip
 
 
 @dataclass(frozen=True)
