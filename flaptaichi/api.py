@@ -21,7 +21,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from flaptaichi.cli.options import OptionError, choice, count, number, value_range
+from flaptaichi.cli.options import OptionError, check_scheduler, choice, count, number, value_range
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
 from flaptaichi.model.config import load_config as _load_file
@@ -92,26 +92,22 @@ def threads_value(threads: Count | None) -> int | None:
     return None if threads is None else _count("--threads", threads, 1, 1024)
 
 
-def check_scheduler(scheduler: str | None) -> None:
-    """Validate --scheduler and that Dask is installed, before any work. Dask is imported only when asked for."""
-    if scheduler is not None:
-        from flaptaichi.run import cluster
+@contextlib.contextmanager
+def executor(scheduler: str | None, worker_timeout: Number = 120) -> Iterator[Any]:
+    """The run.units.Executor of `scheduler` (local:N, tcp://HOST:PORT; None: this process), checked before any
+    work, with `worker_timeout` s without any worker ending the run (finished units kept for --resume)."""
+    from flaptaichi.run import cluster
 
-        cluster.parse_scheduler(scheduler)
-        cluster.require_dask()
-        cluster.check_transport(scheduler)
+    timeout_s = _number("--worker-timeout", worker_timeout, constraints.WORKER_TIMEOUT)
+    with cluster.open_executor(scheduler, timeout_s) as units:
+        yield units
 
 
 @contextlib.contextmanager
-def chunk_source(scheduler: str | None, worker_timeout: float) -> Iterator[dict]:
-    """{"source": the --scheduler's ChunkSource} ({} for in-process), closing the cluster connection at the end."""
-    if scheduler is None:
-        yield {}
-        return
-    from flaptaichi.run import cluster
-
-    with cluster.dask_source(scheduler, worker_timeout=worker_timeout) as source:
-        yield {"source": source}
+def chunk_source(scheduler: str | None, worker_timeout: Number) -> Iterator[dict]:
+    """{"source": the --scheduler's ChunkSource} ({} for in-process) for run.montecarlo and the crude sweeps."""
+    with executor(scheduler, worker_timeout) as units:
+        yield {} if scheduler is None else {"source": units}
 
 
 def _command(name: str, command: str | None) -> str:
@@ -202,6 +198,7 @@ def reliability(*, limit: str, method: str = "subset", out: str | Path = "result
                 samples_per_level: Count = 2000, wear: Number | None = None, mu: Number | None = None,
                 config: str | Path | None = None, set: Sets = None, steps: Count | None = None, seed: Count = 0,
                 threads: Count | None = None, resume: bool = False, force: bool = False, quiet: bool = False,
+                scheduler: str | None = None, worker_timeout: Number = 120,
                 command: str | None = None) -> ReliabilityRun:
     """`flaptaichi reliability`: the failure probability of `limit` by `method` with its interval, c.o.v. and
     model evaluations, into the HDF5 file `out`. `limit="both"`: one estimate per limit state and one of the
@@ -236,21 +233,24 @@ def reliability(*, limit: str, method: str = "subset", out: str | Path = "result
     else:
         _refuse_resume_force(resume, force)
         targets = {name: out.with_name(f"{out.stem}-{name}{out.suffix}") for name in (*LIMIT_STATES, SERIES)}
+    check_scheduler(scheduler)
     engine.init_taichi("cpu", n_threads)
     estimates, lines = {}, []
-    for name, path in targets.items():
-        estimates[name], written = _estimate_into(cfg, name, path, run, resume, force, quiet,
-                                                  _command("reliability", command))
-        lines += [estimates[name].summary(), written]
+    with executor(scheduler, worker_timeout) as units:  # large model calls split over the cluster
+        for name, path in targets.items():
+            estimates[name], written = _estimate_into(cfg, name, path, run, resume, force, quiet,
+                                                      _command("reliability", command), units)
+            lines += [estimates[name].summary(), written]
     return ReliabilityRun(out if limit != "both" else None, lines, estimates=estimates, files=targets)
 
 
 def _estimate_into(cfg: Config, limit: str, out: Path, run: dict[str, Any], resume: bool, force: bool,
-                   quiet: bool, command: str) -> tuple[Any, str]:
+                   quiet: bool, command: str, units: Any) -> tuple[Any, str]:
     """One limit state's (or the series system's) estimate into `out`, or the finished one read back when
     resuming a `--limit both` run that wrote it already; (result, the line saying so)."""
     from flaptaichi.reliability.estimate import estimate
     from flaptaichi.reliability.fixed_samples import fixed_count_result
+    from flaptaichi.run.cluster import TaskFailed
     from flaptaichi.storage import reliability_file, store
     from flaptaichi.storage.lock import output_lock
 
@@ -263,8 +263,8 @@ def _estimate_into(cfg: Config, limit: str, out: Path, run: dict[str, Any], resu
         try:
             result = estimate(cfg, limit, run["method"], seed=run["seed"], target_cov=run["cov"],
                               max_evaluations=run["budget"], samples_per_level=run["per_level"],
-                              checkpoint=checkpoint, progress=None if quiet else print)
-        except KeyboardInterrupt:
+                              checkpoint=checkpoint, progress=None if quiet else print, executor=units)
+        except (KeyboardInterrupt, TaskFailed):
             checkpoint.flush()
             raise
         if run["fixed"]:
@@ -401,7 +401,8 @@ def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both"
          model: str = "projection", seed: Count = 0, target: Number = 0.999, block: Count | None = None,
          mu: Number | None = None, config: str | Path | None = None, set: Sets = None, chunk: Count = 4096,
          threads: Count | None = None, out: str | Path = "results/life.h5", resume: bool = False,
-         force: bool = False, quiet: bool = False, command: str | None = None) -> LifeRun:
+         force: bool = False, quiet: bool = False, scheduler: str | None = None, worker_timeout: Number = 120,
+         command: str | None = None) -> LifeRun:
     """`flaptaichi life`: reliability of the limit states versus flights (samples: model samples, the mechanisms
     followed over their life), into `out` with PATH.csv, PATH.md and PATH.png beside it."""
     from flaptaichi.progress import bar
@@ -422,10 +423,11 @@ def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both"
         max_evaluations=_count("--max-evaluations", max_evaluations, 1, RUN_MAX))
     level = _number("--target", target, LIFE_TARGET)
     out = Path(out)
+    check_scheduler(scheduler)
     study.check_output(spec, out, resume, force)
-    with bar(spec.samples, quiet) as advance:
+    with executor(scheduler, worker_timeout) as units, bar(spec.samples, quiet) as advance:
         table = study.run_life(spec, out, target=level, force=force, resume=resume, progress=advance,
-                               command=_command("life", command))
+                               command=_command("life", command), executor=units)
     figure = save(fig_life(table), out.with_suffix(".png"))
     lines = [*table.lines(), f"wrote {out}, {out.with_suffix('.csv')}, {out.with_suffix('.md')}, {figure}"]
     return LifeRun(out, lines, table=table, figure=figure)
@@ -435,15 +437,19 @@ def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both"
 def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "results/calibrated.toml",
               samples: Count = "2e4", seed: Count = 0, config: str | Path | None = None, set: Sets = None,
               steps: Count | None = None, threads: Count | None = None, max_steps: Count = 40,
-              force: bool = False, quiet: bool = False) -> CalibrationRun:
+              force: bool = False, resume: bool = False, quiet: bool = False, scheduler: str | None = None,
+              worker_timeout: Number = 120) -> CalibrationRun:
     """`flaptaichi calibrate`: fit the config keys `vary` to the target tables (samples: model samples per
-    condition, the same at every evaluation); write the fitted values as the TOML overlay `out`."""
+    condition, the same at every evaluation); write the fitted values as the TOML overlay `out`. The finished
+    objective evaluations are kept in PATH.partial/ until the overlay is written (`resume` continues from them)."""
+    from flaptaichi.calibration.evaluations import EvaluationStore, identity
     from flaptaichi.calibration.fit import calibrate as fit_targets
     from flaptaichi.calibration.overlay import overlay_text, parameter_lines, point_lines, summary_lines
     from flaptaichi.calibration.parameters import parse_vary
     from flaptaichi.calibration.targets import check_expressible, read_targets
     from flaptaichi.model.config import read_layer
     from flaptaichi.run import engine
+    from flaptaichi.storage import reliability_file, store
 
     cfg = load_config(config, set=set, steps=steps)
     points = [point for name in ([target] if isinstance(target, str) else target) for point in read_targets(name)]
@@ -464,11 +470,16 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
         if not quiet:
             print(f"evaluation {evaluation}: chi2 = {chi2:.4g}", file=sys.stderr)
 
-    fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress)
+    check_scheduler(scheduler)
+    with executor(scheduler, worker_timeout) as units:  # each evaluation's sample blocks: one task each
+        reliability_file.prepare(out, identity(cfg, points, params, n, n_seed, cfg.time.steps, 0.05), resume, force)
+        fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress,
+                          executor=units, saved=EvaluationStore(out))
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
     partial = out.with_name(out.name + ".tmp")
     partial.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
     partial.replace(out)  # atomic: an interrupted write leaves the previous overlay
+    store.discard_checkpoint(out)
     lines = [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
              *point_lines(fit), f"wrote {out}"]
     return CalibrationRun(out, lines, fit=fit)

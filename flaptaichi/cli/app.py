@@ -14,6 +14,8 @@ from typer._click import exceptions as click_errors  # typer 0.29 ships its own 
 from flaptaichi import api
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, apply_metavars, choice, count, number
+from flaptaichi.cli.options import SchedulerOption as SchedulerOption  # (shared by every long job)
+from flaptaichi.cli.options import WorkerTimeoutOption as WorkerTimeoutOption
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
@@ -58,10 +60,6 @@ StepsOption = Annotated[Optional[str], typer.Option("--steps", help="Time steps 
 ChunkOption = Annotated[str, typer.Option("--chunk", help="Samples per kernel launch and checkpoint.")]
 ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU threads (default: all cores).")]
 QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
-SchedulerOption = Annotated[Optional[str], typer.Option("--scheduler", help="Run the chunks on Dask: local:N or "
-                                                        "tcp://HOST:PORT (needs the cluster extra).")]
-WorkerTimeoutOption = Annotated[str, typer.Option("--worker-timeout", help="With --scheduler: seconds without any "
-                                                 "Dask worker after which the run ends (finished chunks kept).")]
 OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: curves, statistics, family) or "
                                          "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
@@ -119,9 +117,9 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
 
 
 def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> float:
-    if scheduler is None:
-        refuse_unused(ctx, ("worker_timeout",), "without --scheduler")
-    return number("--worker-timeout", text, constraints.WORKER_TIMEOUT)
+    from flaptaichi.cli.options import worker_timeout_value
+
+    return worker_timeout_value(ctx, text, scheduler)
 
 
 def command_line() -> str:
@@ -319,7 +317,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
 
 
 def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Path, threads: Optional[str],
-                    quiet: bool, force: bool, rare: dict[str, str]) -> None:
+                    quiet: bool, force: bool, rare: dict[str, str], units) -> None:
     """A sweep by importance sampling or subset simulation (studies.rare_sweep)."""
     from flaptaichi.cli.options import value_range
     from flaptaichi.run import engine
@@ -335,10 +333,14 @@ def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Path, thre
     engine.init_taichi("cpu", _threads(threads))
     try:
         table = rare_sweep.run_rare_sweep(parameter, vals, cfg, rare["method"], out=path, force=force,
-                                          command=command, progress=None if quiet else typer.echo, **kwargs)
+                                          command=command, progress=None if quiet else typer.echo,
+                                          executor=units, **kwargs)
     except KeyboardInterrupt:
         fail(f"interrupted: finished points and the running point's state are kept in {sweeps.points_dir(path)}; "
              "run the same command again to finish", code=130)
+    except TaskFailed as exc:  # a point failed for good on the cluster, or no worker came
+        fail(f"{exc}; finished points are kept in {sweeps.points_dir(path)}; "
+             "fix the cause and run the same command again to finish", code=1)
     for line in table.lines():
         typer.echo(line)
     typer.echo(f"wrote {path}, {path.with_suffix('.csv')}, {path.with_suffix('.md')}")
@@ -385,13 +387,15 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
             _run_sweep_command(parameter, values, _config(config, steps=steps, **held), samples, seed, out, chunk,
                                threads, quiet, force, scheduler, only, _worker_timeout(ctx, worker_timeout, scheduler))
             return
-        refuse_unused(ctx, ("samples", "chunk", "only", "scheduler", "worker_timeout")
-                      + (("samples_per_level",) if method == "is" else ()),
-                      f"with --method {method} (a rare-event estimate per point, in this process)")
+        refuse_unused(ctx, ("samples", "chunk", "only") + (("samples_per_level",) if method == "is" else ()),
+                      f"with --method {method} (a rare-event estimate per point)")
         rare = {"method": method, "target_cov": target_cov, "max_evaluations": max_evaluations,
                 "samples_per_level": samples_per_level}
-        _run_rare_sweep(parameter, values, _config(config, steps=steps, **held), seed, out, threads, quiet, force,
-                        rare)
+        from flaptaichi.cli.options import executor
+
+        with executor(ctx, scheduler, worker_timeout) as units:  # one task per point on a cluster
+            _run_rare_sweep(parameter, values, _config(config, steps=steps, **held), seed, out, threads, quiet,
+                            force, rare, units)
 
 
 _register_sweep("wear", "--mu", "0.05", "Track friction coefficient (paper 4.1: 0.05).",

@@ -18,10 +18,20 @@ from flaptaichi.cli.app import (
     _config,
     _threads,
     app,
+    fail,
     user_errors,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING, count
+from flaptaichi.cli.options import (
+    SAMPLES_MEANING,
+    WORKER_TIMEOUT_DEFAULT,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    count,
+    executor,
+    worker_timeout_value,
+)
 from flaptaichi.model.config import Config
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.run.montecarlo import MAX_SAMPLES
 
 TargetOption = Annotated[list[str], typer.Option("--target", help="Target table (CSV: limit_state, wear, mu, "
@@ -41,6 +51,7 @@ def _targets(files: list[str], cfg: Config) -> list[TargetPoint]:
 @app.command()
 @user_errors
 def calibrate(
+    ctx: typer.Context,
     target: TargetOption,
     vary: Annotated[list[str], typer.Option("--vary", help="Config key to fit (dotted TOML path, e.g. "
                                             "friction.mu_cov=0:0.15); without =LOW:HIGH, ±50 % of its value.")],
@@ -55,18 +66,34 @@ def calibrate(
     threads: ThreadsOption = None,
     max_steps: str = typer.Option("40", "--max-steps", help="Most least-squares steps before giving up."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing --out."),
+    resume: bool = typer.Option(False, "--resume", help="Finish an interrupted fit (same command line): its "
+                                "finished objective evaluations are kept in PATH.partial/."),
     quiet: QuietOption = False,
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Fit config keys so the model matches target reliabilities or output statistics (bounded least squares in
     probit space, the limit-state kernel, common random numbers); write the fitted values as a TOML overlay."""
-    run = api.calibrate(target=target, vary=vary, out=out, samples=samples, seed=seed, config=config, set=set_,
-                        steps=steps, threads=threads, max_steps=max_steps, force=force, quiet=quiet)
+    from flaptaichi.storage import store
+
+    try:
+        run = api.calibrate(target=target, vary=vary, out=out, samples=samples, seed=seed, config=config,
+                            set=set_, steps=steps, threads=threads, max_steps=max_steps, force=force, resume=resume,
+                            quiet=quiet, scheduler=scheduler,
+                            worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler))
+    except KeyboardInterrupt:
+        fail(f"interrupted: finished objective evaluations are kept in {store.partial_dir(out)}; "
+             "run the same command with --resume to finish", code=130)
+    except TaskFailed as exc:  # a block failed for good on the cluster, or no worker came
+        fail(f"{exc}; the finished objective evaluations are kept in {store.partial_dir(out)}; "
+             "fix the cause and run the same command with --resume to finish", code=1)
     typer.echo(run.summary())
 
 
 @app.command()
 @user_errors
 def compare(
+    ctx: typer.Context,
     target: TargetOption,
     config: Annotated[Optional[list[Path]], typer.Option("--config", help="A TOML layer to compare (e.g. a "
                                                          "calibrate overlay); repeat for several.")] = None,
@@ -78,6 +105,8 @@ def compare(
     threads: ThreadsOption = None,
     out: Path = typer.Option(Path("results/compare.md"), "--out", help="The Markdown tables (also printed)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing --out."),
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Targets beside the model (the shipped config and each --config, each with every --set): crude Monte Carlo
     reliabilities with their Clopper-Pearson intervals and c.o.v., or the output statistics, as Markdown tables."""
@@ -98,7 +127,8 @@ def compare(
     api.check_writable(out, force)
     engine.init_taichi("cpu", _threads(threads))
     steps_used = next(iter(models.values())).time.steps
-    lines = comparison_lines(points, models, n, n_seed, steps_used)
+    with executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
+        lines = comparison_lines(points, models, n, n_seed, steps_used, units)
     store.write_text(out, "\n".join(lines) + "\n")
     for line in [*lines, f"wrote {out}"]:
         typer.echo(line)

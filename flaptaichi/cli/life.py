@@ -8,7 +8,14 @@ from typing import Optional
 import typer
 
 from flaptaichi import api
-from flaptaichi.cli.options import SAMPLES_MEANING
+from flaptaichi.cli.options import (
+    SAMPLES_MEANING,
+    WORKER_TIMEOUT_DEFAULT,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    worker_timeout_value,
+)
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 
 def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[], str], fail: Callable) -> None:
@@ -17,6 +24,7 @@ def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[],
     @app.command()
     @user_errors
     def life(
+        ctx: typer.Context,
         flights: str = typer.Option("0:120000:10000", "--flights", help="Flight counts: START:STOP:STEP or a,b,c."),
         limit: str = typer.Option("both", "--limit", help="both, deflection_accuracy or seizure."),
         method: str = typer.Option("crude", "--method", help="crude (common random numbers across n); is or subset "
@@ -43,14 +51,21 @@ def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[],
         resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
         force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
         quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+        scheduler: SchedulerOption = None,
+        worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
     ) -> None:
         """Reliability of both limit states versus flights, from the Archard wear of each sample's own loads."""
         try:
             run = api.life(flights=flights, limit=limit, method=method, target_cov=target_cov,
                            max_evaluations=max_evaluations, samples=samples, model=model, seed=seed, target=target,
                            block=block, mu=mu, config=config, set=set_, chunk=chunk, threads=threads, out=out,
-                           resume=resume, force=force, quiet=quiet, command=command_line())
+                           resume=resume, force=force, quiet=quiet, scheduler=scheduler,
+                           worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler),
+                           command=command_line())
         except KeyboardInterrupt:
             fail(f"interrupted: finished chunks are kept in {out}.partial; "
                  "run the same command with --resume to finish", code=130)
+        except TaskFailed as exc:  # a chunk failed for good on the cluster, or no worker came
+            fail(f"{exc}; the finished chunks are kept in {out}.partial; "
+                 "fix the cause and run the same command with --resume to finish", code=1)
         typer.echo(run.summary())

@@ -24,8 +24,18 @@ from flaptaichi.cli.app import (
     refuse_unused,
     user_errors,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING, choice, count, number
+from flaptaichi.cli.options import (
+    SAMPLES_MEANING,
+    WORKER_TIMEOUT_DEFAULT,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    choice,
+    count,
+    number,
+    worker_timeout_value,
+)
 from flaptaichi.model import constraints
+from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.storage.store import partial_dir
 
 
@@ -55,14 +65,17 @@ def reliability(
     thresholds: Optional[str] = typer.Option(None, "--thresholds", metavar="A:B:N", help="is or subset at N "
                                              "thresholds from A to B of the limit state (deg or N·m) instead of "
                                              "its [Δθ] or [T]: the tail of the exceedance curve (one file)."),
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Failure probability of one limit state with its interval, c.o.v. and model evaluations (HDF5 file)."""
     if method in ("form", "sorm"):
-        refuse_unused(ctx, ("samples", "target_cov", "max_evaluations", "samples_per_level", "seed"),
-                      f"with --method {method} (no sampling: a design-point search)")
+        refuse_unused(ctx, ("samples", "target_cov", "max_evaluations", "samples_per_level", "seed", "scheduler",
+                            "worker_timeout"), f"with --method {method} (no sampling: a design-point search)")
     elif method != "subset":
         refuse_unused(ctx, ("samples_per_level",), f"with --method {method} (subset simulation only)")
     if thresholds is not None:
+        refuse_unused(ctx, ("scheduler", "worker_timeout"), "with --thresholds (in this process)")
         _thresholds(ctx, thresholds, limit, method, out, target_cov, max_evaluations, samples_per_level, wear, mu,
                     config, set_, steps, seed, threads, force, quiet)
         return
@@ -72,10 +85,14 @@ def reliability(
         run = api.reliability(limit=limit, method=method, out=out, samples=samples, target_cov=target_cov,
                               max_evaluations=max_evaluations, samples_per_level=samples_per_level, wear=wear, mu=mu,
                               config=config, set=set_, steps=steps, seed=seed, threads=threads, resume=resume,
-                              force=force, quiet=quiet, command=command_line())
-    except KeyboardInterrupt:
-        fail(f"interrupted: the run so far is kept in {partial_dir(out) if limit != 'both' else out.parent}; "
-             "run the same command with --resume to finish", code=130)
+                              force=force, quiet=quiet, scheduler=scheduler,
+                              worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler),
+                              command=command_line())
+    except (KeyboardInterrupt, TaskFailed) as exc:
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        fail(f"{'interrupted' if interrupted else exc}: the run so far is kept in "
+             f"{partial_dir(out) if limit != 'both' else out.parent}; run the same command with --resume to finish",
+             code=130 if interrupted else 1)
     typer.echo(run.summary())
     if not run.converged:
         raise typer.Exit(1)
