@@ -15,17 +15,21 @@ Format (one header line; lines starting with '#' are comments), one target per r
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from flaptaichi.display import shown, shown_path
 from flaptaichi.model.config import Config, ConfigError
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.storage.text_files import TextFileError, read_small_text
 
 COLUMNS = ("limit_state", "wear", "mu", "threshold", "statistic", "value", "samples")
 STATISTICS = ("reliability", "mean", "std")
 SHIPPED = ("paper_table2", "paper_table3")
+MAX_TARGETS = 1000   # rows of one target file: each is a model condition simulated at --samples samples
 
 
 class TargetError(ValueError):
@@ -73,9 +77,9 @@ def _number(where: str, column: str, text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise TargetError(f"{where}: {column} = {text!r}: must be a number") from None
+        raise TargetError(f"{where}: {column} = {shown(text)}: must be a number") from None
     if not math.isfinite(value):
-        raise TargetError(f"{where}: {column} = {text!r}: must be a finite number")
+        raise TargetError(f"{where}: {column} = {shown(text)}: must be a finite number")
     return value
 
 
@@ -107,31 +111,53 @@ def _point(source: str, line: int, row: dict[str, str]) -> TargetPoint:
                        threshold, statistic, value, _samples(where, row["samples"]))
 
 
+def _rows(path: Path, text: str) -> list[tuple[int, list[str]]]:
+    """(line number, cells) of every row that is not blank or a comment; a quoted field may not span lines."""
+    rows = []
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        for cells in reader:
+            line = reader.line_num
+            if not any(c.strip() for c in cells) or cells[0].lstrip().startswith("#"):
+                continue
+            if any("\n" in c or "\r" in c for c in cells):
+                raise TargetError(f"{shown(path.name)}:{line}: a quoted field spans lines; one row per line")
+            rows.append((line, cells))
+            if len(rows) > MAX_TARGETS + 1:
+                raise TargetError(f"--target {shown_path(path)}: more than {MAX_TARGETS} target rows (each row is "
+                                  "one model condition to simulate); split the table")
+    except csv.Error as exc:
+        raise TargetError(f"{shown(path.name)}:{reader.line_num}: not a CSV row ({exc})") from None
+    return rows
+
+
 def read_targets(path: str | Path) -> list[TargetPoint]:
-    """The targets of one CSV file (format in the module docstring); TargetError naming file, line and column."""
+    """The targets of one CSV file (format in the module docstring); TargetError naming file, line and column.
+    The file is a regular file of at most MAX_TEXT_BYTES (storage.text_files), with each column once and at most
+    MAX_TARGETS rows."""
     path = resolve(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TargetError(f"--target {str(path)!r}: cannot be read ({exc.__class__.__name__})") from None
-    numbered = [(n, line) for n, line in enumerate(text.splitlines(), start=1)
-                if line.strip() and not line.lstrip().startswith("#")]
-    if not numbered:
-        raise TargetError(f"--target {str(path)!r}: no header line (need columns {','.join(COLUMNS)})")
-    reader = csv.DictReader([line for _, line in numbered])
-    header = [c.strip() for c in reader.fieldnames or []]
+        text = read_small_text(path, "--target")
+    except TextFileError as exc:
+        raise TargetError(str(exc)) from None
+    rows = _rows(path, text)
+    if not rows:
+        raise TargetError(f"--target {shown_path(path)}: no header line (need columns {','.join(COLUMNS)})")
+    header = [c.strip() for c in rows[0][1]]
+    twice = sorted({c for c in header if header.count(c) > 1})
+    if twice:
+        raise TargetError(f"--target {shown_path(path)}: column {shown(twice[0])} appears more than once")
     missing = [c for c in COLUMNS if c not in header]
     if missing:
-        raise TargetError(f"--target {str(path)!r}: missing columns {', '.join(missing)} "
+        raise TargetError(f"--target {shown_path(path)}: missing columns {', '.join(missing)} "
                           f"(need {','.join(COLUMNS)})")
-    reader.fieldnames = header
     points = []
-    for (line, _), row in zip(numbered[1:], reader, strict=True):
-        if None in row.values() or None in row:
-            raise TargetError(f"{path.name}:{line}: {len(header)} columns expected")
-        points.append(_point(path.name, line, row))
+    for line, cells in rows[1:]:
+        if len(cells) != len(header):
+            raise TargetError(f"{shown(path.name)}:{line}: {len(header)} columns expected, {len(cells)} found")
+        points.append(_point(path.name, line, dict(zip(header, cells, strict=True))))
     if not points:
-        raise TargetError(f"--target {str(path)!r}: no target rows")
+        raise TargetError(f"--target {shown_path(path)}: no target rows")
     return points
 
 

@@ -28,10 +28,12 @@ def flight_counts(text: str) -> tuple[int, ...]:
 
 def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail: Callable) -> None:
     """Add the life command to `app` (user_errors, config_of and fail are app.py's)."""
+    from flaptaichi.cli.app import refuse_unused
 
     @app.command()
     @user_errors
     def life(
+        ctx: typer.Context,
         flights: str = typer.Option("0:120000:10000", "--flights", help="Flight counts: START:STOP:STEP or a,b,c."),
         limit: str = typer.Option("both", "--limit", help="both, deflection_accuracy or seizure."),
         method: str = typer.Option("crude", "--method", help="crude (common random numbers across n); is or subset "
@@ -62,6 +64,9 @@ def register(app: typer.Typer, user_errors: Callable, config_of: Callable, fail:
         from flaptaichi.studies import life as study
 
         method = choice("--method", method, study.METHODS)
+        if method == "crude":
+            refuse_unused(ctx, ("target_cov", "max_evaluations"), "with --method crude (the rare-event methods' "
+                          "stopping rule; crude follows every --samples sample)")
         spec = study.LifeSpec(
             config_of(config, mu, None), flight_counts(flights), count("--samples", samples, 1, MAX_SAMPLES),
             seed=count("--seed", seed, 0, 2**63 - 1), model=choice("--model", model, study.MODELS),

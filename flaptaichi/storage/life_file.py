@@ -9,7 +9,6 @@ file is never half-written.
 from __future__ import annotations
 
 import math
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ import h5py
 import numpy as np
 
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.outputs import data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, open_h5
 
 FORMAT = "flaptaichi-life"
@@ -32,9 +32,7 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
     pf_lower, pf_upper, coefficient_of_variation, evaluations, converged) are limit state -> column ->
     (n_flights,), `wear` name -> (n_flights,) m."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
+    with h5_output(path, data_bytes(flights, reliability, wear, rare or {})) as tmp:
         with h5py.File(tmp, "w") as f:
             scale = f.create_dataset("flights", data=np.asarray(flights, dtype=np.int64))
             scale.attrs["units"] = "flights"
@@ -56,10 +54,6 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
             for key, value in {"format": FORMAT, "format_version": FORMAT_VERSION, "created": provenance.created(),
                                "git_commit": provenance.git_commit(), **provenance.versions(), **attrs}.items():
                 f.attrs[key] = value
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return path
 
 

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from flaptaichi.storage.errors import StoreError
+from flaptaichi.storage.files import check_output_path
 
 
 class OutputBusy(StoreError):
@@ -53,6 +54,7 @@ def _acquire(file: Path) -> int:
 def output_lock(path: str | Path) -> Iterator[None]:
     """Hold the exclusive lock of the output `path` (OutputBusy at once if another process holds it)."""
     path = Path(path)
+    check_output_path(path)  # '', '/', a device or a FIFO is no writer's output (and has no lock beside it)
     path.parent.mkdir(parents=True, exist_ok=True)
     file = lock_file(path)
     fd = _acquire(file)

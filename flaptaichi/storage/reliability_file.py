@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -23,7 +22,8 @@ import numpy as np
 from flaptaichi.model.config import Config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import provenance, store
-from flaptaichi.storage.files import atomic_file
+from flaptaichi.storage.files import check_output_path
+from flaptaichi.storage.outputs import data_bytes, h5_output
 from flaptaichi.storage.store import StoreError
 
 FORMAT = "flaptaichi-reliability"
@@ -88,8 +88,10 @@ def matches(path: Path, run: dict[str, Any]) -> bool:
 def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> FileCheckpoint:
     """Check the output path before any work and open (or continue) the checkpoint."""
     partial = store.partial_dir(out)
-    if out.is_dir():
-        raise StoreError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'rel.h5')!r})")
+    check_output_path(out)
+    if resume and force:
+        raise StoreError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
+                         "discards it and starts again)")
     if out.exists() and not force:
         raise StoreError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if partial.exists() and not force:
@@ -125,18 +127,15 @@ def _split(diagnostics: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str
 def write_result(path: Path, result: ProbabilityResult, attrs: dict[str, Any]) -> Path:
     """Write `result` into `/reliability/<limit state>` of a new file `path` (root attributes `attrs`)."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(tmp, "w") as f:
+    arrays, diag_attrs = _split(result.diagnostics)
+    with h5_output(path, data_bytes(arrays)) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, **attrs})
         group = f.create_group(f"reliability/{result.limit_state}")
         group.attrs.update({**result.attributes(), "wall_time_s": result.diagnostics.get("wall_time_s", math.nan)})
-        arrays, diag_attrs = _split(result.diagnostics)
         sub = group.create_group("diagnostics")
         sub.attrs.update(diag_attrs)
         for key, values in arrays.items():
             sub.create_dataset(key, data=values)
-    os.replace(tmp, path)
     store.discard_checkpoint(path)
     return path
 
@@ -162,7 +161,7 @@ def read_result(path: str | Path) -> ProbabilityResult:
 def write_sweep(path: Path, columns: dict[str, list], attrs: dict[str, Any]) -> Path:
     """A rare-event sweep file: one dataset per column over `/value` (a dimension scale); None is NaN."""
     path = Path(path)
-    with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
+    with h5_output(path, data_bytes(columns)) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"format": SWEEP_FORMAT, "format_version": FORMAT_VERSION, **attrs,
                         "created": provenance.created(), **provenance.versions()})
         value = f.create_dataset("value", data=np.asarray(columns["value"], dtype=float))

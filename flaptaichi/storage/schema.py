@@ -66,8 +66,10 @@ def _check_attrs(attrs: h5py.AttributeManager) -> None:
             raise _Bad(f"attribute {key!r} = {shown(attrs[key])}: expected one of {', '.join(allowed)}")
 
 
-def _walk(group: h5py.Group) -> Iterator[tuple[str, h5py.Group | h5py.Dataset]]:
-    """Every object below `group`, refusing soft and external links (which could lead anywhere)."""
+def _walk(group: h5py.Group, seen: set | None = None) -> Iterator[tuple[str, h5py.Group | h5py.Dataset]]:
+    """Every object below `group`, refusing soft and external links (which could lead anywhere) and a group
+    reached twice (a hard link back up the tree would make the walk endless)."""
+    seen = {group.id} if seen is None else seen
     for name in group:
         link = group.get(name, getlink=True)
         path = f"{group.name.rstrip('/')}/{name}"
@@ -78,7 +80,10 @@ def _walk(group: h5py.Group) -> Iterator[tuple[str, h5py.Group | h5py.Dataset]]:
             raise _Bad(f"dataset {path}: stored outside the file (external or virtual); not accepted")
         yield path, item
         if isinstance(item, h5py.Group):
-            yield from _walk(item)
+            if item.id in seen:
+                raise _Bad(f"{path}: a hard link to a group already in the file (a cycle); not accepted")
+            seen.add(item.id)
+            yield from _walk(item, seen)
 
 
 def _group(f: h5py.File, path: str) -> h5py.Group:

@@ -15,7 +15,6 @@ Reliability-sensitivity file (format `flaptaichi-reliability-sensitivity`): `/in
 from __future__ import annotations
 
 import io
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi.storage.outputs import check_outputs, data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, _dataset, open_h5, write_text
 
 FORMAT = "flaptaichi-sensitivity"
@@ -36,12 +36,13 @@ SCORE_FIELDS = dict(zip(SCORE_COLUMNS, ("sigmas", "d_mean", "d_mean_se", "d_sigm
                                         "elasticity_se"), strict=True))
 
 
-def check_out(path: Path, force: bool, option: str = "--out") -> None:
-    """Before any work: the result path is a file name, and an existing result is replaced only with force."""
+def check_out(path: Path, force: bool, option: str = "--out", outputs: tuple[str, ...] = ()) -> None:
+    """Before any work: the result path and the files beside it (CSV, MD, PNG) are file names (outputs.
+    check_outputs), and an existing result is replaced only with force."""
     if path.suffix != ".h5":
         raise StoreError(f"{option} {str(path)!r}: must end in .h5 (the CSV and PNG are written beside it)")
-    if path.is_dir():
-        raise StoreError(f"{option} {str(path)!r}: is a directory; give a file name (e.g. {str(path / 'sens.h5')!r})")
+    beside = [p for pair in csv_paths(path, outputs or ("x",)).values() for p in pair]
+    check_outputs(path, [*beside, path.with_suffix(".png"), path.with_suffix(".md")], option)
     if path.exists() and not force:
         raise StoreError(f"{option} {str(path)!r}: a result already exists; use --force to overwrite it")
 
@@ -74,16 +75,9 @@ def sobol_csv(res: Any, output: int, groups: bool, members: dict[str, str] | Non
     return _csv([*header, *COLUMNS], rows)
 
 
-def _write_h5(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with h5py.File(tmp, "w") as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+def _write_h5(path: Path, write, raw_bytes: int) -> None:
+    with h5_output(path, raw_bytes) as tmp, h5py.File(tmp, "w") as f:
+        write(f)
 
 
 def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
@@ -113,7 +107,8 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
                         "dropped_rows": res.dropped_rows, "evaluations": res.evaluations,
                         "bootstrap": res.bootstrap, "confidence": res.confidence, **attrs})
 
-    _write_h5(path, write)
+    _write_h5(path, write, data_bytes(*(getattr(res, FIELDS[c]) for c in COLUMNS), res.convergence_first,
+                                      res.convergence_total))
     written = [path]
     for k, (inputs_csv, groups_csv) in enumerate(csv_paths(path, res.outputs).values()):
         written.append(write_text(inputs_csv, sobol_csv(res, k, groups=False)))
@@ -165,7 +160,7 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
                         **{f"form_beta_{k + 1}": p.beta for k, p in enumerate(design_points)}})
         f.attrs.update({"format": RELIABILITY_FORMAT, "format_version": FORMAT_VERSION, **attrs})
 
-    _write_h5(path, write)
+    _write_h5(path, write, data_bytes(*(getattr(sens, SCORE_FIELDS[c]) for c in SCORE_COLUMNS), form))
     rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS), *(v[i] for v in form.values())]
             for i, name in enumerate(sens.names)]
     return [path, write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]

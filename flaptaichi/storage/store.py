@@ -26,6 +26,7 @@ from flaptaichi.display import printable, shown, shown_path
 from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATE_UNITS, STATUS, UNKNOWN_UNITS
 from flaptaichi.run.reduce import RunningStats
+from flaptaichi.storage import formats
 from flaptaichi.storage.checkpoints import (  # noqa: F401  (re-exported: the store is the one entry point)
     checkpoint_bytes,
     discard,
@@ -48,7 +49,6 @@ from flaptaichi.storage.files import (  # noqa: F401  (require_space re-exported
 )
 from flaptaichi.storage.schema import (
     STAT_CHANNELS,
-    check_links,
     check_mc,
     check_sweep_point,
     nbytes,
@@ -298,15 +298,13 @@ def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
         handle.close()
         what = f"a {shown(found)} file" if found else "not written by flaptaichi (no 'format' attribute)"
         raise StoreError(f"file {shown_path(path)}: {what}; expected a {kind!r} file")
-    if kind in (FORMAT, SWEEP_FORMAT):
-        try:
-            if kind == FORMAT:
-                check_mc(path, handle)
-            else:
-                check_links(path, handle)
-        except BaseException:
-            handle.close()
-            raise
+    try:
+        formats.check_file(path, handle, kind)
+        if kind == FORMAT:
+            check_mc(path, handle)
+    except BaseException:
+        handle.close()
+        raise
     return handle
 
 
@@ -361,6 +359,7 @@ NOMINAL_FORMAT = "flaptaichi-nominal"
 def write_nominal(path: Path, time: np.ndarray, channels: dict[str, np.ndarray], state: dict[str, np.ndarray],
                   unknowns: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
     """One nominal trajectory: /time, /nominal/<channel>, /nominal/state/<q>, /nominal/unknowns/<x>."""
+    require_space(Path(path), sum(np.asarray(v).nbytes for d in (channels, state, unknowns) for v in d.values()))
     with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
         _dataset(f, "time", time, "s")
         g = f.create_group("nominal")

@@ -40,11 +40,21 @@ from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
+from flaptaichi.storage.outputs import check_outputs
 from flaptaichi.studies.life_limit import LifeLimitFunction
-from flaptaichi.studies.life_table import RARE_COLUMNS, LifeTable, nan_if_none, write_table
+from flaptaichi.studies.life_table import (
+    RARE_COLUMNS,
+    LifeTable,
+    nan_if_none,
+    read_table,
+    write_table,
+    write_tables,
+)
 from flaptaichi.studies.wear_model import MODELS, N_HINGES, StrokeSettings, life_history
 
 METHODS = ("crude", "is", "subset")  # crude: the chunks alone; is, subset: a rare-event estimate per point too
+MAX_FLIGHT_COUNTS = 200   # flight counts of one study (each a limit-state evaluation of every sample)
+MAX_RATE_PASSES = 1000    # wear-rate updates up to the last flight count (each two full strokes of every sample)
 
 
 @dataclass(frozen=True)
@@ -75,9 +85,22 @@ class LifeSpec:
             raise RunError(f"--limit {self.limit!r}: allowed {', '.join(engine.LIMIT_SELECTIONS)}")
         if list(self.flights) != sorted(set(self.flights)) or not self.flights or self.flights[0] < 0:
             raise RunError(f"--flights {list(self.flights)}: must be distinct whole numbers >= 0, ascending")
+        self.check_work()
         if self.config.motion.stroke != STROKES[0]:
             raise RunError(f"motion.stroke = {self.config.motion.stroke!r}: the life study runs both strokes "
                            "itself and evaluates the limit states on the extension; leave it 'extension'")
+
+    def check_work(self) -> None:
+        """RunError for a study that cannot end in reasonable time: each flight count is a limit-state evaluation
+        of every sample, each block of flights up to the last count a wear-rate pass (two full strokes)."""
+        if len(self.flights) > MAX_FLIGHT_COUNTS:
+            raise RunError(f"--flights: {len(self.flights)} flight counts, more than {MAX_FLIGHT_COUNTS} (each is a "
+                           "limit-state evaluation of every sample); use a coarser step")
+        passes = math.ceil(self.flights[-1] / self.block_flights) if self.flights else 0
+        if passes > MAX_RATE_PASSES:
+            raise RunError(f"--flights up to {self.flights[-1]:,} with --block {self.block_flights:,}: {passes:,} "
+                           f"wear-rate passes (two full-stroke simulations of every sample each), more than "
+                           f"{MAX_RATE_PASSES:,}; raise --block or lower --flights")
 
     @property
     def block_flights(self) -> int:
@@ -173,9 +196,36 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
     """Check the output path before any work (RunError naming the problem); True if an interrupted run of the
     same spec is to be resumed."""
     out = Path(out)
-    if out.is_dir():
-        raise RunError(f"--out {str(out)!r}: is a directory; give a file name (e.g. {str(out / 'life.h5')!r})")
+    check_outputs(out, beside_files(out))
+    if resume and force:
+        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
+                       "discards it and starts again)")
+    if resume and out.exists() and not store.partial_dir(out).exists() and not all(
+            p.exists() for p in beside_files(out)):
+        return False  # a finished file whose tables are missing: run_life writes them again (finished_tables)
     return montecarlo.check_output(spec, out, resume, force)
+
+
+def beside_files(out: Path) -> tuple[Path, Path, Path]:
+    """The CSV and Markdown tables and the figure written beside the life file `out`."""
+    return out.with_suffix(".csv"), out.with_suffix(".md"), out.with_suffix(".png")
+
+
+def finished_tables(spec: LifeSpec, out: Path, resume: bool) -> LifeTable | None:
+    """With --resume on a finished life file of this spec whose tables are missing (the disk filled after the
+    HDF5 file): its table, read back from the file, for the tables to be written again; None otherwise."""
+    if not (resume and out.exists() and not store.partial_dir(out).exists()):
+        return None
+    if all(p.exists() for p in beside_files(out)):
+        return None
+    table = read_table(out)
+    for key in ("config_sha256", "seed", "samples", "method", "model", "limit"):
+        if table.attrs.get(key) != spec.identity().get(key):
+            raise RunError(f"--resume: {key} = {spec.identity().get(key)!r} differs from the finished file's "
+                           f"{table.attrs.get(key)!r}; repeat its command line or use --force")
+    if [int(n) for n in table.flights] != list(spec.flights):
+        raise RunError(f"--resume: --flights differ from the finished file's {[int(n) for n in table.flights]}")
+    return table
 
 
 def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: bool = False, resume: bool = False,
@@ -185,6 +235,10 @@ def run_life(spec: LifeSpec, out: str | Path, *, target: float = 0.999, force: b
     output's lock (storage.lock) is held throughout, so a second run on the same PATH refuses at once."""
     out = Path(out)
     with output_lock(out):
+        table = finished_tables(spec, out, resume)
+        if table is not None:
+            write_tables(out, table)
+            return table
         return _run_locked(spec, out, target, force, resume, progress, command)
 
 
@@ -220,8 +274,13 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
         "steps": spec.config.time.steps, "mu": spec.config.friction.mu, "evaluations": table.evaluations,
         "nominal_takeoff_deflection_deg": nominal_takeoff, "wall_time_s": time.perf_counter() - t0,
         "command": command, "target": target}
-    write_table(out, table)
-    store.discard_checkpoint(out)
+    try:
+        write_table(out, table)
+        store.discard_checkpoint(out)
+        write_tables(out, table)
+    except store.DiskFull as exc:
+        raise store.DiskFull(f"{exc}; what is finished is kept; free space and run the same command with "
+                             "--resume") from None
     return table
 
 

@@ -178,7 +178,7 @@ class LifeTable:
 
 
 def write_table(out: Path, table: LifeTable) -> None:
-    """The HDF5 file (storage.life_file) and PATH.csv, PATH.md beside it."""
+    """The HDF5 file (storage.life_file); the tables beside it come from write_tables."""
     columns = ("reliability", "ci_low", "ci_high", "failures", "samples", "unsimulated")
     reliability = {name: {c: table.column(name, c) for c in columns} for name in table.estimates}
     wear = {**{f"hinge_{h}": table.mean_hinge_depth[:, j] for j, h in enumerate(HINGES)},
@@ -186,6 +186,10 @@ def write_table(out: Path, table: LifeTable) -> None:
     rare = {name: {key: np.array([nan_if_none(getattr(r, key)) for r in results]) for key in RARE_COLUMNS}
             for name, results in table.rare.items()}
     life_file.write_life(out, table.attrs, table.flights, reliability, wear, rare)
+
+
+def write_tables(out: Path, table: LifeTable) -> None:
+    """PATH.csv and PATH.md beside the life file (rebuilt from the file by `life --resume` if they are lost)."""
     store.write_text(out.with_suffix(".csv"), table.csv_text())
     store.write_text(out.with_suffix(".md"), table.markdown_text())
 

@@ -19,7 +19,7 @@ from flaptaichi.model.config import Config
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.run.montecarlo import config_digest
+from flaptaichi.run.montecarlo import RunError, config_digest
 from flaptaichi.storage import provenance, reliability_file, store
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
@@ -99,10 +99,12 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     check_config(config)
     out = Path(out)
     limit = PARAMETERS[parameter]["limit_state"]
-    if force:
-        store.discard(out)
     points = []
     with output_lock(out):  # one writer per sweep, as the crude sweeps
+        if force:
+            store.discard(out)
+        elif out.exists() and all(p.exists() for p in (out.with_suffix(".csv"), out.with_suffix(".md"))):
+            raise RunError(f"--out {str(out)!r}: a sweep result already exists; use --force to overwrite it")
         points_dir(out).mkdir(parents=True, exist_ok=True)
         for value in values:
             cfg = point_config(parameter, value, config)
@@ -117,8 +119,8 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
              "git_commit": provenance.git_commit()}
     table = RareSweepTable(parameter, limit, method, points, attrs)
     reliability_file.write_sweep(out, {key: [p.row()[key] for p in points] for key in COLUMNS}, attrs)
-    out.with_suffix(".csv").write_text(table.csv_text())
-    out.with_suffix(".md").write_text(table.markdown_text())
+    store.write_text(out.with_suffix(".csv"), table.csv_text())
+    store.write_text(out.with_suffix(".md"), table.markdown_text())
     return table
 
 
