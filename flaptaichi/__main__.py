@@ -1,4 +1,4 @@
 """`python -m flaptaichi` is the `flaptaichi` command."""
-from flaptaichi.cli.app import main
+from flaptaichi.cli.entry import main
 
 main()

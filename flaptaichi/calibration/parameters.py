@@ -2,8 +2,12 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 try:
     import tomllib
@@ -57,9 +61,12 @@ def current_value(config: Config, key: str) -> float:
 
 def _bound(key: str, text: str) -> float:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise TargetError(f"--vary {key}={text}: bounds must be numbers, as KEY=LOW:HIGH") from None
+    if not math.isfinite(value):
+        raise TargetError(f"--vary {key}={text}: bounds must be finite numbers")
+    return value
 
 
 def parse_vary(text: str, config: Config) -> Parameter:
@@ -80,7 +87,9 @@ def parse_vary(text: str, config: Config) -> Parameter:
         raise TargetError(f"--vary {text}: need LOW < HIGH")
     for bound in (low, high):
         try:
-            apply(config, {key: bound})
+            with warnings.catch_warnings(), np.errstate(all="ignore"):  # an overflowing bound is refused below,
+                warnings.simplefilter("ignore")                      # in one line, not with NumPy's warning
+                apply(config, {key: bound})
         except ValueError as exc:
             raise TargetError(f"--vary {text}: bound {bound:g} is not allowed ({exc})") from None
     start = value if low <= value <= high else 0.5 * (low + high)

@@ -6,6 +6,7 @@ import functools
 import os
 import shlex
 import sys
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Optional
@@ -73,21 +74,39 @@ def refuse_unused(ctx: typer.Context, names: tuple[str, ...], why: str) -> None:
 
 
 def user_errors(command: Callable) -> Callable:
-    """Turn the library's input errors into one line on stderr and exit code 2."""
+    """Turn the library's input errors into one line on stderr and exit code 2 (warnings the failing command
+    raised on the way, e.g. NumPy's overflow on an absurd input, are dropped: the line says what is wrong)."""
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except (DiskFull, OutputBusy) as exc:  # not the input's fault: nothing to correct in the command line
-            fail(str(exc), code=1)
-        except USER_ERRORS as exc:
-            fail(str(exc))
-        except OSError as exc:  # an output or input path the system refuses (permissions, no such directory)
-            if is_disk_full(exc):
-                fail(f"no space left on the device of {exc.filename or 'an output'!r}", code=1)
-            where = f"{exc.filename!r}: " if exc.filename else ""
-            fail(f"{where}{exc.strerror or exc.__class__.__name__}")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            try:
+                result = _one_line_errors(command, *args, **kwargs)
+            except typer.Exit as exit_:
+                if exit_.exit_code not in (0, None):
+                    raise
+                result = exit_
+        for warning in caught:  # the command succeeded: its warnings are shown as usual
+            warnings.showwarning(warning.message, warning.category, warning.filename, warning.lineno)
+        if isinstance(result, typer.Exit):
+            raise result
+        return result
     return wrapper
+
+
+def _one_line_errors(command: Callable, *args, **kwargs):
+    """Run `command`; the library's errors become one line (fail)."""
+    try:
+        return command(*args, **kwargs)
+    except (DiskFull, OutputBusy) as exc:  # not the input's fault: nothing to correct in the command line
+        fail(str(exc), code=1)
+    except USER_ERRORS as exc:
+        fail(str(exc))
+    except OSError as exc:  # an output or input path the system refuses (permissions, no such directory)
+        if is_disk_full(exc):
+            fail(f"no space left on the device of {exc.filename or 'an output'!r}", code=1)
+        where = f"{exc.filename!r}: " if exc.filename else ""
+        fail(f"{where}{exc.strerror or exc.__class__.__name__}")
 
 
 def _threads(text: Optional[str]) -> Optional[int]:
@@ -233,7 +252,8 @@ def main() -> None:  # pragma: no cover - entry point
         where = exc.ctx.command_path if getattr(exc, "ctx", None) else "flaptaichi"
         typer.echo(f"{error_line(exc.format_message().rstrip('.'))}; see {where} --help", err=True)
         sys.exit(2 if isinstance(exc, click_errors.UsageError) else exc.exit_code)
-    except typer.Abort:
+    except (typer.Abort, KeyboardInterrupt):
+        typer.echo(error_line("interrupted (Ctrl-C)"), err=True)
         sys.exit(130)
     sys.exit(code if isinstance(code, int) else 0)
 

@@ -30,6 +30,7 @@ DEFAULT_SEED = "0"
 MAX_BASE_SAMPLES = 2**22
 MIN_BASE_SAMPLES = 16  # the convergence check's smallest prefix, N/8, needs 2 rows
 TABLE_ROWS = 12
+SCALE_RANGE = (1e-3, 1e3)  # --scale factors: a what-if of tolerances a thousand times tighter or wider at most
 
 
 def parse_scale(text: str, names: tuple[str, ...]) -> dict[str, float]:
@@ -44,6 +45,9 @@ def parse_scale(text: str, names: tuple[str, ...]) -> dict[str, float]:
             factor = math.nan
         if not sep or not math.isfinite(factor) or factor <= 0 or name in scale:
             raise OptionError(f"--scale = {text!r}: {allowed}, each name once")
+        if not SCALE_RANGE[0] <= factor <= SCALE_RANGE[1]:
+            raise OptionError(f"--scale = {text!r}: {name}={value}: allowed factors {SCALE_RANGE[0]:g} to "
+                              f"{SCALE_RANGE[1]:g} (the re-weighted samples say nothing beyond)")
         if name not in names:
             raise OptionError(f"--scale = {text!r}: {name!r} is not a random input; allowed {', '.join(names)}")
         scale[name] = factor
@@ -102,6 +106,7 @@ def sensitivity(
 def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Optional[Path], force: bool,
            quiet: bool, threads: Optional[int]) -> None:
     from flaptaichi.cli import progress
+    from flaptaichi.model.sampling import input_space
     from flaptaichi.report import figures, figures_sensitivity
     from flaptaichi.run import engine
     from flaptaichi.sensitivity import model as flap
@@ -117,12 +122,17 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     resamples = count("--bootstrap", bootstrap or "500", 10, 100_000)
     rows = count("--chunk", chunk or "256", 1, 10**6)
     seed_value = count("--seed", seed or DEFAULT_SEED, 0, 2**63 - 1)
-    sensitivity_file.check_out(out, force)
+    sensitivity_file.check_out(out, force, outputs=(output,))
+    if not input_space(cfg).names:
+        fail("the configuration has no random input (every tolerance is 0): there is no Sobol' index to compute")
     engine.init_taichi("cpu", threads)
     t0 = time.perf_counter()
     with progress.bar(n * flap.design_blocks(cfg), quiet) as advance:
-        res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples, chunk=rows,
-                                     progress=advance)
+        try:
+            res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples,
+                                         chunk=rows, progress=advance)
+        except ValueError as exc:  # too few base rows simulated in every block
+            fail(f"--output {output}: {exc}; no index can be estimated (check the configuration's tolerances)")
     wall = time.perf_counter() - t0
     written = sensitivity_file.write_sobol(out, res, _sobol_attrs(cfg, model, seed_value, seq, wall),
                                            flap.group_members(cfg))
@@ -191,9 +201,18 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
     if out is not None:
         sensitivity_file.check_out(out, force)
     result = store.read_mc(path)
+    if result.attrs.get("store", "all") != "all" or not result.inputs:
+        fail(f"--reliability {str(path)!r}: holds no per-sample inputs (written with --store "
+             f"{result.attrs.get('store')}); the sensitivities need them: run mc with --store all")
+    if LIMIT_STATES[limit].output not in result.outputs:
+        fail(f"--limit {limit}: {str(path)!r} holds no {LIMIT_STATES[limit].output} samples (run with --limit "
+             f"{result.attrs.get('limit')}); give that limit state")
     factors = parse_scale(scale, input_space(result_config(result)).names) if scale is not None else None
     engine.init_taichi("cpu", threads)
     study = reliability_sensitivity(result, limit, factors, chunk)
+    if not study.baseline.failure_probability:
+        fail(f"--reliability {str(path)!r}: no sample fails {limit} (P_f = 0 in {study.samples:,} samples): the "
+             "sensitivities of P_f are not defined; use a result with failures (more --samples, or a tighter limit)")
     for line in reliability_lines(study):
         typer.echo(line)
     if out is not None:
@@ -238,7 +257,8 @@ def reliability_lines(study) -> list[str]:
     if w is not None:
         scaled = ", ".join(f"{k} x {v:g}" for k, v in w.scale.items())
         lines.append(f"what-if sigma {scaled}: {w.result.summary()}")
-        lines.append(f"  method: {w.method} (ESS/N of the re-weighting = {w.ess_fraction:.3f}; re-weighting is "
+        ess = "n/a" if not math.isfinite(w.ess_fraction) else f"{w.ess_fraction:.3f}"
+        lines.append(f"  method: {w.method} (ESS/N of the re-weighting = {ess}; re-weighting is "
                      f"used when >= {_threshold()} and every factor < sqrt(2)); change of Pf on paired samples: "
                      f"{w.change:+.4g} ± {w.change_se:.2g} (s.e.)")
     return lines

@@ -43,19 +43,31 @@ class ProbabilityResult:
             return None
         return float(-norm.ppf(pf))
 
+    @property
+    def unsimulated(self) -> int:
+        """Model evaluations that did not simulate (status != 0), counted as failures (a design-point search's
+        own included)."""
+        d = self.diagnostics
+        return int(d.get("invalid_evaluations", 0) or 0) + int(d.get("form_invalid_evaluations", 0) or 0)
+
+    def unsimulated_note(self) -> str:
+        """', of which N did not simulate (counted as failures)', or '' if every evaluation simulated."""
+        n = self.unsimulated
+        return f", of which {n:,} did not simulate (counted as failures)" if n else ""
+
     def summary(self) -> str:
         """One line: Pf with its interval, c.o.v. and evaluations (and the method's note), or why there is no
         number."""
         head = f"{self.limit_state} ({self.method})"
         if not self.converged or self.failure_probability is None:
             reason = self.message or "did not converge"
-            return f"{head}: no estimate: {reason} ({self.evaluations:,} model evaluations)"
+            return f"{head}: no estimate: {reason} ({self.evaluations:,} model evaluations{self.unsimulated_note()})"
         cov = "n/a" if self.coefficient_of_variation is None else f"{100 * self.coefficient_of_variation:.1f} %"
         interval = ("" if self.pf_lower is None or self.pf_upper is None
                     else f" [{_g(self.pf_lower)}, {_g(self.pf_upper)}] ({100 * self.confidence:g} %)")
         note = f"; {self.message}" if self.message else ""
         return (f"{head}: Pf = {_g(self.failure_probability)}{interval}, c.o.v. {cov}, "
-                f"{self.evaluations:,} model evaluations{note}")
+                f"{self.evaluations:,} model evaluations{self.unsimulated_note()}{note}")
 
     def attributes(self) -> dict[str, Any]:
         """The flat attributes of `/reliability/<limit state>` (None becomes NaN, as HDF5 has no null)."""
@@ -63,7 +75,8 @@ class ProbabilityResult:
             "method": self.method, "failure_probability": self.failure_probability,
             "pf_lower": self.pf_lower, "pf_upper": self.pf_upper,
             "coefficient_of_variation": self.coefficient_of_variation, "reliability": self.reliability,
-            "evaluations": self.evaluations, "confidence": self.confidence, "converged": self.converged,
+            "evaluations": self.evaluations, "unsimulated": self.unsimulated, "confidence": self.confidence,
+            "converged": self.converged,
             "message": self.message,
         }
         return {key: (math.nan if value is None else value) for key, value in values.items()}
