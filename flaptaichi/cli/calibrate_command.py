@@ -60,6 +60,8 @@ def calibrate(
     from flaptaichi.calibration.overlay import overlay_text, parameter_lines, point_lines, summary_lines
     from flaptaichi.calibration.parameters import parse_vary
     from flaptaichi.run import engine
+    from flaptaichi.storage.files import atomic_write_text
+    from flaptaichi.storage.outputs import check_outputs
 
     cfg = _config(config, None, None, steps)
     points = _targets(target, cfg)
@@ -71,7 +73,8 @@ def calibrate(
     n = count("--samples", samples, 100, MAX_SAMPLES)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
     n_steps = count("--max-steps", max_steps, 1, 10_000)
-    if out.is_dir() or not out.parent.is_dir():
+    check_outputs(out)  # not '', '/', a directory, a device or a FIFO, with or without --force
+    if not out.parent.is_dir():
         fail(f"--out {str(out)!r}: must be a file in an existing directory")
     if out.exists() and not force:
         fail(f"--out {str(out)!r}: exists; use --force to overwrite it")
@@ -88,9 +91,7 @@ def calibrate(
 
     fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress)
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
-    partial = out.with_name(out.name + ".tmp")
-    partial.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
-    partial.replace(out)  # atomic: an interrupted write leaves the previous overlay
+    atomic_write_text(out, overlay_text(fit, base, base_layer))  # first: the fit is kept whatever stdout
     for line in [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
                  *point_lines(fit), f"wrote {out}"]:
         typer.echo(line)

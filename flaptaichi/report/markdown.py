@@ -396,5 +396,6 @@ def write_report(mc_file: str | Path, extra_files: Sequence[str | Path] = (), ou
     for fig in figures:
         lines += [f"### {fig.title}", "", f"![{fig.title}]({fig.path.name})", ""]
     report = out / "report.md"
-    store.write_text(report, "\n".join(lines))  # atomic; DiskFull if the disk is full
+    # every line escaped: names and texts from the files (factor names, messages) carry no terminal control
+    store.write_text(report, "\n".join(printable(line) for line in "\n".join(lines).split("\n")))  # atomic
     return report

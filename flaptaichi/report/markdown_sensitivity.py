@@ -4,6 +4,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from flaptaichi.display import printable
+
+
+def _name(text: str) -> str:
+    """A name from a file as a table cell: control characters escaped, no column break, no code span."""
+    return printable(str(text)).replace("|", "\\|").replace("`", "'")
+
 
 def _interval(value: float, low: float, high: float) -> str:
     return f"{value:.3f} [{low:.3f}, {high:.3f}]"
@@ -16,7 +23,7 @@ def sobol_table(res: Any, output: int = 0, top: int | None = None) -> str:
     pct = f"{100 * res.confidence:g} %"
     lines = [f"| rank | input | first order S_i [{pct}] | total S_Ti [{pct}] |", "|---|---|---|---|"]
     for rank, i in enumerate(order, start=1):
-        name = f"{res.factors[i]} (group)" if res.groups[i] else res.factors[i]
+        name = f"{_name(res.factors[i])} (group)" if res.groups[i] else _name(res.factors[i])
         first = _interval(res.first[i, output], res.first_low[i, output], res.first_high[i, output])
         total = _interval(res.total[i, output], res.total_low[i, output], res.total_high[i, output])
         lines.append(f"| {rank} | {name} | {first} | {total} |")
@@ -37,7 +44,7 @@ def score_table(sens: Any, top: int | None = None, design_points: Sequence[Any] 
              "|---|---|---|---|---|" + "---|" * len(design_points)]
     for i in sens.ranking()[:top]:
         s = sens.sigmas[i]
-        lines.append(f"| {sens.names[i]} | {s:.4g} | {s * sens.d_mean[i]:+.4f} ± {s * sens.d_mean_se[i]:.4f} "
+        lines.append(f"| {_name(sens.names[i])} | {s:.4g} | {s * sens.d_mean[i]:+.4f} ± {s * sens.d_mean_se[i]:.4f} "
                      f"| {sens.d_sigma[i]:+.4g} ± {sens.d_sigma_se[i]:.2g} "
                      f"| {sens.elasticity[i]:+.3f} ± {sens.elasticity_se[i]:.3f} |"
                      + "".join(f" {p.importance_factors[i]:.4f} |" for p in design_points))

@@ -52,7 +52,7 @@ def atomic_file(file: Path) -> Iterator[Path]:
 def atomic_write_text(file: Path, text: str) -> None:
     """Write `text` to `file` through `file.tmp` (removed again if the write fails; DiskFull if it is full)."""
     with atomic_file(file) as tmp:
-        tmp.write_text(text)
+        tmp.write_text(text, encoding="utf-8")
 
 
 def check_output_path(path: Path, option: str = "--out") -> None:

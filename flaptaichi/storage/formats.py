@@ -19,7 +19,7 @@ import numpy as np
 
 from flaptaichi import memory
 from flaptaichi.display import shown, shown_path
-from flaptaichi.model.layout import CHANNELS
+from flaptaichi.model.layout import CHANNELS, HINGES
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.storage.errors import StoreError
 from flaptaichi.storage.schema import _Bad, _group, _is_int, _is_real, check_links, nbytes
@@ -44,6 +44,7 @@ def need(owner: h5py.Group | h5py.File, key: str, kind: str, *, required: bool =
             raise _Bad(f"{where}: missing")
         return None
     value = attrs[key]
+    value = value.item() if isinstance(value, np.generic) else value  # (shown as 2.0, not np.float64(2.0))
     if kind == "count":
         if not (_is_int(value) and max(low, 0) <= value <= min(high, MAX_COUNT)):
             raise _Bad(f"{where} = {shown(value)}: expected a whole number in [{max(low, 0):g}, "
@@ -279,6 +280,8 @@ def check_life(f: h5py.File) -> None:
             raise _Bad(f"{g.name}: expected 0 <= failures <= samples and samples >= 1 at every flight count")
         intervals(g.name, cols["ci_low"], cols["reliability"], cols["ci_high"])
     wear = _group(f, "wear")
+    for name in (*(f"hinge_{h}" for h in HINGES), "track", "projected"):
+        array(wear, name, "f", (n,), finite=True)
     for name in wear:
         array(wear, name, "f", (n,), finite=True)
     if "rare" in f:
@@ -329,6 +332,7 @@ CHECKS: dict[str, Callable[[h5py.File], None]] = {
 def check_version(path: Path, f: h5py.File) -> None:
     """StoreError unless the file's format_version is one this release reads."""
     version = f.attrs.get("format_version")
+    version = version.item() if isinstance(version, np.generic) else version
     if not (_is_int(version) and int(version) in KNOWN_VERSIONS):
         raise StoreError(f"file {shown_path(path)}: format_version = {shown(version)}: this flaptaichi reads "
                          f"version {', '.join(map(str, KNOWN_VERSIONS))}; use the flaptaichi that wrote it")
