@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import math
 
+import format_files
 import h5py
 import numpy as np
 import pytest
 
-import format_files
 from flaptaichi.report import markdown
 from flaptaichi.storage import store
 

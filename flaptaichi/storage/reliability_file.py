@@ -87,8 +87,8 @@ def matches(path: Path, run: dict[str, Any]) -> bool:
 
 def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> FileCheckpoint:
     """Check the output path before any work and open (or continue) the checkpoint."""
-    partial = store.partial_dir(out)
     check_output_path(out)
+    partial = store.partial_dir(out)
     if resume and force:
         raise StoreError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
                          "discards it and starts again)")

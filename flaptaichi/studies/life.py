@@ -196,6 +196,7 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
     """Check the output path before any work (RunError naming the problem); True if an interrupted run of the
     same spec is to be resumed."""
     out = Path(out)
+    check_outputs(out)  # first: "/" has no name to put a suffix on
     check_outputs(out, beside_files(out))
     if resume and force:
         raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
@@ -220,9 +221,11 @@ def finished_tables(spec: LifeSpec, out: Path, resume: bool) -> LifeTable | None
         return None
     table = read_table(out)
     for key in ("config_sha256", "seed", "samples", "method", "model", "limit"):
-        if table.attrs.get(key) != spec.identity().get(key):
+        found = table.attrs.get(key)
+        found = found.item() if isinstance(found, np.generic) else found
+        if found != spec.identity().get(key):
             raise RunError(f"--resume: {key} = {spec.identity().get(key)!r} differs from the finished file's "
-                           f"{table.attrs.get(key)!r}; repeat its command line or use --force")
+                           f"{found!r}; repeat its command line or use --force")
     if [int(n) for n in table.flights] != list(spec.flights):
         raise RunError(f"--resume: --flights differ from the finished file's {[int(n) for n in table.flights]}")
     return table
