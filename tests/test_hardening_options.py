@@ -17,7 +17,7 @@ import pytest
 from interrupted_runs import Interrupt, stop_after
 
 from cli_helpers import ENV, HERE, cli_many
-from flaptaichi.calibration.targets import MAX_TARGETS, TargetError, read_targets
+from flaptaichi.calibration.targets import TargetError, read_targets
 from flaptaichi.model.config import load_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.run.montecarlo import RunError, RunSpec, run_mc
@@ -55,7 +55,7 @@ def hostile_targets(tmp_path: Path) -> dict[str, tuple[Path, str]]:
             ("field_20MB", HEADER + "deflection_accuracy,0,0.05,0.1,reliability," + "9" * 20_000_000 + ",100\n",
              "MiB"),
             ("two_value_columns", HEADER.replace("samples", "value") + ROW, "'value' appears more than once"),
-            ("rows_100000", HEADER + "seizure,0,0.05,,mean,9,99\n" * 100_000, f"more than {MAX_TARGETS} target rows")):
+            ("rows_100000", HEADER + "seizure,0,0.05,,mean,9,99\n" * 100_000, "target rows (each row is one")):
         path = tmp_path / f"{name}.csv"
         path.write_text(text)
         cases[name] = (path, needle)
