@@ -166,6 +166,15 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("wear_projection_gamma_plus_alpha", "flaptaichi/studies/wear.py",
            "math.cos(math.radians(gamma_deg - alpha_deg))", "math.cos(math.radians(gamma_deg + alpha_deg))",
            ("tests/test_studies.py", "-k", "wear_projection_math")),
+    # ---- issue 23: the gaps the hardening found by mutation
+    Mutant("resume_ignores_config_digest", "flaptaichi/run/montecarlo.py",
+           "    for key, value in spec.identity().items():\n        if meta.get(key) != value:",
+           "    for key, value in spec.identity().items():\n        if key != \"config_sha256\" and "
+           "meta.get(key) != value:",
+           ("tests/test_hardening_options.py", "-k", "another_configuration")),
+    Mutant("life_history_stale_wear_rate", "flaptaichi/studies/wear_model.py",
+           "block_start, rate = block_start + block, None", "block_start = block_start + block",
+           ("tests/test_hardening_options.py", "-k", "wear_rate_at_every_block")),
 )
 
 
