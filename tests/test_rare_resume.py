@@ -68,7 +68,7 @@ def test_checkpoint_rules(tmp_path):
 
 def test_file_round_trip(tmp_path):
     result = run_method(limit(), "subset", seed=1, target_cov=0.3, max_evaluations=20_000, samples_per_level=500)
-    path = reliability_file.write_result(tmp_path / "r.h5", result, {"seed": 1})
+    path = reliability_file.write_result(tmp_path / "r.h5", result, {"seed": 1, "limit": "g", "method": "subset"})
     back = reliability_file.read_result(path)
     assert back.failure_probability == result.failure_probability
     assert back.coefficient_of_variation == result.coefficient_of_variation

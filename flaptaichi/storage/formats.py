@@ -163,12 +163,12 @@ def _diagnostics(group: h5py.Group, evaluations: int) -> None:
 
 
 def check_reliability(f: h5py.File) -> None:
-    limit = need(f, "limit", "choice", choices=tuple(LIMIT_STATES))
+    limit = need(f, "limit", "text")  # a flap limit state, or an analytic one's name (library use)
     need(f, "method", "choice", choices=CLI_METHODS)
     for key in ("seed", "max_evaluations", "samples_per_level", "steps"):
-        need(f, key, "count", required=key != "samples_per_level")
+        need(f, key, "count", required=False)
     for key in ("config_toml", "config_sha256", "command", "created"):
-        need(f, key, "text", required=key == "config_toml")
+        need(f, key, "text", required=False)
     reliability = _group(f, "reliability")
     names = list(reliability)
     if names != [limit]:
