@@ -114,6 +114,8 @@ RELIABILITY = {
     "history_strings": (replace(f"{LS}/diagnostics/history", np.array([b"a", b"b"])), "history: dtype"),
     "history_shape_3": (replace(f"{LS}/diagnostics/history", np.zeros(3)), "history: shape (3,)"),
     "history_all_nan": (replace(f"{LS}/diagnostics/history", np.full((2, 4), np.nan)), "no finite estimate"),
+    "diagnostic_declared_2e9": (lambda f: f[f"{LS}/diagnostics"].create_dataset("levels", shape=(2 * 10**9,),
+                                                                                 dtype="f8"), "values, more than"),
     "beta_nan": (lambda f: f[f"{LS}/diagnostics"].create_dataset("beta", data=[np.nan]), "not finite"),
 }
 RARE_SWEEP = {

@@ -29,6 +29,7 @@ MAX_COUNT = 10**15      # evaluations, samples: whole numbers up to this
 CLI_METHODS = ("crude", "form", "sorm", "is", "subset")
 METHOD_LABELS = ("crude Monte Carlo", "FORM", "SORM", "importance sampling", "subset simulation")
 SWEEP_PARAMETERS = ("wear", "friction")
+DIAGNOSTIC_VALUES = 64  # a diagnostic array holds at most this many values per model evaluation (+1)
 PROBABILITY_NAMES = ("failure_probability", "pf_lower", "pf_upper", "reliability", "ci_low", "ci_high")
 
 
@@ -151,6 +152,9 @@ def _diagnostics(group: h5py.Group, evaluations: int) -> None:
     for name in group:
         if not isinstance(group[name], h5py.Dataset):
             raise _Bad(f"{group.name}/{name}: is a group, expected a dataset")
+        if group[name].size > DIAGNOSTIC_VALUES * (evaluations + 1):
+            raise _Bad(f"dataset {group.name}/{name}: {group[name].size:,} values, more than a diagnostic of "
+                       f"{evaluations:,} evaluations holds")
         if name not in ("history", "beta"):
             array(group, name, "f", (None,) * group[name].ndim)
     history = array(group, "history", "f", (None, 4), required=False)
