@@ -167,16 +167,18 @@ def _diagnostics(group: h5py.Group, evaluations: int) -> None:
 
 
 def check_reliability(f: h5py.File) -> None:
-    limit = need(f, "limit", "text")  # a flap limit state, or an analytic one's name (library use)
-    need(f, "method", "choice", choices=CLI_METHODS)
+    limit = need(f, "limit", "text", required=False)  # the run's limit state (an analytic one's name: library use)
+    need(f, "method", "choice", required=False, choices=CLI_METHODS)
     for key in ("seed", "max_evaluations", "samples_per_level", "steps"):
         need(f, key, "count", required=False)
     for key in ("config_toml", "config_sha256", "command", "created"):
         need(f, key, "text", required=False)
     reliability = _group(f, "reliability")
     names = list(reliability)
-    if names != [limit]:
-        raise _Bad(f"/reliability: holds {shown(names)}, expected the one limit state of the run ({limit!r})")
+    if len(names) != 1 or (limit is not None and names != [limit]) or (limit is None and names[0] not in LIMIT_STATES):
+        expected = repr(limit) if limit is not None else f"one of {', '.join(LIMIT_STATES)}"
+        raise _Bad(f"/reliability: holds {shown(names)}, expected the one limit state of the run ({expected})")
+    limit = names[0]
     group = _group(f, f"reliability/{limit}")
     _estimate_attrs(group)
     _diagnostics(_group(f, f"reliability/{limit}/diagnostics"), int(group.attrs["evaluations"]))
