@@ -169,3 +169,10 @@ def test_factor_names_from_a_file_are_escaped_in_the_report_table(tmp_path, orig
     path = tampered(tmp_path, originals, "flaptaichi-sensitivity", evil)
     table = sobol_table(SobolIndices(**sensitivity_file.read_sobol(path)[0]))
     assert "\x1b" not in table and "\r" not in table and "l1\\x1b[2J" in table and "l3\\|x" in table
+
+
+def test_the_schema_knows_the_columns_the_studies_write():
+    from flaptaichi.storage import formats
+    from flaptaichi.studies import life_table, rare_sweep
+
+    assert formats.RARE_SWEEP_COLUMNS == rare_sweep.COLUMNS and formats.LIFE_RARE_COLUMNS == life_table.RARE_COLUMNS

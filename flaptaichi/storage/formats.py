@@ -30,6 +30,12 @@ CLI_METHODS = ("crude", "form", "sorm", "is", "subset")
 METHOD_LABELS = ("crude Monte Carlo", "FORM", "SORM", "importance sampling", "subset simulation")
 SWEEP_PARAMETERS = ("wear", "friction")
 DIAGNOSTIC_VALUES = 64  # a diagnostic array holds at most this many values per model evaluation (+1)
+# the columns the studies write (studies.rare_sweep.COLUMNS, studies.life_table.RARE_COLUMNS; storage sits below
+# the studies, so they are listed here and tests/test_hardening_readers.py checks they agree)
+RARE_SWEEP_COLUMNS = ("value", "failure_probability", "pf_lower", "pf_upper", "coefficient_of_variation",
+                      "evaluations", "reliability", "paper")
+LIFE_RARE_COLUMNS = ("failure_probability", "pf_lower", "pf_upper", "coefficient_of_variation", "evaluations",
+                     "converged")
 PROBABILITY_NAMES = ("failure_probability", "pf_lower", "pf_upper", "reliability", "ci_low", "ci_high")
 
 
@@ -185,8 +191,6 @@ def check_reliability(f: h5py.File) -> None:
 
 
 def check_reliability_sweep(f: h5py.File) -> None:
-    from flaptaichi.studies.rare_sweep import COLUMNS
-
     need(f, "parameter", "choice", choices=SWEEP_PARAMETERS)
     need(f, "limit_state", "choice", choices=tuple(LIMIT_STATES))
     need(f, "method", "choice", choices=CLI_METHODS)
@@ -197,9 +201,9 @@ def check_reliability_sweep(f: h5py.File) -> None:
     cols = {}
     for name in f:
         if name != "value":
-            cols[name] = array(f, name, "f", (n,), required=name in COLUMNS,
+            cols[name] = array(f, name, "f", (n,), required=name in RARE_SWEEP_COLUMNS,
                                **({"low": 0.0, "high": 1.0} if name in PROBABILITY_NAMES + ("paper",) else {}))
-    for name in COLUMNS[1:]:
+    for name in RARE_SWEEP_COLUMNS[1:]:
         cols.setdefault(name, array(f, name, "f", (n,)))
     if np.any(cols["coefficient_of_variation"] < 0):
         raise _Bad("dataset /coefficient_of_variation: negative values")
@@ -291,14 +295,12 @@ def check_life(f: h5py.File) -> None:
     for name in wear:
         array(wear, name, "f", (n,), finite=True)
     if "rare" in f:
-        from flaptaichi.studies.life_table import RARE_COLUMNS
-
         for name in _group(f, "rare"):
             if name not in reliability:
                 raise _Bad(f"/rare/{name}: no /reliability/{name} beside it")
             g = _group(f, f"rare/{name}")
             cols = {c: array(g, c, "f", (n,), **({"low": 0.0, "high": 1.0} if c in PROBABILITY_NAMES else {}))
-                    for c in RARE_COLUMNS}
+                    for c in LIFE_RARE_COLUMNS}
             whole(f"dataset {g.name}/evaluations", cols["evaluations"])
             intervals(g.name, cols["pf_lower"], cols["failure_probability"], cols["pf_upper"])
 

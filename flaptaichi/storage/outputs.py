@@ -23,15 +23,13 @@ def check_outputs(out: Path, beside: Iterable[Path] = (), option: str = "--out")
 
 
 def data_bytes(*values: Any) -> int:
-    """Bytes of raw data in arrays, lists of numbers or nested dicts of them (the bound of an HDF5 file's data)."""
+    """Bytes of raw data in arrays, lists of numbers or (nested) dicts of them: the bound of an HDF5 file's data."""
     total = 0
     for value in values:
         if isinstance(value, dict):
             total += data_bytes(*value.values())
-        elif isinstance(value, (list, tuple)) and value and isinstance(value[0], dict):
-            total += data_bytes(*value)
         else:
-            total += np.asarray(value, dtype=object if isinstance(value, str) else None).nbytes
+            total += np.asarray(value).nbytes
     return total
 
 
