@@ -10,7 +10,7 @@ import pytest
 from flaptaichi.reliability.crude_batches import crude_monte_carlo
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import FlapLimitFunction
-from flaptaichi.run.montecarlo import config_digest
+from flaptaichi.run.montecarlo import RunError, config_digest
 from flaptaichi.storage import reliability_file
 
 COV_FACTOR = 1.5  # as tests/test_rare_analytic.py: how far a claimed c.o.v. may be off
@@ -135,6 +135,9 @@ def test_sweep_by_importance_sampling_gives_every_point_and_reuses_finished_ones
     assert table.points[0].result.failure_probability < 1e-4 < table.points[1].result.failure_probability
     assert [p.paper for p in table.points] == [0.99995, 0.9809]  # the paper's Table 2 at mu = 0.05
     stamp = point_file(out, "wear", 0.0).stat().st_mtime_ns
+    with pytest.raises(RunError, match="already exists"):  # a complete sweep is not rewritten without --force
+        run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
+    out.with_suffix(".md").unlink()  # killed before its tables: the same command finishes it from the points
     again = run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
     assert point_file(out, "wear", 0.0).stat().st_mtime_ns == stamp
     assert [p.result.failure_probability for p in again.points] == [d.failure_probability for d in direct]
