@@ -450,6 +450,7 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
     from flaptaichi.model.config import read_layer
     from flaptaichi.run import engine
     from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage.files import atomic_write_text
 
     cfg = load_config(config, set=set, steps=steps)
     points = [point for name in ([target] if isinstance(target, str) else target) for point in read_targets(name)]
@@ -476,9 +477,7 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
         fit = fit_targets(cfg, points, params, n, n_seed, cfg.time.steps, max_steps=n_steps, progress=progress,
                           executor=units, saved=EvaluationStore(out))
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
-    partial = out.with_name(out.name + ".tmp")
-    partial.write_text(overlay_text(fit, base, base_layer), encoding="utf-8")  # first: the fit is kept whatever stdout
-    partial.replace(out)  # atomic: an interrupted write leaves the previous overlay
+    atomic_write_text(out, overlay_text(fit, base, base_layer))  # first: the fit is kept whatever stdout
     store.discard_checkpoint(out)
     lines = [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
              *point_lines(fit), f"wrote {out}"]
@@ -488,9 +487,12 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
 def check_writable(out: Path, force: bool) -> Path:
     """--out of a text writer (calibrate, compare): a file whose directory exists (results/ is made), written only
     with force where it exists."""
+    from flaptaichi.storage.outputs import check_outputs
+
+    check_outputs(out)  # not '', '/', a directory, a device or a FIFO, with or without --force
     if out.parent == Path("results"):
         out.parent.mkdir(exist_ok=True)
-    if out.is_dir() or not out.parent.is_dir():
+    if not out.parent.is_dir():
         raise OptionError(f"--out {str(out)!r}: must be a file in an existing directory")
     if out.exists() and not force:
         raise OptionError(f"--out {str(out)!r}: exists; use --force to overwrite it")

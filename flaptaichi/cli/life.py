@@ -20,6 +20,7 @@ from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[], str], fail: Callable) -> None:
     """Add the life command to `app` (user_errors, command_line and fail are app.py's)."""
+    from flaptaichi.cli.app import refuse_unused
 
     @app.command()
     @user_errors
@@ -55,6 +56,9 @@ def register(app: typer.Typer, user_errors: Callable, command_line: Callable[[],
         worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
     ) -> None:
         """Reliability of both limit states versus flights, from the Archard wear of each sample's own loads."""
+        if method == "crude":
+            refuse_unused(ctx, ("target_cov", "max_evaluations"), "with --method crude (the rare-event methods' "
+                          "stopping rule; crude follows every --samples sample)")
         try:
             run = api.life(flights=flights, limit=limit, method=method, target_cov=target_cov,
                            max_evaluations=max_evaluations, samples=samples, model=model, seed=seed, target=target,

@@ -409,6 +409,8 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
     lines += _provenance_section(inputs)
     text = "\n".join(lines)
     report = out / "report.md"
+    # every line escaped: names and texts from the files (factor names, messages) carry no terminal control
+    text = "\n".join(printable(line) for line in text.split("\n"))
     store.write_text(report, text)  # atomic; DiskFull if the disk is full
     store.write_text(out / "report.html", to_html(text, out))
     output_dir.finish(out, [f.path.name for f in emit.figures] + ["report.md", "report.html"], previous)
