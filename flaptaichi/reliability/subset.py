@@ -5,10 +5,21 @@ N p0 samples below it seed as many Markov chains of length 1/p0. All chains adva
 per MCMC step carries every chain's proposal. Proposal of the aCS: v = rho u + sigma xi per dimension, with
 sigma_i = min(1, lambda s_i) (s_i: the seeds' standard deviation) and rho_i = sqrt(1 - sigma_i^2), accepted when
 g(v) < b_j; lambda adapts after every step toward the acceptance rate 0.44 and carries over from one level to
-the next (it starts each replica at LAMBDA_START). Pf = prod P_j; its c.o.v. is
-sqrt(sum delta_j^2) with delta_j^2 = (1 - P_j) / (N P_j) (1 + gamma_j), gamma_j from the chains' indicator
-correlation (Au & Beck 2001, eq. 27-29). Independent replicas are averaged until the target c.o.v. is met or the
-budget is spent. Interval: lognormal approximation from the c.o.v.
+the next (it starts each replica at LAMBDA_START). One replica gives Pf = prod P_j.
+
+The c.o.v. that is printed and that stops the run is the spread of independent replicas (different seeds):
+c.o.v. = s / (sqrt(R) mean) over R >= MIN_REPLICAS replicas, interval lognormal with Student's t_(R-1). Why
+not Au & Beck's formula: delta^2 = sum_j delta_j^2 with delta_j^2 = (1 - P_j) / (N P_j) (1 + gamma_j) (Au &
+Beck 2001, eq. 27-29; gamma_j from the chains' indicator correlation, `chain_gamma`) assumes the levels'
+estimates uncorrelated, but the seeds of level j + 1 are level j's samples, so they are not; Au & Beck bound it
+by the fully correlated case (sum_j delta_j)^2 (UQpy reports both, as its independent and dependent chains'
+c.o.v.). On the 20-D linear limit states (bench/coverage.py) the spread of one replica is 1.1-1.4 x the first
+and 0.45-0.6 x the second, on the flap (deflection, wear 0) 1.4 x the first: neither is within the
+[0.8, 1.25] the harness asks, the replicas' spread is (it needs no model of the correlation). Both formulas are
+kept per replica as diagnostics (`replica_bounds`). The number of replicas is planned once from the first
+MIN_REPLICAS (Stein's two-stage rule: R = ceil(R0 (c.o.v._R0 / target)^2)) and re-planned only if the planned
+R falls short, so the stopping point depends little on the later replicas' own spread. No bias is detectable
+on the analytic cases (|bias| < 2 s.e. at 1 % s.e., bench/coverage.py); Au & Beck's O(1/N) bias is below that.
 """
 from __future__ import annotations
 
@@ -18,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from flaptaichi.reliability.model import LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
@@ -25,7 +37,9 @@ from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint, generator
 
 METHOD = "subset simulation"
 P0 = 0.1                  # conditional probability of each level
-SAMPLES_PER_LEVEL = 2000  # N
+SAMPLES_PER_LEVEL = 1000  # N: the same variance x cost as 500-4000 on the harness, and MIN_REPLICAS replicas of
+#                           a 1e-6 limit state fit in 1e5 evaluations
+MIN_REPLICAS = 10         # replicas before their spread is trusted as the c.o.v. (t_9: the interval widens)
 TARGET_ACCEPTANCE = 0.44  # aCS target acceptance rate
 LAMBDA_START = 0.6        # aCS initial scaling
 MAX_LEVELS = 60           # p0^60 = 1e-60: a run that has not reached g = 0 by then stops
@@ -61,6 +75,7 @@ class SubsetState:
     evaluations: int = 0
     invalid: int = 0
     scale: float = LAMBDA_START                                             # aCS lambda of the next level
+    planned: int = MIN_REPLICAS                                             # replicas to run before stopping
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"replica": np.array(self.replica), "u": self.u, "y": self.y,
@@ -69,13 +84,13 @@ class SubsetState:
                 "finished": np.array(self.finished, dtype=float).reshape(-1, 3),
                 "all_levels": np.array(self.all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1),
                 "evaluations": np.array(self.evaluations), "invalid": np.array(self.invalid),
-                "scale": np.array(self.scale)}
+                "scale": np.array(self.scale), "planned": np.array(self.planned)}
 
     @classmethod
     def from_arrays(cls, a: dict[str, np.ndarray]) -> SubsetState:
         return cls(int(a["replica"]), a["u"], a["y"], bool(a["independent"]), a["levels"].tolist(),
                    [(float(p), float(c), int(e)) for p, c, e in a["finished"]], a["all_levels"].tolist(),
-                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]))
+                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]), int(a["planned"]))
 
 
 class _Run:
@@ -171,21 +186,39 @@ class _Run:
         state.replica += 1
 
 
-def combined(finished: list[tuple[float, float, int]]) -> tuple[float, float]:
-    """(mean Pf, its c.o.v.) of R independent replicas: c.o.v. = sqrt(mean(c.o.v._r^2) / R).
+def replica_bounds(all_levels: list[list[float]]) -> np.ndarray:
+    """(R, 2) per finished replica: Au & Beck's c.o.v. sqrt(sum delta_j^2) (levels uncorrelated, a lower bound)
+    and sum delta_j (levels fully correlated, the upper bound)."""
+    rows = np.array(all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1)
+    replicas = np.unique(rows[:, 0])
+    delta2 = rows[:, 1 + LEVEL_KEYS.index("delta2")]
+    return np.array([(math.sqrt(float(delta2[rows[:, 0] == r].sum())), float(np.sqrt(delta2[rows[:, 0] == r]).sum()))
+                     for r in replicas]).reshape(-1, 2)
 
-    The replicas' relative c.o.v.s are pooled (not their absolute errors, which scale with each noisy estimate),
-    so the stopping rule does not favour replicas that happened to estimate low.
+
+def combined(finished: list[tuple[float, float, int]], bounds: np.ndarray) -> tuple[float, float, str]:
+    """(mean Pf, its c.o.v., what the c.o.v. is) of R independent replicas.
+
+    From MIN_REPLICAS replicas on: their spread s / (sqrt(R) mean). Before: the fully correlated bound
+    sqrt(mean((sum_j delta_j)^2) / R) (shown in the history only; a run never stops on it).
     """
     pfs = np.array([f[0] for f in finished])
-    covs = np.array([f[1] for f in finished])
-    return float(pfs.mean()), math.sqrt(float((covs**2).mean()) / len(pfs))
+    if len(pfs) >= MIN_REPLICAS:
+        return float(pfs.mean()), float(pfs.std(ddof=1) / (math.sqrt(len(pfs)) * pfs.mean())), "spread"
+    return float(pfs.mean()), math.sqrt(float((bounds[:, 1] ** 2).mean()) / len(pfs)), "bound"
 
 
-def lognormal_interval(pf: float, cov: float, confidence: float) -> tuple[float, float]:
-    """pf exp(-+ z s) with s^2 = ln(1 + cov^2)."""
+def planned_replicas(replicas: int, cov: float, target_cov: float) -> int:
+    """Stein's two-stage rule: the replicas whose spread would reach target_cov (at least one more)."""
+    return max(replicas + 1, math.ceil(replicas * (cov / target_cov) ** 2))
+
+
+def lognormal_interval(pf: float, cov: float, confidence: float, replicas: int | None = None) -> tuple[float, float]:
+    """pf exp(-+ q s) with s^2 = ln(1 + cov^2); q the normal quantile, or Student's with replicas - 1 degrees of
+    freedom when the c.o.v. is estimated from that many replicas."""
     s = math.sqrt(math.log1p(cov * cov))
-    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    q = 0.5 + 0.5 * confidence
+    z = float(norm.ppf(q) if replicas is None else student_t.ppf(q, replicas - 1))
     return pf * math.exp(-z * s), pf * math.exp(z * s)
 
 
@@ -210,9 +243,13 @@ def subset_simulation(g: LimitFunction, *, seed: int, target_cov: float, max_eva
         if outcome == "final":
             run.finish_replica(state)
             state.u, state.y, state.levels = np.empty((0, 0)), np.empty(0), []
+            if len(state.finished) >= state.planned:
+                cov = combined(state.finished, replica_bounds(state.all_levels))[1]
+                if cov <= target_cov:
+                    run.save(state)
+                    break
+                state.planned = planned_replicas(len(state.finished), cov, target_cov)
             run.save(state)
-            if combined(state.finished)[1] <= target_cov:
-                break
             continue
         if outcome != "next":
             break
@@ -229,15 +266,30 @@ def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations
                    "invalid_evaluations": state.invalid, "target_cov": target_cov,
                    "interval": "lognormal approximation from the c.o.v."}
     if state.finished:
-        pf, cov = combined(state.finished)
-        diagnostics["history"] = np.array([(f[2], *_history_point(state.finished[:i + 1], confidence))
+        bounds = replica_bounds(state.all_levels)
+        pf, cov, basis = combined(state.finished, bounds)
+        diagnostics["replica_cov_bounds"] = bounds
+        diagnostics["cov_basis"] = basis
+        diagnostics["history"] = np.array([(f[2], *_history_point(state.finished[:i + 1], bounds[:i + 1],
+                                                                  confidence))
                                            for i, f in enumerate(state.finished)])
-        if cov <= target_cov:
-            return ProbabilityResult(limit_state, METHOD, pf, *lognormal_interval(pf, cov, confidence), cov,
+        if basis == "spread" and cov <= target_cov:
+            r = len(state.finished)
+            spread = cov * math.sqrt(r)
+            return ProbabilityResult(limit_state, METHOD, pf, *lognormal_interval(pf, cov, confidence, r), cov,
                                      state.evaluations, confidence, True,
-                                     f"{len(state.finished)} replica(s) of {n} samples per level; "
-                                     "interval: lognormal approximation from the c.o.v.",
+                                     f"c.o.v. from the spread of {r} independent replicas of {n} samples per "
+                                     f"level (one replica: {100 * spread:.0f} %; Au-Beck's formula "
+                                     f"{100 * float(np.sqrt((bounds[:, 0] ** 2).mean())):.0f} % ignores the "
+                                     f"correlation between levels); interval: lognormal, Student's t_{r - 1}",
                                      {**diagnostics, "reason": ""})
+        if basis == "bound":
+            message = (f"{len(state.finished)} replica(s) at max evaluations ({state.evaluations:,}): fewer than "
+                       f"the {MIN_REPLICAS} whose spread gives the c.o.v. (the correlated-levels bound is "
+                       f"{100 * cov:.1f} %): not converged")
+            diagnostics["unconverged_estimate"] = pf
+            return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence,
+                                     False, message, {**diagnostics, "reason": "cov_above_target"})
         message = (f"c.o.v. {100 * cov:.1f} % above the target {100 * target_cov:g} % at max evaluations "
                    f"({state.evaluations:,}): not converged")
         diagnostics["unconverged_estimate"] = pf  # kept in the file for diagnosis, never printed as a result
@@ -251,6 +303,7 @@ def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations
                              message, {**diagnostics, "reason": "no_failure"})
 
 
-def _history_point(finished: list[tuple[float, float, int]], confidence: float) -> tuple[float, float, float]:
-    pf, cov = combined(finished)
-    return (pf, *lognormal_interval(pf, cov, confidence))
+def _history_point(finished: list[tuple[float, float, int]], bounds: np.ndarray,
+                   confidence: float) -> tuple[float, float, float]:
+    pf, cov, basis = combined(finished, bounds)
+    return (pf, *lognormal_interval(pf, cov, confidence, len(finished) if basis == "spread" else None))
