@@ -45,8 +45,8 @@ def parabolic(beta: float, kappa: float) -> tuple[AnalyticLimitFunction, float]:
     return g, exact
 
 
-COV_FACTOR = 1.5  # how far a claimed c.o.v. may be off (checked by repetition below; Au & Beck's subset c.o.v.
-#                   ignores the correlation between levels and ran up to 15 % low on these limit states)
+COV_FACTOR = 1.25  # how far a claimed c.o.v. may be off: bench/coverage.py's ratio target, checked by repetition
+#                    below (subset's c.o.v. is its replicas' spread; Au & Beck's formula ran up to 30 % low here)
 
 
 def within(result, exact: float, sigmas: float = 3.0 * COV_FACTOR) -> bool:
@@ -68,7 +68,7 @@ def test_form_and_sorm_exact_on_a_linear_limit_state(level):
 @pytest.mark.parametrize("method", ["is", "subset"])
 def test_sampling_estimators_on_a_linear_limit_state(level, method):
     beta = BETAS[level]
-    result = run_method(linear(beta), method, seed=3, target_cov=0.1, max_evaluations=400_000)
+    result = run_method(linear(beta), method, seed=3, target_cov=0.1, max_evaluations=1_000_000)
     assert result.converged and result.coefficient_of_variation <= 0.1
     assert within(result, norm.sf(beta))
 
@@ -141,7 +141,7 @@ def test_claimed_cov_matches_the_spread_over_30_seeds(method, level, target):
     empirical, claimed = _spread(method, lambda: linear(beta), norm.sf(beta), target_cov=target,
                                  max_evaluations=200_000)
     assert claimed <= target
-    assert claimed / 1.5 <= empirical <= 1.5 * claimed, (empirical, claimed)
+    assert claimed / 1.5 <= empirical <= 1.5 * claimed, (empirical, claimed)  # 30 seeds: a spread is +-13 %
 
 
 def test_convergence_figure_and_tables_show_each_estimate():

@@ -43,7 +43,8 @@ MIN_REPLICAS = 10         # replicas before their spread is trusted as the c.o.v
 TARGET_ACCEPTANCE = 0.44  # aCS target acceptance rate
 LAMBDA_START = 0.6        # aCS initial scaling
 MAX_LEVELS = 60           # p0^60 = 1e-60: a run that has not reached g = 0 by then stops
-LEVEL_KEYS = ("threshold", "probability", "gamma", "delta2", "acceptance", "samples", "evaluations")
+NEGLIGIBLE_TERM = 1e-3    # a later term whose product of levels falls below this x the earlier terms' sum stops (0)
+LEVEL_KEYS = ("term", "threshold", "probability", "gamma", "delta2", "acceptance", "samples", "evaluations")
 
 
 def chain_gamma(indicator: np.ndarray, p: float) -> float:
@@ -76,6 +77,8 @@ class SubsetState:
     invalid: int = 0
     scale: float = LAMBDA_START                                             # aCS lambda of the next level
     planned: int = MIN_REPLICAS                                             # replicas to run before stopping
+    term: int = 0                                                           # series term of the current run
+    term_pfs: list[float] = field(default_factory=list)                     # finished terms of this replica
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"replica": np.array(self.replica), "u": self.u, "y": self.y,
@@ -84,13 +87,15 @@ class SubsetState:
                 "finished": np.array(self.finished, dtype=float).reshape(-1, 3),
                 "all_levels": np.array(self.all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1),
                 "evaluations": np.array(self.evaluations), "invalid": np.array(self.invalid),
-                "scale": np.array(self.scale), "planned": np.array(self.planned)}
+                "scale": np.array(self.scale), "planned": np.array(self.planned),
+                "term": np.array(self.term), "term_pfs": np.array(self.term_pfs, dtype=float)}
 
     @classmethod
     def from_arrays(cls, a: dict[str, np.ndarray]) -> SubsetState:
         return cls(int(a["replica"]), a["u"], a["y"], bool(a["independent"]), a["levels"].tolist(),
                    [(float(p), float(c), int(e)) for p, c, e in a["finished"]], a["all_levels"].tolist(),
-                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]), int(a["planned"]))
+                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]), int(a["planned"]), int(a["term"]),
+                   a["term_pfs"].tolist())
 
 
 class _Run:
@@ -102,10 +107,14 @@ class _Run:
         self.chains = int(round(P0 * n))
         self.length = n // self.chains
         self.checkpoint, self.progress = checkpoint, progress
+        self.terms = g.n_components
 
     def evaluate(self, state: SubsetState, u: np.ndarray) -> np.ndarray:
+        """Margin of the current term: component k where no earlier component fails, max(G_k, -G_0..-G_k-1)."""
         before = self.g.invalid
-        y = self.g(u)
+        margins = self.g.components(u)
+        k = state.term
+        y = margins[:, k] if k == 0 else np.maximum(margins[:, k], (-margins[:, :k]).max(axis=1))
         state.invalid += self.g.invalid - before
         state.evaluations += u.shape[0]
         return y
@@ -117,8 +126,14 @@ class _Run:
         arrays = self.checkpoint.load()
         return None if arrays is None else SubsetState.from_arrays(arrays)
 
-    def start_replica(self, state: SubsetState) -> None:
-        state.u = generator(self.seed, "subset", state.replica, 0, 0).standard_normal((self.n, self.g.dimension))
+    def key(self, state: SubsetState, level: int) -> int:
+        """The level's counter word: the term in the upper 32 bits (term 0: the level itself)."""
+        return (state.term << 32) + level
+
+    def start_term(self, state: SubsetState) -> None:
+        """Level 0 of the current term: N crude samples."""
+        state.u = generator(self.seed, "subset", state.replica, self.key(state, 0), 0).standard_normal(
+            (self.n, self.g.dimension))
         state.y = self.evaluate(state, state.u)
         state.independent, state.levels, state.scale = True, [], LAMBDA_START
 
@@ -141,7 +156,8 @@ class _Run:
             if state.evaluations + self.chains > self.max_evaluations:
                 return math.nan
             sigma = np.minimum(1.0, lam * sigma_seeds)
-            xi = generator(self.seed, "subset", state.replica, level, step).standard_normal(current.shape)
+            xi = generator(self.seed, "subset", state.replica, self.key(state, level), step).standard_normal(
+                current.shape)
             proposal = np.sqrt(1.0 - sigma**2) * current + sigma * xi
             y_new = self.evaluate(state, proposal)
             accept = y_new < b
@@ -163,37 +179,66 @@ class _Run:
         p = float(below.mean())
         gamma = 0.0 if state.independent else chain_gamma(below.reshape(self.length, self.chains), p)
         delta2 = (1.0 - p) / (self.n * p) * (1.0 + gamma) if p > 0 else math.inf
-        row = [b, p, gamma, delta2, math.nan, float(self.n), float(state.evaluations)]
+        row = [float(state.term), b, p, gamma, delta2, math.nan, float(self.n), float(state.evaluations)]
+        acceptance = LEVEL_KEYS.index("acceptance")
         if final:
             state.levels.append(row)
             return "final"
+        if state.term and np.prod([r[2] for r in state.levels]) * p < NEGLIGIBLE_TERM * sum(state.term_pfs):
+            state.levels.append([*row[:2], 0.0, *row[3:]])  # this term adds less than NEGLIGIBLE_TERM: 0
+            return "final"
         if len(state.levels) + 1 >= MAX_LEVELS:
             return "levels"
-        row[4] = self.chains_below(state, b, len(state.levels) + 1)
+        row[acceptance] = self.chains_below(state, b, len(state.levels) + 1)
         state.levels.append(row)
-        if math.isnan(row[4]) and self.length > 1:
+        if math.isnan(row[acceptance]) and self.length > 1:
             return "budget"
         if self.progress:
-            self.progress(f"subset: replica {state.replica + 1}, level {len(state.levels)}: threshold {b:.4g}, "
-                          f"acceptance {row[4]:.2f}, {state.evaluations:,} evaluations")
+            term = f", term {state.term + 1}" if self.terms > 1 else ""
+            self.progress(f"subset: replica {state.replica + 1}{term}, level {len(state.levels)}: threshold "
+                          f"{b:.4g}, acceptance {row[acceptance]:.2f}, {state.evaluations:,} evaluations")
         return "next"
 
-    def finish_replica(self, state: SubsetState) -> None:
-        levels = np.array(state.levels)
-        pf = float(np.prod(levels[:, 1]))
-        state.finished.append((pf, math.sqrt(float(levels[:, 3].sum())), state.evaluations))
+    def finish_term(self, state: SubsetState) -> bool:
+        """Close the current term; True when it was the replica's last (the replica is then finished)."""
+        state.term_pfs.append(float(np.prod([row[2] for row in state.levels])))
         state.all_levels += [[state.replica, *row] for row in state.levels]
-        state.replica += 1
+        state.u, state.y, state.levels = np.empty((0, 0)), np.empty(0), []
+        state.term += 1
+        if state.term < self.terms:
+            return False
+        rows = [row for row in state.all_levels if row[0] == state.replica]
+        state.finished.append((float(sum(state.term_pfs)), replica_covs(rows)[0], state.evaluations))
+        state.replica, state.term, state.term_pfs = state.replica + 1, 0, []
+        return True
+
+
+def replica_covs(rows: list[list[float]]) -> tuple[float, float]:
+    """(Au-Beck, fully correlated) c.o.v. of one replica from its level rows [replica, *LEVEL_KEYS].
+
+    Per term: sqrt(sum delta_j^2) (levels uncorrelated: Au & Beck's estimate, a lower bound) and sum delta_j
+    (levels fully correlated: the upper bound); the terms are independent runs, so their variances add.
+    """
+    a = np.array(rows, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1)
+    term, p, delta2 = (a[:, 1 + LEVEL_KEYS.index(k)] for k in ("term", "probability", "delta2"))
+    pfs, low, high = [], [], []
+    for k in np.unique(term):
+        mine = term == k
+        pfs.append(float(np.prod(p[mine])))
+        low.append(math.sqrt(float(delta2[mine].sum())))
+        high.append(float(np.sqrt(delta2[mine]).sum()))
+    pf = np.array(pfs)
+    total = pf.sum()
+    if total == 0.0:
+        return math.inf, math.inf
+    return (float(np.sqrt(((pf * np.array(low)) ** 2).sum()) / total),
+            float(np.sqrt(((pf * np.array(high)) ** 2).sum()) / total))
 
 
 def replica_bounds(all_levels: list[list[float]]) -> np.ndarray:
-    """(R, 2) per finished replica: Au & Beck's c.o.v. sqrt(sum delta_j^2) (levels uncorrelated, a lower bound)
-    and sum delta_j (levels fully correlated, the upper bound)."""
+    """(R, 2) per finished replica: `replica_covs` (Au-Beck's lower bound, the fully correlated upper bound)."""
     rows = np.array(all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1)
-    replicas = np.unique(rows[:, 0])
-    delta2 = rows[:, 1 + LEVEL_KEYS.index("delta2")]
-    return np.array([(math.sqrt(float(delta2[rows[:, 0] == r].sum())), float(np.sqrt(delta2[rows[:, 0] == r]).sum()))
-                     for r in replicas]).reshape(-1, 2)
+    return np.array([replica_covs(rows[rows[:, 0] == r].tolist()) for r in np.unique(rows[:, 0])]).reshape(-1, 2)
 
 
 def combined(finished: list[tuple[float, float, int]], bounds: np.ndarray) -> tuple[float, float, str]:
@@ -234,15 +279,16 @@ def subset_simulation(g: LimitFunction, *, seed: int, target_cov: float, max_eva
         if not state.levels and state.u.size == 0:
             cost = state.finished[-1][2] - (state.finished[-2][2] if len(state.finished) > 1 else 0) \
                 if state.finished else samples_per_level
-            if state.evaluations + cost > max_evaluations:
+            if state.term == 0 and state.evaluations + cost > max_evaluations:
                 outcome = "budget"
                 break
-            run.start_replica(state)
+            run.start_term(state)
             run.save(state)
         outcome = run.level(state)
         if outcome == "final":
-            run.finish_replica(state)
-            state.u, state.y, state.levels = np.empty((0, 0)), np.empty(0), []
+            if not run.finish_term(state):
+                run.save(state)
+                continue
             if len(state.finished) >= state.planned:
                 cov = combined(state.finished, replica_bounds(state.all_levels))[1]
                 if cov <= target_cov:
@@ -255,6 +301,22 @@ def subset_simulation(g: LimitFunction, *, seed: int, target_cov: float, max_eva
             break
         run.save(state)
     return _result(state, outcome, target_cov, max_evaluations, limit_state, confidence, samples_per_level)
+
+
+def one_replica(g: LimitFunction, seed: int, samples_per_level: int = SAMPLES_PER_LEVEL,
+                replica: int = 0) -> tuple[float, float, float]:
+    """(Pf, Au-Beck c.o.v., fully correlated bound) of one replica with no budget (bench/coverage.py)."""
+    run = _Run(g, seed, samples_per_level, 2**62, NoCheckpoint(), None)
+    state = SubsetState(replica=replica)
+    while True:
+        run.start_term(state)
+        outcome = run.level(state)
+        while outcome == "next":
+            outcome = run.level(state)
+        if outcome != "final":
+            raise RuntimeError(f"subset replica stopped at the level limit ({MAX_LEVELS} levels)")
+        if run.finish_term(state):
+            return state.finished[0][0], *replica_bounds(state.all_levels)[0]
 
 
 def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations: int, limit_state: str,
@@ -295,7 +357,7 @@ def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations
         diagnostics["unconverged_estimate"] = pf  # kept in the file for diagnosis, never printed as a result
         return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence, False,
                                  message, {**diagnostics, "reason": "cov_above_target"})
-    reached = state.levels[-1][0] if state.levels else math.nan
+    reached = state.levels[-1][1] if state.levels else math.nan
     why = "the level limit" if outcome == "levels" else f"max evaluations ({max_evaluations:,})"
     message = (f"stopped at {why} before reaching the failure threshold: level {len(state.levels)}, "
                f"intermediate threshold g = {reached:.4g} > 0")

@@ -1,0 +1,339 @@
+"""Coverage harness: does every printed uncertainty match the spread of independent replications?
+
+For each estimator that prints an uncertainty, R replications with independent seeds on problems whose answer is
+known: crude Monte Carlo (Clopper-Pearson and Wilson), importance sampling and subset simulation on the 20-D
+linear limit states of tests/test_rare_analytic.py (Pf 1e-3, 1e-6, 1e-9), the two-sided one and the parabolic
+one (exact integral); the Sobol' bootstrap intervals on Ishigami; the score-function standard errors on a
+linear-Gaussian limit state; subset simulation on the flap (deflection accuracy at wear 0, mu 0.05, the shipped
+100 steps) against a pooled importance-sampling reference that `--flap-reference` computes once and stores in
+bench/coverage_flap_reference.json with its command. Per row:
+
+- coverage: the fraction of replications whose 95 % interval holds the answer, with its Clopper-Pearson interval;
+- ratio: claimed c.o.v. (root mean square over the replications) / observed spread (their standard deviation
+  divided by the answer); for the Sobol' and score rows the claimed standard error (half-width / 1.96, or the
+  printed s.e.) / the observed standard deviation;
+- bias: mean / answer - 1 with its standard error (absolute for indices whose answer is 0).
+
+Targets: coverage in [0.92, 0.98], ratio in [0.8, 1.25], |bias| < 2 s.e. or < 2 %. A row outside its targets is
+printed with "OUT"; the exit status is 1 if any row is. The row "subset, one replica, Au-Beck" is the per-replica
+c.o.v. sqrt(sum delta_j^2 (1 + gamma_j)) that subset simulation prints beside its estimate: a lower bound (it
+ignores the correlation between levels), so its target is a ratio in [0.7, 1.05] and it has no interval.
+
+    nice python bench/coverage.py                      # R = 200 analytic, 50 flap (about 10 min on one core)
+    nice python bench/coverage.py --replications 50 --flap-replications 0
+    nice python bench/coverage.py --flap-reference     # recompute the flap reference (120 IS seeds)
+
+tests/test_coverage.py runs a reduced version (fewer replications, wider acceptance) in CI.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import beta as beta_dist
+from scipy.stats import norm
+
+ROOT = Path(__file__).resolve().parent.parent
+REFERENCE = ROOT / "bench" / "coverage_flap_reference.json"
+CONFIDENCE = 0.95
+Z = float(norm.ppf(0.5 + 0.5 * CONFIDENCE))
+COVERAGE_TARGET = (0.92, 0.98)
+RATIO_TARGET = (0.8, 1.25)
+LOWER_BOUND_RATIO_TARGET = (0.7, 1.05)
+BIAS_SIGMAS, BIAS_RELATIVE = 2.0, 0.02
+TARGET_COV = 0.1          # of every sampling estimator's run
+MAX_EVALUATIONS = 2_000_000
+
+
+def _analytic():
+    """The analytic limit states of tests/test_rare_analytic.py (linear, two_sided, parabolic, BETAS)."""
+    spec = importlib.util.spec_from_file_location("rare_analytic", ROOT / "tests" / "test_rare_analytic.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@dataclass(frozen=True)
+class Row:
+    """One estimator on one case over R replications."""
+
+    estimator: str
+    case: str
+    replications: int
+    covered: int | None          # replications whose interval holds the answer (None: no interval)
+    claimed: float               # rms claimed c.o.v. (or s.e. for absolute rows)
+    observed: float              # observed spread, same units
+    bias: float                  # relative (or absolute) bias
+    bias_se: float
+    lower_bound: bool = False    # a row whose claim is a lower bound (own ratio target, no interval)
+    unconverged: int = 0
+
+    @property
+    def coverage(self) -> float | None:
+        return None if self.covered is None else self.covered / self.replications
+
+    def coverage_interval(self) -> tuple[float, float]:
+        k, n = self.covered, self.replications
+        lo = 0.0 if k == 0 else float(beta_dist.ppf(0.025, k, n - k + 1))
+        hi = 1.0 if k == n else float(beta_dist.ppf(0.975, k + 1, n - k))
+        return lo, hi
+
+    @property
+    def ratio(self) -> float:
+        return self.claimed / self.observed if self.observed > 0 else math.nan
+
+    def failures(self, coverage: tuple[float, float] = COVERAGE_TARGET, ratio: tuple[float, float] = RATIO_TARGET,
+                 lower_bound_ratio: tuple[float, float] = LOWER_BOUND_RATIO_TARGET,
+                 bias_sigmas: float = BIAS_SIGMAS, bias_relative: float = BIAS_RELATIVE) -> list[str]:
+        """Which targets the row misses (empty: inside every target)."""
+        out = []
+        if self.covered is not None and not coverage[0] <= self.coverage <= coverage[1]:
+            out.append("coverage")
+        low, high = lower_bound_ratio if self.lower_bound else ratio
+        if not low <= self.ratio <= high:
+            out.append("ratio")
+        if not self.lower_bound and abs(self.bias) >= bias_sigmas * self.bias_se and abs(self.bias) >= bias_relative:
+            out.append("bias")
+        if self.unconverged:
+            out.append("unconverged")
+        return out
+
+
+def relative_row(estimator: str, case: str, exact: float, estimates: Sequence[float], claimed_cov: Sequence[float],
+                 intervals: Sequence[tuple[float, float]] | None, unconverged: int = 0,
+                 lower_bound: bool = False) -> Row:
+    """A row of relative quantities: estimates of `exact` with their claimed c.o.v. and intervals."""
+    x = np.asarray(estimates, dtype=float)
+    r = len(x)
+    covered = None if intervals is None else int(sum(lo <= exact <= hi for lo, hi in intervals))
+    return Row(estimator, case, r, covered, float(np.sqrt(np.mean(np.square(claimed_cov)))),
+               float(x.std(ddof=1) / exact), float(x.mean() / exact - 1.0), float(x.std(ddof=1) / exact / math.sqrt(r)),
+               lower_bound, unconverged)
+
+
+def absolute_row(estimator: str, case: str, exact: np.ndarray, estimates: np.ndarray, claimed_se: np.ndarray,
+                 low: np.ndarray, high: np.ndarray) -> Row:
+    """A row pooling several quantities (columns) of R replications (rows): each column's error in units of its
+    own observed standard deviation is pooled; bias relative where the answer is not 0."""
+    sd = estimates.std(axis=0, ddof=1)
+    r, k = estimates.shape
+    covered = int(np.count_nonzero((low <= exact) & (exact <= high)))
+    scale = np.where(np.abs(exact) > 0, np.abs(exact), 1.0)
+    bias = (estimates.mean(axis=0) - exact) / scale
+    bias_se = sd / math.sqrt(r) / scale
+    worst = int(np.argmax(np.abs(bias) / np.maximum(bias_se, 1e-300)))
+    return Row(estimator, case, r * k, covered, float(np.sqrt(np.mean(claimed_se**2 / sd**2))), 1.0,
+               float(bias[worst]), float(bias_se[worst]))
+
+
+# ------------------------------------------------------------------------------------------ sampling estimators
+def sampling_rows(method: str, case: str, g_factory: Callable, exact: float, replications: int,
+                  target_cov: float = TARGET_COV, seed0: int = 0, **kwargs) -> list[Row]:
+    """R runs of `method` (reliability.estimate.run_method) with seeds seed0 .. seed0 + R - 1."""
+    from flaptaichi.reliability.estimate import run_method
+    from flaptaichi.reliability.intervals import wilson
+
+    results = [run_method(g_factory(), method, seed=seed0 + s, target_cov=target_cov,
+                          max_evaluations=MAX_EVALUATIONS, **kwargs) for s in range(replications)]
+    done = [r for r in results if r.converged]
+    unconverged = len(results) - len(done)
+    name = {"crude": "crude MC, Clopper-Pearson", "is": "importance sampling", "subset": "subset simulation"}[method]
+    rows = [relative_row(name, case, exact, [r.failure_probability for r in done],
+                         [r.coefficient_of_variation for r in done], [(r.pf_lower, r.pf_upper) for r in done],
+                         unconverged)]
+    if method == "crude":
+        wilson_intervals = [wilson(round(r.failure_probability * r.evaluations), r.evaluations) for r in done]
+        rows.append(relative_row("crude MC, Wilson", case, exact, [r.failure_probability for r in done],
+                                 [r.coefficient_of_variation for r in done], wilson_intervals, unconverged))
+    return rows
+
+
+def subset_replica_row(case: str, g_factory: Callable, exact: float, replications: int,
+                       samples_per_level: int | None = None, seed0: int = 0) -> Row:
+    """One subset replica per seed: its Au-Beck c.o.v. (a lower bound) against the replicas' spread."""
+    from flaptaichi.reliability import subset
+
+    n = samples_per_level or subset.SAMPLES_PER_LEVEL
+    pfs, claimed = [], []
+    for s in range(replications):
+        pf, au_beck, _ = subset.one_replica(g_factory(), seed0 + s, n)
+        pfs.append(pf)
+        claimed.append(au_beck)
+    return relative_row("subset, one replica, Au-Beck", case, exact, pfs, claimed, None, lower_bound=True)
+
+
+def analytic_rows(replications: int) -> list[Row]:
+    """Every sampling estimator on the analytic limit states."""
+    from scipy.stats import norm as normal
+
+    t = _analytic()
+    rows: list[Row] = []
+    linear_cases = [(f"linear 20-D, Pf {level}", lambda b=t.BETAS[level]: t.linear(b), float(normal.sf(t.BETAS[level])))
+                    for level in t.BETAS]
+    beta6 = t.BETAS["1e-6"]
+    parabolic_exact = t.parabolic(beta6, 0.05)[1]
+    other = [("two-sided 20-D, Pf 2e-6", lambda: t.two_sided(beta6), 2.0 * float(normal.sf(beta6))),
+             ("parabolic 20-D, kappa 0.05", lambda: t.parabolic(beta6, 0.05)[0], parabolic_exact)]
+    rows += sampling_rows("crude", linear_cases[0][0], linear_cases[0][1], linear_cases[0][2], replications)
+    for case, factory, exact in linear_cases + other:
+        rows += sampling_rows("is", case, factory, exact, replications)
+        rows += sampling_rows("subset", case, factory, exact, replications)
+    for case, factory, exact in linear_cases:
+        rows.append(subset_replica_row(case, factory, exact, replications))
+    return rows
+
+
+# ------------------------------------------------------------------------------------------ Sobol' and score
+ISHIGAMI_A, ISHIGAMI_B = 7.0, 0.1
+
+
+def ishigami_exact() -> tuple[np.ndarray, np.ndarray]:
+    """(first, total) Sobol' indices of Ishigami (a = 7, b = 0.1)."""
+    a, b, pi4 = ISHIGAMI_A, ISHIGAMI_B, math.pi**4
+    v1 = 0.5 * (1 + b * pi4 / 5) ** 2
+    v2 = a * a / 8
+    v13 = 8 * b * b * math.pi**8 / 225
+    v = v1 + v2 + v13
+    return np.array([v1, v2, 0.0]) / v, np.array([v1 + v13, v2, v13]) / v
+
+
+def sobol_rows(replications: int, n: int = 1024, resamples: int = 200) -> list[Row]:
+    """Bootstrap percentile intervals of the first and total indices of Ishigami."""
+    from flaptaichi.sensitivity.design import saltelli_design, single_factors
+    from flaptaichi.sensitivity.sobol import sobol_indices
+
+    def ishigami(x: np.ndarray) -> np.ndarray:
+        return (np.sin(x[:, 0]) + ISHIGAMI_A * np.sin(x[:, 1]) ** 2
+                + ISHIGAMI_B * x[:, 2] ** 4 * np.sin(x[:, 0]))[:, None]
+
+    first_exact, total_exact = ishigami_exact()
+    est, low, high = {"first": [], "total": []}, {"first": [], "total": []}, {"first": [], "total": []}
+    for s in range(replications):
+        design = saltelli_design(n, 3, single_factors(["x1", "x2", "x3"]), lambda p: math.pi * (2 * p - 1), seed=s)
+        res = sobol_indices(design, ishigami, ["y"], seed=s, chunk=n, resamples=resamples)
+        for kind in ("first", "total"):
+            est[kind].append(getattr(res, kind)[:, 0])
+            low[kind].append(getattr(res, f"{kind}_low")[:, 0])
+            high[kind].append(getattr(res, f"{kind}_high")[:, 0])
+    rows = []
+    for kind, exact in (("first", first_exact), ("total", total_exact)):
+        e, lo, hi = (np.array(d[kind]) for d in (est, low, high))
+        rows.append(absolute_row(f"Sobol' {kind}-order, bootstrap", f"Ishigami, N = {n}, 3 indices", exact, e,
+                                 (hi - lo) / (2 * Z), lo, hi))
+    return rows
+
+
+def score_rows(replications: int, n: int = 20_000, d: int = 5, beta: float = 2.0) -> list[Row]:
+    """Score-function dPf/dmu, dPf/dsigma and elasticity of Pf = Phi(-beta) for g = beta - a.u (a = 1/sqrt(d))."""
+    from flaptaichi.sensitivity.score import score_sensitivities
+
+    a = np.ones(d) / math.sqrt(d)
+    pf, density = float(norm.sf(beta)), float(norm.pdf(beta))
+    exact = {"d_mean": density * a, "d_sigma": density * beta * a * a, "elasticity": density * beta * a * a / pf}
+    values = {key: [] for key in exact}
+    ses = {key: [] for key in exact}
+    rng = np.random.Generator(np.random.Philox(key=12345))
+    for _ in range(replications):
+        u = rng.standard_normal((n, d))
+        s = score_sensitivities(u, beta - u @ a < 0, np.ones(d), tuple(f"x{i}" for i in range(d)))
+        for key in exact:
+            values[key].append(getattr(s, key))
+            ses[key].append(getattr(s, f"{key}_se"))
+    rows = []
+    for key, label in (("d_mean", "dPf/dmu"), ("d_sigma", "dPf/dsigma"), ("elasticity", "elasticity")):
+        e, se = np.array(values[key]), np.array(ses[key])
+        rows.append(absolute_row(f"score function {label}, s.e.", f"linear-Gaussian {d}-D, Pf {pf:.2g}",
+                                 exact[key], e, se, e - Z * se, e + Z * se))
+    return rows
+
+
+# ------------------------------------------------------------------------------------------ the flap
+FLAP_LIMIT = "deflection_accuracy"
+FLAP_REFERENCE_SEEDS = 120
+FLAP_REFERENCE_COV = 0.01
+
+
+def _flap_limit_function():
+    from flaptaichi.model.config import load_config
+    from flaptaichi.reliability.model import FlapLimitFunction
+
+    return FlapLimitFunction(load_config().with_values(wear=0.0, mu=0.05), FLAP_LIMIT)
+
+
+def flap_reference() -> dict:
+    """Pool FLAP_REFERENCE_SEEDS importance-sampling runs (target c.o.v. 1 % each) into the reference."""
+    from flaptaichi.reliability.estimate import run_method
+
+    t0 = time.perf_counter()
+    results = [run_method(_flap_limit_function(), "is", seed=10_000 + s, target_cov=FLAP_REFERENCE_COV,
+                          max_evaluations=10**7) for s in range(FLAP_REFERENCE_SEEDS)]
+    pfs = np.array([r.failure_probability for r in results])
+    cov = float(pfs.std(ddof=1) / pfs.mean() / math.sqrt(len(pfs)))
+    return {"limit": FLAP_LIMIT, "wear": 0.0, "mu": 0.05, "steps": _flap_limit_function().steps,
+            "failure_probability": float(pfs.mean()), "cov": cov,
+            "seeds": f"10000..{10_000 + FLAP_REFERENCE_SEEDS - 1}",
+            "evaluations": int(sum(r.evaluations for r in results)),
+            "wall_time_s": time.perf_counter() - t0, "command": "nice python bench/coverage.py --flap-reference"}
+
+
+def flap_rows(replications: int) -> list[Row]:
+    """Subset simulation on the flap against the stored reference (and one-replica Au-Beck row)."""
+    reference = json.loads(REFERENCE.read_text())
+    exact = reference["failure_probability"]
+    case = f"flap {FLAP_LIMIT}, wear 0, mu 0.05, {reference['steps']} steps"
+    return [*sampling_rows("subset", case, _flap_limit_function, exact, replications, seed0=100),
+            subset_replica_row(case, _flap_limit_function, exact, 4 * replications, seed0=100)]
+
+
+# ------------------------------------------------------------------------------------------ the table
+def table(rows: Sequence[Row]) -> list[str]:
+    """The Markdown table of the rows, marking every row outside its targets."""
+    lines = ["| estimator | case | R | coverage [95 % CI] | claimed / observed | bias ± s.e. | |",
+             "|---|---|---:|---|---|---|---|"]
+    for row in rows:
+        cov = "—" if row.covered is None else (f"{row.coverage:.3f} [{row.coverage_interval()[0]:.3f}, "
+                                                f"{row.coverage_interval()[1]:.3f}]")
+        ratio = f"{row.claimed:.3g} / {row.observed:.3g} = {row.ratio:.2f}"
+        bias = f"{100 * row.bias:+.1f} % ± {100 * row.bias_se:.1f} %"
+        missed = row.failures()
+        flag = ("OUT: " + ", ".join(missed)) if missed else "ok"
+        if row.unconverged:
+            flag += f" ({row.unconverged} unconverged)"
+        lines.append(f"| {row.estimator} | {row.case} | {row.replications} | {cov} | {ratio} | {bias} | {flag} |")
+    return lines
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--replications", type=int, default=200, help="R of the analytic cases")
+    parser.add_argument("--flap-replications", type=int, default=50, help="R of the flap case (0: skip it)")
+    parser.add_argument("--flap-reference", action="store_true", help="recompute and store the flap reference")
+    args = parser.parse_args(argv)
+    from flaptaichi.run import engine
+
+    engine.init_taichi("cpu", 1)
+    if args.flap_reference:
+        reference = flap_reference()
+        REFERENCE.write_text(json.dumps(reference, indent=1) + "\n")
+        print(json.dumps(reference, indent=1))
+        return 0
+    t0 = time.perf_counter()
+    rows = analytic_rows(args.replications) + sobol_rows(args.replications) + score_rows(args.replications)
+    if args.flap_replications:
+        rows += flap_rows(args.flap_replications)
+    print("\n".join(table(rows)))
+    print(f"\n(nice python bench/coverage.py --replications {args.replications} --flap-replications "
+          f"{args.flap_replications}: {time.perf_counter() - t0:.0f} s)")
+    return 1 if any(row.failures() for row in rows) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
