@@ -41,6 +41,38 @@ def samples_per_level_value(text: str) -> int:
     return value
 
 
+def with_method(argv: list[str], method: str) -> str:
+    """The command line argv with --method set to `method` (its FORM/SORM-only meaning kept otherwise)."""
+    out, skip = [], False
+    for i, arg in enumerate(argv):
+        if skip:
+            skip = False
+            continue
+        if arg == "--method" and i + 1 < len(argv):
+            out += ["--method", method]
+            skip = True
+        elif arg.startswith("--method="):
+            out.append(f"--method={method}")
+        else:
+            out.append(arg)
+    return "flaptaichi " + " ".join(shlex.quote(a) for a in out)
+
+
+def approximation_caveats(result, argv: list[str]) -> None:
+    """On stderr: why a FORM/SORM number cannot be trusted, or why there is none, and the command that checks."""
+    from flaptaichi.reliability.validity import suggestion
+
+    if not result.approximation:
+        return
+    for warning in result.warnings:
+        typer.echo(f"warning: {warning}", err=True)
+    if result.warnings:
+        typer.echo(f"warning: {suggestion(with_method(argv, 'is'))}", err=True)
+    elif not result.converged:
+        typer.echo(f"warning: no design point, so importance sampling cannot run either; "
+                   f"{suggestion(with_method(argv, 'subset'))}", err=True)
+
+
 @app.command("reliability")
 @user_errors
 def reliability(
@@ -102,6 +134,7 @@ def reliability(
         command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         reliability_file.write_result(out, result, reliability_file.run_attributes(cfg, identity, command))
         typer.echo(result.summary())
+        approximation_caveats(result, sys.argv[1:])
         typer.echo(f"wrote {out} (wall time {result.diagnostics['wall_time_s']:.1f} s)")
         if not result.converged:
             raise typer.Exit(1)

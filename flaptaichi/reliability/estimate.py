@@ -10,12 +10,12 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from flaptaichi.model.config import Config
+from flaptaichi.reliability.checked import checked_form, checked_sorm
 from flaptaichi.reliability.crude_batches import crude_monte_carlo
 from flaptaichi.reliability.form import form
 from flaptaichi.reliability.importance_sampling import importance_sampling
 from flaptaichi.reliability.model import FlapLimitFunction, LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.reliability.sorm import sorm
 from flaptaichi.reliability.streams import Checkpoint
 from flaptaichi.reliability.subset import SAMPLES_PER_LEVEL, subset_simulation
 
@@ -32,9 +32,9 @@ def run_method(g: LimitFunction, method: str, *, seed: int = 0, target_cov: floa
     if method == "crude":
         return crude_monte_carlo(g, max_evaluations=max_evaluations, **sampling, **common)
     if method == "form":
-        return form(g, progress=progress, **common)[0]
+        return checked_form(g, progress=progress, **common)
     if method == "sorm":
-        return sorm(g, progress=progress, **common)
+        return checked_sorm(g, progress=progress, **common)
     if method == "subset":
         return subset_simulation(g, max_evaluations=max_evaluations, samples_per_level=samples_per_level,
                                  **sampling, **common)

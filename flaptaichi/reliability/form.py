@@ -83,9 +83,9 @@ def _line_search(g: Callable[[np.ndarray], np.ndarray], u: np.ndarray, direction
 
 
 def design_point(component: Callable[[np.ndarray], np.ndarray], dimension: int, index: int = 0,
-                 progress: Callable[[str], None] | None = None) -> DesignPoint:
-    """iHLRF from the origin on one component margin g(u) (batched: (n, d) -> (n,))."""
-    u = np.zeros(dimension)
+                 progress: Callable[[str], None] | None = None, start: np.ndarray | None = None) -> DesignPoint:
+    """iHLRF from the origin (or `start`) on one component margin g(u) (batched: (n, d) -> (n,))."""
+    u = np.zeros(dimension) if start is None else np.asarray(start, dtype=float).copy()
     value, gradient = value_and_gradient(component, u)
     g0 = abs(value) if value != 0.0 else 1.0
     for iteration in range(1, MAX_ITERATIONS + 1):

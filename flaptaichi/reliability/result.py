@@ -7,9 +7,12 @@ returns `converged=False` and `failure_probability=None`; `summary()` then says 
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
+
+APPROXIMATIONS = ("FORM", "SORM")
 
 
 @dataclass(frozen=True)
@@ -43,13 +46,28 @@ class ProbabilityResult:
             return None
         return float(-norm.ppf(pf))
 
+    @property
+    def approximation(self) -> bool:
+        """FORM or SORM: a number with no sampling error and no estimate of its own error."""
+        return self.method in APPROXIMATIONS
+
+    @property
+    def warnings(self) -> list[str]:
+        """Why the number cannot be trusted (reliability.validity; empty: no check failed)."""
+        found = self.diagnostics.get("warnings", [])
+        return json.loads(found) if isinstance(found, str) else list(found)  # a file holds them as JSON text
+
     def summary(self) -> str:
         """One line: Pf with its interval, c.o.v. and evaluations (and the method's note), or why there is no
         number."""
-        head = f"{self.limit_state} ({self.method})"
+        head = f"{self.limit_state} ({self.method}{' approximation' if self.approximation else ''})"
         if not self.converged or self.failure_probability is None:
             reason = self.message or "did not converge"
             return f"{head}: no estimate: {reason} ({self.evaluations:,} model evaluations)"
+        if self.approximation:
+            caveat = f"; CANNOT BE TRUSTED ({len(self.warnings)} warning(s))" if self.warnings else ""
+            return (f"{head}: Pf = {_g(self.failure_probability)}, {self.evaluations:,} model evaluations; "
+                    f"{self.message}{caveat}")
         cov = "n/a" if self.coefficient_of_variation is None else f"{100 * self.coefficient_of_variation:.1f} %"
         interval = ("" if self.pf_lower is None or self.pf_upper is None
                     else f" [{_g(self.pf_lower)}, {_g(self.pf_upper)}] ({100 * self.confidence:g} %)")
@@ -64,7 +82,7 @@ class ProbabilityResult:
             "pf_lower": self.pf_lower, "pf_upper": self.pf_upper,
             "coefficient_of_variation": self.coefficient_of_variation, "reliability": self.reliability,
             "evaluations": self.evaluations, "confidence": self.confidence, "converged": self.converged,
-            "message": self.message,
+            "message": self.message, "approximation": self.approximation, "validity_warnings": len(self.warnings),
         }
         return {key: (math.nan if value is None else value) for key, value in values.items()}
 
