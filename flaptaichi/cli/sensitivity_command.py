@@ -181,7 +181,7 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
     from flaptaichi.model.sampling import input_space
     from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.run import engine
-    from flaptaichi.sensitivity.from_result import reliability_sensitivity
+    from flaptaichi.sensitivity.from_result import TooFewFailures, reliability_sensitivity
     from flaptaichi.storage import provenance, sensitivity_file, store
     from flaptaichi.studies.convergence import result_config
 
@@ -193,7 +193,10 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
     result = store.read_mc(path)
     factors = parse_scale(scale, input_space(result_config(result)).names) if scale is not None else None
     engine.init_taichi("cpu", threads)
-    study = reliability_sensitivity(result, limit, factors, chunk)
+    try:
+        study = reliability_sensitivity(result, limit, factors, chunk)
+    except TooFewFailures as exc:
+        fail(f"--reliability {path}, --limit {limit}: {exc}")
     for line in reliability_lines(study):
         typer.echo(line)
     if out is not None:
@@ -218,16 +221,20 @@ def reliability_lines(study) -> list[str]:
     lines = [f"{study.path}: {study.baseline.summary()}",
              f"score-function sensitivities of {study.limit} from {s.samples:,} samples ({study.invalid} with "
              f"status != 0, {UNSIMULATED_WORDS[study.config.limits.unsimulated]} as limits.unsimulated says), no "
-             "extra model evaluation; ranked by |elasticity|:",
-             f"{'input':<10} {'sigma':>10} {'sigma dPf/dmu':>22} {'dPf/dsigma':>24} {'elasticity':>20}"
+             "extra model evaluation; ranked by |elasticity|, the ones within 2 s.e. of 0 last:",
+             f"{'input':<10} {'sigma':>10} {'sigma dPf/dmu':>22} {'sigma dPf/dsigma':>24} {'elasticity':>20}"
              + "".join(f"{f'FORM alpha^2 ({k + 1})':>18}" for k in range(len(study.design_points)))]
+    significant = s.significant()
     for i in s.ranking()[:TABLE_ROWS]:
         sig = s.sigmas[i]
-        lines.append(f"{s.names[i]:<10} {sig:10.4g} {sig * s.d_mean[i]:+10.4f} ± {sig * s.d_mean_se[i]:.4f}"
-                     f" {s.d_sigma[i]:+12.4g} ± {s.d_sigma_se[i]:.3g} {s.elasticity[i]:+9.3f} ± "
+        lines.append(f"{s.names[i]:<10} {sig:10.4g} {sig * s.d_mean[i]:+10.4g} ± {sig * s.d_mean_se[i]:.3g}"
+                     f" {sig * s.d_sigma[i]:+12.4g} ± {sig * s.d_sigma_se[i]:.3g} {s.elasticity[i]:+9.3f} ± "
                      f"{s.elasticity_se[i]:.3f}"
-                     + "".join(f"{p.importance_factors[i]:18.4f}" for p in study.design_points))
-    lines.append("(dPf/dmu per unit of the input, m, deg or N; elasticity = sigma/Pf dPf/dsigma)")
+                     + "".join(f"{p.importance_factors[i]:18.4f}" for p in study.design_points)
+                     + ("" if significant[i] else "  not distinguishable from 0"))
+    lines.append("(sigma dPf/dmu, sigma dPf/dsigma: the change of Pf per one-sigma change of the input's mean or "
+                 "sigma, sigma in the input's unit, m, deg or N; elasticity = sigma/Pf dPf/dsigma; "
+                 "'not distinguishable from 0': |elasticity| < 2 s.e.)")
     for k, p in enumerate(study.design_points):
         state = "converged" if p.converged else f"NOT converged ({p.message}): its alpha^2 is not a design point's"
         lines.append(f"FORM design point {k + 1}: beta = {p.beta:.4f}, Phi(-beta) = {p.failure_probability:.4g}, "

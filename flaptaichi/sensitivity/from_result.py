@@ -29,6 +29,10 @@ from flaptaichi.studies.convergence import result_config
 RERUN = "common-random-number crude run"
 
 
+class TooFewFailures(ValueError):
+    """Fewer than score.MIN_FAILURES failures among the valid samples."""
+
+
 @dataclass(frozen=True)
 class WhatIf:
     """Pf with scaled tolerances, how it was obtained, and its paired change from the file's Pf."""
@@ -102,8 +106,11 @@ def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, fl
     flags, valid = crude.counted(ls.failed(result.outputs, config), result.status, config.limits)
     baseline = crude.as_result(limit, crude.estimate_of(ls.failed(result.outputs, config), result.status,
                                                         config.limits))
-    u = space.to_u({name: result.inputs[name][valid] for name in space.names})
     failed = flags[valid]
+    if np.count_nonzero(failed) < score.MIN_FAILURES:
+        raise TooFewFailures(f"{np.count_nonzero(failed)} failures in {len(failed):,} samples: too few for "
+                             "reliability sensitivities; run more samples or use --method is")
+    u = space.to_u({name: result.inputs[name][valid] for name in space.names})
     sens = score.score_sensitivities(u, failed, space.sigmas, space.names, limit)
     change = what_if(result, config, limit, scale, u, failed, valid, chunk) if scale else None
     points, evaluations = form_importance(config, limit) if form else ((), 0)

@@ -36,6 +36,8 @@ ESS_THRESHOLD = 0.1
 #: a sigma factor at or above sqrt(2) gives weights of infinite variance
 MAX_REWEIGHT_FACTOR = float(np.sqrt(2.0))
 REWEIGHTED = "re-weighted crude samples (likelihood ratio)"
+SIGNIFICANCE = 2.0       # |estimate| / s.e. below this: not distinguishable from 0
+MIN_FAILURES = 10        # fewer failures: the score-function estimates are noise
 
 
 @dataclass(frozen=True)
@@ -54,9 +56,18 @@ class ScoreSensitivities:
     elasticity: np.ndarray
     elasticity_se: np.ndarray
 
+    def significant(self) -> np.ndarray:
+        """(d,) bool: the elasticity is at least SIGNIFICANCE standard errors from 0 (else: not distinguishable
+        from 0 at these samples)."""
+        with np.errstate(invalid="ignore"):
+            return np.abs(self.elasticity) >= SIGNIFICANCE * self.elasticity_se
+
     def ranking(self) -> list[int]:
-        """Input positions by decreasing |elasticity| (how much a relative tolerance change moves Pf)."""
-        return sorted(range(len(self.names)), key=lambda i: -abs(np.nan_to_num(self.elasticity[i])))
+        """Input positions: the significant ones by decreasing |elasticity| (how much a relative tolerance change
+        moves Pf), then the ones not distinguishable from 0, by the same key."""
+        significant = self.significant()
+        return sorted(range(len(self.names)),
+                      key=lambda i: (not significant[i], -abs(np.nan_to_num(self.elasticity[i]))))
 
 
 def _mean_se(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
