@@ -74,7 +74,9 @@ def test_convergence_cv_equals_numpy(result):
         direct = np.array([np.std(x[:n], ddof=1) / np.mean(x[:n]) for n in study.samples])
         np.testing.assert_allclose(study.cv[key], direct, rtol=1e-12)
         assert study.final_cv[key] == pytest.approx(np.std(x, ddof=1) / np.mean(x), rel=1e-12)
-        assert study.stable_from[key] == stable_from(study.samples, study.cv[key], 0.01)
+        every = np.arange(100, n_ok + 1)
+        direct_every = np.array([np.std(x[:n], ddof=1) / np.mean(x[:n]) for n in every])
+        assert study.stable_from[key] == stable_from(every, direct_every, 0.01)  # every n, not the table's grid
     # final c.o.v. measured on these 400 samples; a sample c.o.v.'s relative std is about 1 / sqrt(2 n) = 3.5 %
     # (its mean is far from 0): 4 of them allowed
     for key, measured in (("deflection", 0.00776), ("omega", 0.00658), ("alpha", 0.01137)):
@@ -93,6 +95,17 @@ def _config(result):
     from flaptaichi.studies.convergence import result_config
 
     return result_config(result)
+
+
+def test_stable_from_does_not_depend_on_points_and_the_table_has_a_row_per_point(result):
+    from flaptaichi.studies.convergence import convergence_lines
+
+    coarse, fine = convergence_study(result, points=5), convergence_study(result, points=60)
+    assert coarse.stable_from == fine.stable_from
+    for study in (coarse, fine):
+        rows = [line for line in convergence_lines(study) if line.strip()[:1].isdigit()]
+        assert len(rows) == len(study.samples)
+    assert len(fine.samples) > 10
 
 
 def test_stable_from_synthetic():

@@ -53,7 +53,7 @@ class ConvergenceStudy:
     samples: np.ndarray                        # n, increasing, int64
     cv: dict[str, np.ndarray]                  # 'deflection', 'omega', 'alpha' -> CV(n)
     final_cv: dict[str, float]                 # CV over all valid samples
-    stable_from: dict[str, int | None]         # first n from which CV stays within `tolerance` of final_cv
+    stable_from: dict[str, int | None]         # first n (of every n >= start) from which CV stays within tolerance
     reliability: dict[str, ReliabilityCurve]   # limit state -> R(n) and its Clopper-Pearson band
     tolerance: float = 0.01
     outputs: dict[str, str] | None = None      # study variable -> per-sample output used
@@ -80,6 +80,20 @@ def cumulative_cv(values: np.ndarray, ns: np.ndarray) -> np.ndarray:
     return out
 
 
+def every_cv(values: np.ndarray, start: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n, CV of the first n values) for every n from start to len(values): running sums about the overall mean
+    (no cancellation: the deviations are small against the values)."""
+    centre = float(values.mean())
+    d = values - centre
+    s1, s2 = np.cumsum(d), np.cumsum(d * d)
+    n = np.arange(1, len(values) + 1, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = centre + s1 / n
+        std = np.sqrt(np.maximum(s2 - s1 * s1 / n, 0.0) / (n - 1))
+        cv = np.where(mean != 0, std / mean, math.nan)
+    return np.arange(start, len(values) + 1), cv[start - 1:]
+
+
 def stable_from(samples: np.ndarray, cv: np.ndarray, tolerance: float = 0.01) -> int | None:
     """The smallest n in `samples` from which every later CV is within tolerance * |final| of the final CV.
 
@@ -104,21 +118,22 @@ def convergence_study(result: MCResult, points: int = 60, tolerance: float = 0.0
     except KeyError as exc:
         raise StudyError(f"file {str(result.path)!r}: no per-sample output {exc}") from None
     cv = {key: cumulative_cv(values, ns) for key, values in series.items()}
+    every = {key: every_cv(values, int(ns[0])) for key, values in series.items()}  # the verdict: every n
     config = result_config(result)
     reliability = {name: estimate_curve(_counted_flags(ls.failed(result.outputs, config), result.status, config), ns,
                                         config.limits.confidence)
                    for name, ls in LIMIT_STATES.items()}
     return ConvergenceStudy(
         samples=ns, cv=cv, final_cv={key: float(values[-1]) for key, values in cv.items()},
-        stable_from={key: stable_from(ns, values, tolerance) for key, values in cv.items()},
+        stable_from={key: stable_from(*every[key], tolerance) for key in cv},
         reliability=reliability, tolerance=tolerance,
         outputs={key: name for key, (name, _) in CV_OUTPUTS.items()}, valid_samples=n_valid)
 
 
-def convergence_lines(study: ConvergenceStudy, rows: int = 10) -> list[str]:
-    """A short text table of the study (about `rows` of its points) and the n from which each CV is stable."""
-    k = len(study.samples)
-    picks = sorted(set(np.round(np.linspace(0, k - 1, min(rows, k))).astype(int).tolist()))
+def convergence_lines(study: ConvergenceStudy) -> list[str]:
+    """A text table of the study (a row per sample count, as many as --points gave) and the n from which each CV
+    is stable (computed on every n, so it does not depend on the table's points)."""
+    picks = range(len(study.samples))
     header = f"{'n':>9} {'CV delta':>11} {'CV omega':>11} {'CV alpha':>11}"
     for name in study.reliability:
         header += f"  {'R ' + name:>34}"
@@ -136,5 +151,6 @@ def convergence_lines(study: ConvergenceStudy, rows: int = 10) -> list[str]:
         n = study.stable_from[key]
         where = f"from n = {n}" if n is not None else "undefined (final CV is 0 or not finite)"
         lines.append(f"CV {key} ({study.outputs[key]}) = {study.final_cv[key]:.4e}; "
-                     f"stays within {pct} of its final value {where}")
+                     f"stays within {pct} of its final value {where} (checked at every n from "
+                     f"{study.samples[0]} to {study.valid_samples})")
     return lines
