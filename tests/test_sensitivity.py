@@ -127,3 +127,28 @@ def test_chunking_of_the_evaluation_changes_no_number():
 def test_sobol_sequence_needs_a_power_of_two():
     with pytest.raises(ValueError, match="power of two"):
         unit_points(100, 2, seed=0, sequence="sobol")
+
+
+def test_stable_only_when_no_large_index_moved_more_than_its_half_width():
+    from flaptaichi.sensitivity.design import saltelli_design, single_factors
+    from flaptaichi.sensitivity.sobol import analyse, evaluate, stable_indices
+
+    n = 2048
+    design = saltelli_design(n, 2, single_factors(["x1", "x2"]), lambda p: p, seed=5)
+    rows = np.arange(n)
+
+    def drifting(x):  # the first half of the base rows sees x1 only, the second half x1 + x2: S_x2 drifts up
+        return x[:, :1] + (design_row >= n // 2)[:, None] * x[:, 1:2]
+
+    blocks = design.blocks(0, n)
+    design_row = np.tile(rows, design.n_blocks)
+    y = drifting(blocks.reshape(-1, 2)).reshape(design.n_blocks, n, 1)
+    drift = analyse(y, ["x1", "x2"], [False, False], ["y"], seed=1, resamples=100)
+    assert not drift.stable[0]
+    steady = analyse(evaluate(design, lambda x: (x[:, 0] + x[:, 1])[:, None], n), ["x1", "x2"], [False, False],
+                     ["y"], seed=1, resamples=100)
+    assert steady.stable[0]
+    # the rule itself: a 0.3 index moving 1.5 half-widths fails, 0.5 passes; a 0.03 index is not checked
+    half = np.full((1, 1), 0.02)
+    for path, expected in (([0.30, 0.33], False), ([0.30, 0.31], True), ([0.01, 0.04], True)):
+        assert stable_indices(np.array(path)[:, None, None], half)[0, 0] == expected

@@ -170,8 +170,9 @@ def sobol_lines(res, status_counts: dict[str, int], wall: float, selection: Opti
     lines.append("convergence (total index of the top inputs vs base samples): " + "; ".join(
         f"N = {size}: " + ", ".join(f"{res.factors[i]} {res.convergence_total[j, i, 0]:.3f}" for i in top)
         for j, size in enumerate(res.convergence_samples)))
-    lines.append("convergence check: " + ("stable (every index within 2 half-widths of its N/2 value)"
-                                          if res.stable[0] else "NOT stable: increase --samples"))
+    lines.append("convergence check: " + ("stable (no index >= 0.05 moved by more than its half-width from N/2 to N)"
+                                          if res.stable[0] else "NOT stable: an index >= 0.05 moved by more than "
+                                          "its half-width from N/2 to N; increase --samples"))
     return lines
 
 

@@ -30,8 +30,12 @@ Model = Callable[[np.ndarray], np.ndarray]
 
 #: base-sample fractions of the convergence check
 CONVERGENCE_FRACTIONS = (1 / 8, 1 / 4, 1 / 2, 1.0)
-#: an index is stable when |index(N) - index(N/2)| is at most this many bootstrap half-widths at N
-STABLE_HALF_WIDTHS = 2.0
+#: an index is stable when |index(N) - index(N/2)| is at most this many bootstrap half-widths at N: the N/2 rows
+#: are a prefix of the N rows, so Var(S_N - S_N/2) = Var(S_N/2) - Var(S_N) ~ Var(S_N) and one half-width
+#: (1.96 standard deviations) is a two-sided 5 % test of "no drift over the last doubling"
+STABLE_HALF_WIDTHS = 1.0
+#: indices below this (at N and N/2) are not checked: their movement changes no ranking that matters
+STABLE_MIN_INDEX = 0.05
 #: bootstrap stream of the seed (the design uses Philox counter 0)
 BOOTSTRAP_COUNTER = (0, 0, 1, 0)
 
@@ -85,7 +89,8 @@ class SobolIndices:
     """Indices of m factors for k outputs, with bootstrap percentile intervals at `confidence`.
 
     Arrays are (m, k); `convergence_*` are (levels, m, k) at base sizes `convergence_samples` (prefixes).
-    `stable` (k,): every index moved by at most STABLE_HALF_WIDTHS half-widths between N/2 and N.
+    `stable` (k,): no index >= STABLE_MIN_INDEX moved by more than STABLE_HALF_WIDTHS of its half-widths between
+    N/2 and N.
     """
 
     factors: tuple[str, ...]
@@ -136,6 +141,17 @@ def convergence(y: np.ndarray, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     return sizes, np.array(firsts), np.array(totals)
 
 
+def stable_indices(path: np.ndarray, half_width: np.ndarray) -> np.ndarray:
+    """(m, k) bool: the index did not move by more than STABLE_HALF_WIDTHS half-widths over the last doubling,
+    or is below STABLE_MIN_INDEX at N and N/2. `path` (levels, m, k): the index on the prefixes."""
+    if len(path) < 2:
+        return np.ones(path.shape[1:], dtype=bool)
+    last, before = path[-1], path[-2]
+    small = (np.abs(last) < STABLE_MIN_INDEX) & (np.abs(before) < STABLE_MIN_INDEX)
+    with np.errstate(invalid="ignore"):
+        return small | (np.abs(last - before) <= STABLE_HALF_WIDTHS * half_width)
+
+
 def analyse(y: np.ndarray, factors: Sequence[str], groups: Sequence[bool], outputs: Sequence[str], seed: int,
             resamples: int = 500, confidence: float = 0.95) -> SobolIndices:
     """Indices, bootstrap intervals and the convergence check from the block values y (2 + m, N, k)."""
@@ -153,8 +169,8 @@ def analyse(y: np.ndarray, factors: Sequence[str], groups: Sequence[bool], outpu
         low_high = [np.nanpercentile(b, [tail, 100 - tail], axis=0) for b in (boot_first, boot_total)]
     sizes, conv_first, conv_total = convergence(y, ok)
     half = [(hi - lo) / 2 for lo, hi in low_high]
-    moved = [np.abs(c[-1] - c[-2]) if len(c) > 1 else np.zeros_like(c[-1]) for c in (conv_first, conv_total)]
-    stable = np.all((moved[0] <= STABLE_HALF_WIDTHS * half[0]) & (moved[1] <= STABLE_HALF_WIDTHS * half[1]), axis=0)
+    checks = [stable_indices(c, h) for c, h in ((conv_first, half[0]), (conv_total, half[1]))]
+    stable = np.all(checks[0] & checks[1], axis=0)
     return SobolIndices(
         factors=tuple(factors), groups=tuple(groups), outputs=tuple(outputs), first=first,
         first_low=low_high[0][0], first_high=low_high[0][1], total=total, total_low=low_high[1][0],
