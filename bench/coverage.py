@@ -311,11 +311,15 @@ def table(rows: Sequence[Row]) -> list[str]:
     return lines
 
 
+PARTS = {"analytic": analytic_rows, "sobol": sobol_rows, "score": score_rows, "flap": flap_rows}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--replications", type=int, default=200, help="R of the analytic cases")
     parser.add_argument("--flap-replications", type=int, default=50, help="R of the flap case (0: skip it)")
     parser.add_argument("--flap-reference", action="store_true", help="recompute and store the flap reference")
+    parser.add_argument("--only", action="append", choices=PARTS, help="run only these parts (repeatable)")
     args = parser.parse_args(argv)
     from flaptaichi.run import engine
 
@@ -326,12 +330,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps(reference, indent=1))
         return 0
     t0 = time.perf_counter()
-    rows = analytic_rows(args.replications) + sobol_rows(args.replications) + score_rows(args.replications)
-    if args.flap_replications:
-        rows += flap_rows(args.flap_replications)
+    parts = args.only or PARTS
+    rows: list[Row] = []
+    for part in parts:
+        if part == "flap" and args.flap_replications:
+            rows += flap_rows(args.flap_replications)
+        elif part != "flap":
+            rows += PARTS[part](args.replications)
     print("\n".join(table(rows)))
+    only = "".join(f" --only {part}" for part in args.only or ())
     print(f"\n(nice python bench/coverage.py --replications {args.replications} --flap-replications "
-          f"{args.flap_replications}: {time.perf_counter() - t0:.0f} s)")
+          f"{args.flap_replications}{only}: {time.perf_counter() - t0:.0f} s wall, "
+          f"{time.process_time():.0f} s CPU)")
     return 1 if any(row.failures() for row in rows) else 0
 
 

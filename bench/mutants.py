@@ -166,6 +166,22 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("wear_projection_gamma_plus_alpha", "flaptaichi/studies/wear.py",
            "math.cos(math.radians(gamma_deg - alpha_deg))", "math.cos(math.radians(gamma_deg + alpha_deg))",
            ("tests/test_studies.py", "-k", "wear_projection_math")),
+    # ---- honest uncertainty (issue 22)
+    Mutant("subset_gamma_dropped", "flaptaichi/reliability/subset.py",
+           "(1.0 - p) / (self.n * p) * (1.0 + gamma)", "(1.0 - p) / (self.n * p)",
+           ("tests/test_coverage.py",)),
+    Mutant("subset_cov_from_one_replica_formula", "flaptaichi/reliability/subset.py",
+           "if len(pfs) >= MIN_REPLICAS:", "if len(pfs) >= 10**9:",
+           ("tests/test_coverage.py",)),
+    Mutant("subset_series_as_one_term", "flaptaichi/reliability/subset.py",
+           "self.terms = g.n_components", "self.terms = 1",
+           ("tests/test_rare_analytic.py", "-k", "two_sided")),
+    Mutant("form_beta_limit_unchecked", "flaptaichi/reliability/validity.py",
+           "for k, b in enumerate(betas) if b > BETA_LIMIT]", "for k, b in enumerate(betas) if b > 10 * BETA_LIMIT]",
+           ("tests/test_form_validity.py", "-k", "beta_above")),
+    Mutant("sensitivity_noise_ranked_first", "flaptaichi/sensitivity/score.py",
+           "key=lambda i: (not significant[i], -abs(", "key=lambda i: (False, -abs(",
+           ("tests/test_sensitivity_significance.py", "-k", "noise_is_ranked")),
 )
 
 
