@@ -49,7 +49,7 @@ COVERAGE_TARGET = (0.92, 0.98)
 RATIO_TARGET = (0.8, 1.25)
 LOWER_BOUND_RATIO_TARGET = (0.7, 1.05)
 BIAS_SIGMAS, BIAS_RELATIVE = 2.0, 0.02
-TARGET_COV = 0.1          # of every sampling estimator's run
+TARGET_COV = 0.2          # of every sampling estimator's run (subset: 10 replicas, the fewest it trusts, at 1e-9)
 MAX_EVALUATIONS = 2_000_000
 
 
@@ -170,25 +170,32 @@ def subset_replica_row(case: str, g_factory: Callable, exact: float, replication
     return relative_row("subset, one replica, Au-Beck", case, exact, pfs, claimed, None, lower_bound=True)
 
 
-def analytic_rows(replications: int) -> list[Row]:
-    """Every sampling estimator on the analytic limit states."""
+def analytic_cases() -> list[tuple[str, Callable, float]]:
+    """(name, limit-function factory, exact Pf) of the analytic limit states: linear 1e-3, 1e-6, 1e-9, the
+    two-sided and the parabolic one."""
     from scipy.stats import norm as normal
 
     t = _analytic()
-    rows: list[Row] = []
     linear_cases = [(f"linear 20-D, Pf {level}", lambda b=t.BETAS[level]: t.linear(b), float(normal.sf(t.BETAS[level])))
                     for level in t.BETAS]
     beta6 = t.BETAS["1e-6"]
     parabolic_exact = t.parabolic(beta6, 0.05)[1]
     other = [("two-sided 20-D, Pf 2e-6", lambda: t.two_sided(beta6), 2.0 * float(normal.sf(beta6))),
              ("parabolic 20-D, kappa 0.05", lambda: t.parabolic(beta6, 0.05)[0], parabolic_exact)]
-    rows += sampling_rows("crude", linear_cases[0][0], linear_cases[0][1], linear_cases[0][2], replications)
-    for case, factory, exact in linear_cases + other:
-        rows += sampling_rows("is", case, factory, exact, replications)
-        rows += sampling_rows("subset", case, factory, exact, replications)
-    for case, factory, exact in linear_cases:
-        rows.append(subset_replica_row(case, factory, exact, replications))
-    return rows
+    return linear_cases + other
+
+
+def analytic_rows(replications: int) -> list[Row]:
+    """Crude MC, importance sampling and the per-replica Au-Beck rows on the analytic limit states."""
+    cases = analytic_cases()
+    rows = sampling_rows("crude", *cases[0], replications)
+    rows += [row for case in cases for row in sampling_rows("is", *case, replications)]
+    return rows + [subset_replica_row(*case, replications) for case in cases[:3]]
+
+
+def subset_rows(replications: int) -> list[Row]:
+    """Subset simulation on the analytic limit states."""
+    return [row for case in analytic_cases() for row in sampling_rows("subset", *case, replications)]
 
 
 # ------------------------------------------------------------------------------------------ Sobol' and score
@@ -311,7 +318,7 @@ def table(rows: Sequence[Row]) -> list[str]:
     return lines
 
 
-PARTS = {"analytic": analytic_rows, "sobol": sobol_rows, "score": score_rows, "flap": flap_rows}
+PARTS = {"analytic": analytic_rows, "subset": subset_rows, "sobol": sobol_rows, "score": score_rows, "flap": flap_rows}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
