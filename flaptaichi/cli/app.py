@@ -392,7 +392,7 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         target_cov: str = typer.Option("0.1", "--target-cov", help="With --method is|subset: the c.o.v. to reach."),
         max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="With --method is|subset: model "
                                             "evaluations per point at most."),
-        samples_per_level: str = typer.Option("2000", "--samples-per-level", help="With --method subset: N."),
+        samples_per_level: str = typer.Option("1000", "--samples-per-level", help="With --method subset: N."),
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
         method = choice("--method", method, SWEEP_METHODS)

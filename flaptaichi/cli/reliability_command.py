@@ -82,7 +82,7 @@ def reliability(
     out: Path = typer.Option(..., "--out", help="Result file (HDF5)."),
     target_cov: str = typer.Option("0.1", "--target-cov", help="Stop when the estimate's c.o.v. is this small."),
     max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="Model evaluations at most."),
-    samples_per_level: str = typer.Option("2000", "--samples-per-level", help="Subset simulation: N per level."),
+    samples_per_level: str = typer.Option("1000", "--samples-per-level", help="Subset simulation: N per level."),
     wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
     config: ConfigOption = None,

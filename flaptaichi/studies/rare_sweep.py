@@ -19,6 +19,7 @@ from flaptaichi.model.config import Config
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.reliability.subset import SAMPLES_PER_LEVEL
 from flaptaichi.run.montecarlo import config_digest
 from flaptaichi.storage import provenance, reliability_file, store
 from flaptaichi.storage.lock import output_lock
@@ -86,7 +87,7 @@ class RareSweepTable:
 
 
 def run_rare_sweep(parameter: str, values: list[float], config: Config, method: str, *, seed: int = 0,
-                   target_cov: float = 0.1, max_evaluations: int = 100_000, samples_per_level: int = 2000,
+                   target_cov: float = 0.1, max_evaluations: int = 100_000, samples_per_level: int = SAMPLES_PER_LEVEL,
                    out: str | Path, force: bool = False, command: str = "",
                    progress: Callable[[str], None] | None = None) -> RareSweepTable:
     """Estimate the sweep's limit state at every value by `method` and write the sweep file `out` (+ .csv, .md).
