@@ -63,7 +63,7 @@ def rare_files(tmp_path_factory, taichi_cpu, small_config):
 
     root = tmp_path_factory.mktemp("rare")
     cfg = small_config.with_values(wear=0.008)
-    results = [estimate(cfg, "deflection_accuracy", m, seed=1, target_cov=0.2, max_evaluations=20_000,
+    results = [estimate(cfg, "deflection_accuracy", m, seed=1, target_cov=0.2, max_evaluations=50_000,
                         samples_per_level=500) for m in ("is", "subset")]
     return [reliability_file.write_result(root / f"{r.method}.h5", r, {"seed": 1}) for r in results], results
 
