@@ -43,7 +43,8 @@ MIN_REPLICAS = 10         # replicas before their spread is trusted as the c.o.v
 TARGET_ACCEPTANCE = 0.44  # aCS target acceptance rate
 LAMBDA_START = 0.6        # aCS initial scaling
 MAX_LEVELS = 60           # p0^60 = 1e-60: a run that has not reached g = 0 by then stops
-NEGLIGIBLE_TERM = 1e-3    # a later term whose product of levels falls below this x the earlier terms' sum stops (0)
+NEGLIGIBLE_TERM = 1e-2    # a later term whose running product (an upper bound of its estimate) falls below this x
+#                           the earlier terms' sum stops and counts 0: a low bias under 1 %
 LEVEL_KEYS = ("term", "threshold", "probability", "gamma", "delta2", "acceptance", "samples", "evaluations")
 
 
