@@ -13,9 +13,10 @@ not Au & Beck's formula: delta^2 = sum_j delta_j^2 with delta_j^2 = (1 - P_j) / 
 Beck 2001, eq. 27-29; gamma_j from the chains' indicator correlation, `chain_gamma`) assumes the levels'
 estimates uncorrelated, but the seeds of level j + 1 are level j's samples, so they are not; Au & Beck bound it
 by the fully correlated case (sum_j delta_j)^2 (UQpy reports both, as its independent and dependent chains'
-c.o.v.). On the 20-D linear limit states (bench/coverage.py) the spread of one replica is 1.1-1.4 x the first
-and 0.45-0.6 x the second, on the flap (deflection, wear 0) 1.4 x the first: neither is within the
-[0.8, 1.25] the harness asks, the replicas' spread is (it needs no model of the correlation). Both formulas are
+c.o.v.). On the 20-D linear limit states (bench/coverage.py) the spread of one replica is 1.05-1.6 x the first
+and 0.45-0.6 x the second; on the flap (deflection, wear 0) 1.16 x the first (200 replicas; the issue measured
+1.38 x over 502 at N = 2000): neither is reliably within the harness's [0.8, 1.25], the replicas' spread is
+(it needs no model of the correlation). Both formulas are
 kept per replica as diagnostics (`replica_bounds`). The number of replicas is planned once from the first
 MIN_REPLICAS (Stein's two-stage rule: R = ceil(R0 (c.o.v._R0 / target)^2)) and re-planned only if the planned
 R falls short, so the stopping point depends little on the later replicas' own spread. No bias is detectable
