@@ -19,8 +19,9 @@ and 0.45-0.6 x the second; on the flap (deflection, wear 0) 1.16 x the first (20
 (it needs no model of the correlation). Both formulas are
 kept per replica as diagnostics (`replica_bounds`). The number of replicas is planned once from the first
 MIN_REPLICAS (Stein's two-stage rule: R = ceil(R0 (c.o.v._R0 / target)^2)) and re-planned only if the planned
-R falls short, so the stopping point depends little on the later replicas' own spread. No bias is detectable
-on the analytic cases (|bias| < 2 s.e. at 1 % s.e., bench/coverage.py); Au & Beck's O(1/N) bias is below that.
+R falls short, so the stopping point depends little on the later replicas' own spread. No bias is
+detectable on the linear cases and the flap (bench/coverage.py); Au & Beck's O(1/N) bias shows on the curved
+parabolic case: -5 % at N = 1000, -0.9 +- 1.3 % at N = 4000.
 """
 from __future__ import annotations
 
