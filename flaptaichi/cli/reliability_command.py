@@ -5,6 +5,8 @@ point); 2 bad input, including a limit state that never failed within --max-eval
 """
 from __future__ import annotations
 
+import shlex
+import sys
 from pathlib import Path
 from typing import Optional
 
@@ -39,6 +41,38 @@ from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.storage.store import partial_dir
 
 
+def with_method(argv: list[str], method: str) -> str:
+    """The command line argv with --method set to `method` (its FORM/SORM-only meaning kept otherwise)."""
+    out, skip = [], False
+    for i, arg in enumerate(argv):
+        if skip:
+            skip = False
+            continue
+        if arg == "--method" and i + 1 < len(argv):
+            out += ["--method", method]
+            skip = True
+        elif arg.startswith("--method="):
+            out.append(f"--method={method}")
+        else:
+            out.append(arg)
+    return "flaptaichi " + " ".join(shlex.quote(a) for a in out)
+
+
+def approximation_caveats(result, argv: list[str]) -> None:
+    """On stderr: why a FORM/SORM number cannot be trusted, or why there is none, and the command that checks."""
+    from flaptaichi.reliability.validity import suggestion
+
+    if not result.approximation:
+        return
+    for warning in result.warnings:
+        typer.echo(f"warning: {warning}", err=True)
+    if result.warnings:
+        typer.echo(f"warning: {suggestion(with_method(argv, 'is'))}", err=True)
+    elif not result.converged:
+        typer.echo(f"warning: no design point, so importance sampling cannot run either; "
+                   f"{suggestion(with_method(argv, 'subset'))}", err=True)
+
+
 @app.command("reliability")
 @user_errors
 def reliability(
@@ -51,7 +85,7 @@ def reliability(
                                           "exactly this many (no c.o.v. target): 1e5, 100000 or 100_000."),
     target_cov: str = typer.Option("0.1", "--target-cov", help="Stop when the estimate's c.o.v. is this small."),
     max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="Model evaluations at most."),
-    samples_per_level: str = typer.Option("2000", "--samples-per-level", help="Subset simulation: N per level."),
+    samples_per_level: str = typer.Option("1000", "--samples-per-level", help="Subset simulation: N per level."),
     wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
     config: ConfigOption = None,
@@ -94,6 +128,8 @@ def reliability(
              f"{partial_dir(out) if limit != 'both' else out.parent}; run the same command with --resume to finish",
              code=130 if interrupted else 1)
     typer.echo(run.summary())
+    for estimate in run.estimates.values():
+        approximation_caveats(estimate, sys.argv[1:])
     if not run.converged:
         raise typer.Exit(1)
 

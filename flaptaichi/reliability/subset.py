@@ -5,10 +5,23 @@ N p0 samples below it seed as many Markov chains of length 1/p0. All chains adva
 per MCMC step carries every chain's proposal. Proposal of the aCS: v = rho u + sigma xi per dimension, with
 sigma_i = min(1, lambda s_i) (s_i: the seeds' standard deviation) and rho_i = sqrt(1 - sigma_i^2), accepted when
 g(v) < b_j; lambda adapts after every step toward the acceptance rate 0.44 and carries over from one level to
-the next (it starts each replica at LAMBDA_START). Pf = prod P_j; its c.o.v. is
-sqrt(sum delta_j^2) with delta_j^2 = (1 - P_j) / (N P_j) (1 + gamma_j), gamma_j from the chains' indicator
-correlation (Au & Beck 2001, eq. 27-29). Independent replicas are averaged until the target c.o.v. is met or the
-budget is spent. Interval: lognormal approximation from the c.o.v.
+the next (it starts each replica at LAMBDA_START). One replica gives Pf = prod P_j.
+
+The c.o.v. that is printed and that stops the run is the spread of independent replicas (different seeds):
+c.o.v. = s / (sqrt(R) mean) over R >= MIN_REPLICAS replicas, interval lognormal with Student's t_(R-1). Why
+not Au & Beck's formula: delta^2 = sum_j delta_j^2 with delta_j^2 = (1 - P_j) / (N P_j) (1 + gamma_j) (Au &
+Beck 2001, eq. 27-29; gamma_j from the chains' indicator correlation, `chain_gamma`) assumes the levels'
+estimates uncorrelated, but the seeds of level j + 1 are level j's samples, so they are not; Au & Beck bound it
+by the fully correlated case (sum_j delta_j)^2 (UQpy reports both, as its independent and dependent chains'
+c.o.v.). On the 20-D linear limit states (bench/coverage.py) the spread of one replica is 1.05-1.6 x the first
+and 0.45-0.6 x the second; on the flap (deflection, wear 0) 1.16 x the first (200 replicas; the issue measured
+1.38 x over 502 at N = 2000): neither is reliably within the harness's [0.8, 1.25], the replicas' spread is
+(it needs no model of the correlation). Both formulas are
+kept per replica as diagnostics (`replica_bounds`). The number of replicas is planned once from the first
+MIN_REPLICAS (Stein's two-stage rule: R = ceil(R0 (c.o.v._R0 / target)^2)) and re-planned only if the planned
+R falls short, so the stopping point depends little on the later replicas' own spread. No bias is
+detectable on the linear cases and the flap (bench/coverage.py); Au & Beck's O(1/N) bias shows on the curved
+parabolic case: -5 % at N = 1000, -0.9 +- 1.3 % at N = 4000.
 """
 from __future__ import annotations
 
@@ -18,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from flaptaichi.reliability.model import LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
@@ -25,11 +39,15 @@ from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint, generator
 
 METHOD = "subset simulation"
 P0 = 0.1                  # conditional probability of each level
-SAMPLES_PER_LEVEL = 2000  # N
+SAMPLES_PER_LEVEL = 1000  # N: the same variance x cost as 500-4000 on the harness, and MIN_REPLICAS replicas of
+#                           a 1e-6 limit state fit in 1e5 evaluations
+MIN_REPLICAS = 10         # replicas before their spread is trusted as the c.o.v. (t_9: the interval widens)
 TARGET_ACCEPTANCE = 0.44  # aCS target acceptance rate
 LAMBDA_START = 0.6        # aCS initial scaling
 MAX_LEVELS = 60           # p0^60 = 1e-60: a run that has not reached g = 0 by then stops
-LEVEL_KEYS = ("threshold", "probability", "gamma", "delta2", "acceptance", "samples", "evaluations")
+NEGLIGIBLE_TERM = 1e-2    # a later term whose running product (an upper bound of its estimate) falls below this x
+#                           the earlier terms' sum stops and counts 0: a low bias under 1 %
+LEVEL_KEYS = ("term", "threshold", "probability", "gamma", "delta2", "acceptance", "samples", "evaluations")
 
 
 def chain_gamma(indicator: np.ndarray, p: float) -> float:
@@ -61,6 +79,9 @@ class SubsetState:
     evaluations: int = 0
     invalid: int = 0
     scale: float = LAMBDA_START                                             # aCS lambda of the next level
+    planned: int = MIN_REPLICAS                                             # replicas to run before stopping
+    term: int = 0                                                           # series term of the current run
+    term_pfs: list[float] = field(default_factory=list)                     # finished terms of this replica
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"replica": np.array(self.replica), "u": self.u, "y": self.y,
@@ -69,13 +90,15 @@ class SubsetState:
                 "finished": np.array(self.finished, dtype=float).reshape(-1, 3),
                 "all_levels": np.array(self.all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1),
                 "evaluations": np.array(self.evaluations), "invalid": np.array(self.invalid),
-                "scale": np.array(self.scale)}
+                "scale": np.array(self.scale), "planned": np.array(self.planned),
+                "term": np.array(self.term), "term_pfs": np.array(self.term_pfs, dtype=float)}
 
     @classmethod
     def from_arrays(cls, a: dict[str, np.ndarray]) -> SubsetState:
         return cls(int(a["replica"]), a["u"], a["y"], bool(a["independent"]), a["levels"].tolist(),
                    [(float(p), float(c), int(e)) for p, c, e in a["finished"]], a["all_levels"].tolist(),
-                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]))
+                   int(a["evaluations"]), int(a["invalid"]), float(a["scale"]), int(a["planned"]), int(a["term"]),
+                   a["term_pfs"].tolist())
 
 
 class _Run:
@@ -87,10 +110,14 @@ class _Run:
         self.chains = int(round(P0 * n))
         self.length = n // self.chains
         self.checkpoint, self.progress = checkpoint, progress
+        self.terms = g.n_components
 
     def evaluate(self, state: SubsetState, u: np.ndarray) -> np.ndarray:
+        """Margin of the current term: component k where no earlier component fails, max(G_k, -G_0..-G_k-1)."""
         before = self.g.invalid
-        y = self.g(u)
+        margins = self.g.components(u)
+        k = state.term
+        y = margins[:, k] if k == 0 else np.maximum(margins[:, k], (-margins[:, :k]).max(axis=1))
         state.invalid += self.g.invalid - before
         state.evaluations += u.shape[0]
         return y
@@ -102,8 +129,14 @@ class _Run:
         arrays = self.checkpoint.load()
         return None if arrays is None else SubsetState.from_arrays(arrays)
 
-    def start_replica(self, state: SubsetState) -> None:
-        state.u = generator(self.seed, "subset", state.replica, 0, 0).standard_normal((self.n, self.g.dimension))
+    def key(self, state: SubsetState, level: int) -> int:
+        """The level's counter word: the term in the upper 32 bits (term 0: the level itself)."""
+        return (state.term << 32) + level
+
+    def start_term(self, state: SubsetState) -> None:
+        """Level 0 of the current term: N crude samples."""
+        state.u = generator(self.seed, "subset", state.replica, self.key(state, 0), 0).standard_normal(
+            (self.n, self.g.dimension))
         state.y = self.evaluate(state, state.u)
         state.independent, state.levels, state.scale = True, [], LAMBDA_START
 
@@ -126,7 +159,8 @@ class _Run:
             if state.evaluations + self.chains > self.max_evaluations:
                 return math.nan
             sigma = np.minimum(1.0, lam * sigma_seeds)
-            xi = generator(self.seed, "subset", state.replica, level, step).standard_normal(current.shape)
+            xi = generator(self.seed, "subset", state.replica, self.key(state, level), step).standard_normal(
+                current.shape)
             proposal = np.sqrt(1.0 - sigma**2) * current + sigma * xi
             y_new = self.evaluate(state, proposal)
             accept = y_new < b
@@ -148,44 +182,91 @@ class _Run:
         p = float(below.mean())
         gamma = 0.0 if state.independent else chain_gamma(below.reshape(self.length, self.chains), p)
         delta2 = (1.0 - p) / (self.n * p) * (1.0 + gamma) if p > 0 else math.inf
-        row = [b, p, gamma, delta2, math.nan, float(self.n), float(state.evaluations)]
+        row = [float(state.term), b, p, gamma, delta2, math.nan, float(self.n), float(state.evaluations)]
+        acceptance = LEVEL_KEYS.index("acceptance")
         if final:
             state.levels.append(row)
             return "final"
+        if state.term and np.prod([r[2] for r in state.levels]) * p < NEGLIGIBLE_TERM * sum(state.term_pfs):
+            state.levels.append([*row[:2], 0.0, *row[3:]])  # this term adds less than NEGLIGIBLE_TERM: 0
+            return "final"
         if len(state.levels) + 1 >= MAX_LEVELS:
             return "levels"
-        row[4] = self.chains_below(state, b, len(state.levels) + 1)
+        row[acceptance] = self.chains_below(state, b, len(state.levels) + 1)
         state.levels.append(row)
-        if math.isnan(row[4]) and self.length > 1:
+        if math.isnan(row[acceptance]) and self.length > 1:
             return "budget"
         if self.progress:
-            self.progress(f"subset: replica {state.replica + 1}, level {len(state.levels)}: threshold {b:.4g}, "
-                          f"acceptance {row[4]:.2f}, {state.evaluations:,} evaluations")
+            term = f", term {state.term + 1}" if self.terms > 1 else ""
+            self.progress(f"subset: replica {state.replica + 1}{term}, level {len(state.levels)}: threshold "
+                          f"{b:.4g}, acceptance {row[acceptance]:.2f}, {state.evaluations:,} evaluations")
         return "next"
 
-    def finish_replica(self, state: SubsetState) -> None:
-        levels = np.array(state.levels)
-        pf = float(np.prod(levels[:, 1]))
-        state.finished.append((pf, math.sqrt(float(levels[:, 3].sum())), state.evaluations))
+    def finish_term(self, state: SubsetState) -> bool:
+        """Close the current term; True when it was the replica's last (the replica is then finished)."""
+        state.term_pfs.append(float(np.prod([row[2] for row in state.levels])))
         state.all_levels += [[state.replica, *row] for row in state.levels]
-        state.replica += 1
+        state.u, state.y, state.levels = np.empty((0, 0)), np.empty(0), []
+        state.term += 1
+        if state.term < self.terms:
+            return False
+        rows = [row for row in state.all_levels if row[0] == state.replica]
+        state.finished.append((float(sum(state.term_pfs)), replica_covs(rows)[0], state.evaluations))
+        state.replica, state.term, state.term_pfs = state.replica + 1, 0, []
+        return True
 
 
-def combined(finished: list[tuple[float, float, int]]) -> tuple[float, float]:
-    """(mean Pf, its c.o.v.) of R independent replicas: c.o.v. = sqrt(mean(c.o.v._r^2) / R).
+def replica_covs(rows: list[list[float]]) -> tuple[float, float]:
+    """(Au-Beck, fully correlated) c.o.v. of one replica from its level rows [replica, *LEVEL_KEYS].
 
-    The replicas' relative c.o.v.s are pooled (not their absolute errors, which scale with each noisy estimate),
-    so the stopping rule does not favour replicas that happened to estimate low.
+    Per term: sqrt(sum delta_j^2) (levels uncorrelated: Au & Beck's estimate, a lower bound) and sum delta_j
+    (levels fully correlated: the upper bound); the terms are independent runs, so their variances add.
+    """
+    a = np.array(rows, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1)
+    term, p, delta2 = (a[:, 1 + LEVEL_KEYS.index(k)] for k in ("term", "probability", "delta2"))
+    pfs, low, high = [], [], []
+    for k in np.unique(term):
+        mine = term == k
+        pfs.append(float(np.prod(p[mine])))
+        low.append(math.sqrt(float(delta2[mine].sum())))
+        high.append(float(np.sqrt(delta2[mine]).sum()))
+    pf = np.array(pfs)
+    total = pf.sum()
+    if total == 0.0:
+        return math.inf, math.inf
+    return (float(np.sqrt(((pf * np.array(low)) ** 2).sum()) / total),
+            float(np.sqrt(((pf * np.array(high)) ** 2).sum()) / total))
+
+
+def replica_bounds(all_levels: list[list[float]]) -> np.ndarray:
+    """(R, 2) per finished replica: `replica_covs` (Au-Beck's lower bound, the fully correlated upper bound)."""
+    rows = np.array(all_levels, dtype=float).reshape(-1, len(LEVEL_KEYS) + 1)
+    return np.array([replica_covs(rows[rows[:, 0] == r].tolist()) for r in np.unique(rows[:, 0])]).reshape(-1, 2)
+
+
+def combined(finished: list[tuple[float, float, int]], bounds: np.ndarray) -> tuple[float, float, str]:
+    """(mean Pf, its c.o.v., what the c.o.v. is) of R independent replicas.
+
+    From MIN_REPLICAS replicas on: their spread s / (sqrt(R) mean). Before: the fully correlated bound
+    sqrt(mean((sum_j delta_j)^2) / R) (shown in the history only; a run never stops on it).
     """
     pfs = np.array([f[0] for f in finished])
-    covs = np.array([f[1] for f in finished])
-    return float(pfs.mean()), math.sqrt(float((covs**2).mean()) / len(pfs))
+    if len(pfs) >= MIN_REPLICAS:
+        return float(pfs.mean()), float(pfs.std(ddof=1) / (math.sqrt(len(pfs)) * pfs.mean())), "spread"
+    return float(pfs.mean()), math.sqrt(float((bounds[:, 1] ** 2).mean()) / len(pfs)), "bound"
 
 
-def lognormal_interval(pf: float, cov: float, confidence: float) -> tuple[float, float]:
-    """pf exp(-+ z s) with s^2 = ln(1 + cov^2)."""
+def planned_replicas(replicas: int, cov: float, target_cov: float) -> int:
+    """Stein's two-stage rule: the replicas whose spread would reach target_cov (at least one more)."""
+    return max(replicas + 1, math.ceil(replicas * (cov / target_cov) ** 2))
+
+
+def lognormal_interval(pf: float, cov: float, confidence: float, replicas: int | None = None) -> tuple[float, float]:
+    """pf exp(-+ q s) with s^2 = ln(1 + cov^2); q the normal quantile, or Student's with replicas - 1 degrees of
+    freedom when the c.o.v. is estimated from that many replicas."""
     s = math.sqrt(math.log1p(cov * cov))
-    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    q = 0.5 + 0.5 * confidence
+    z = float(norm.ppf(q) if replicas is None else student_t.ppf(q, replicas - 1))
     return pf * math.exp(-z * s), pf * math.exp(z * s)
 
 
@@ -201,23 +282,44 @@ def subset_simulation(g: LimitFunction, *, seed: int, target_cov: float, max_eva
         if not state.levels and state.u.size == 0:
             cost = state.finished[-1][2] - (state.finished[-2][2] if len(state.finished) > 1 else 0) \
                 if state.finished else samples_per_level
-            if state.evaluations + cost > max_evaluations:
+            if state.term == 0 and state.evaluations + cost > max_evaluations:
                 outcome = "budget"
                 break
-            run.start_replica(state)
+            run.start_term(state)
             run.save(state)
         outcome = run.level(state)
         if outcome == "final":
-            run.finish_replica(state)
-            state.u, state.y, state.levels = np.empty((0, 0)), np.empty(0), []
+            if not run.finish_term(state):
+                run.save(state)
+                continue
+            if len(state.finished) >= state.planned:
+                cov = combined(state.finished, replica_bounds(state.all_levels))[1]
+                if cov <= target_cov:
+                    run.save(state)
+                    break
+                state.planned = planned_replicas(len(state.finished), cov, target_cov)
             run.save(state)
-            if combined(state.finished)[1] <= target_cov:
-                break
             continue
         if outcome != "next":
             break
         run.save(state)
     return _result(state, outcome, target_cov, max_evaluations, limit_state, confidence, samples_per_level)
+
+
+def one_replica(g: LimitFunction, seed: int, samples_per_level: int = SAMPLES_PER_LEVEL,
+                replica: int = 0) -> tuple[float, float, float]:
+    """(Pf, Au-Beck c.o.v., fully correlated bound) of one replica with no budget (bench/coverage.py)."""
+    run = _Run(g, seed, samples_per_level, 2**62, NoCheckpoint(), None)
+    state = SubsetState(replica=replica)
+    while True:
+        run.start_term(state)
+        outcome = run.level(state)
+        while outcome == "next":
+            outcome = run.level(state)
+        if outcome != "final":
+            raise RuntimeError(f"subset replica stopped at the level limit ({MAX_LEVELS} levels)")
+        if run.finish_term(state):
+            return state.finished[0][0], *replica_bounds(state.all_levels)[0]
 
 
 def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations: int, limit_state: str,
@@ -229,21 +331,36 @@ def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations
                    "invalid_evaluations": state.invalid, "target_cov": target_cov,
                    "interval": "lognormal approximation from the c.o.v."}
     if state.finished:
-        pf, cov = combined(state.finished)
-        diagnostics["history"] = np.array([(f[2], *_history_point(state.finished[:i + 1], confidence))
+        bounds = replica_bounds(state.all_levels)
+        pf, cov, basis = combined(state.finished, bounds)
+        diagnostics["replica_cov_bounds"] = bounds
+        diagnostics["cov_basis"] = basis
+        diagnostics["history"] = np.array([(f[2], *_history_point(state.finished[:i + 1], bounds[:i + 1],
+                                                                  confidence))
                                            for i, f in enumerate(state.finished)])
-        if cov <= target_cov:
-            return ProbabilityResult(limit_state, METHOD, pf, *lognormal_interval(pf, cov, confidence), cov,
+        if basis == "spread" and cov <= target_cov:
+            r = len(state.finished)
+            spread = cov * math.sqrt(r)
+            return ProbabilityResult(limit_state, METHOD, pf, *lognormal_interval(pf, cov, confidence, r), cov,
                                      state.evaluations, confidence, True,
-                                     f"{len(state.finished)} replica(s) of {n} samples per level; "
-                                     "interval: lognormal approximation from the c.o.v.",
+                                     f"c.o.v. from the spread of {r} independent replicas of {n} samples per "
+                                     f"level (one replica: {100 * spread:.0f} %; Au-Beck's formula "
+                                     f"{100 * float(np.sqrt((bounds[:, 0] ** 2).mean())):.0f} % ignores the "
+                                     f"correlation between levels); interval: lognormal, Student's t_{r - 1}",
                                      {**diagnostics, "reason": ""})
+        if basis == "bound":
+            message = (f"{len(state.finished)} replica(s) at max evaluations ({state.evaluations:,}): fewer than "
+                       f"the {MIN_REPLICAS} whose spread gives the c.o.v. (the correlated-levels bound is "
+                       f"{100 * cov:.1f} %): not converged")
+            diagnostics["unconverged_estimate"] = pf
+            return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence,
+                                     False, message, {**diagnostics, "reason": "cov_above_target"})
         message = (f"c.o.v. {100 * cov:.1f} % above the target {100 * target_cov:g} % at max evaluations "
                    f"({state.evaluations:,}): not converged")
         diagnostics["unconverged_estimate"] = pf  # kept in the file for diagnosis, never printed as a result
         return ProbabilityResult(limit_state, METHOD, None, None, None, None, state.evaluations, confidence, False,
                                  message, {**diagnostics, "reason": "cov_above_target"})
-    reached = state.levels[-1][0] if state.levels else math.nan
+    reached = state.levels[-1][1] if state.levels else math.nan
     why = "the level limit" if outcome == "levels" else f"max evaluations ({max_evaluations:,})"
     message = (f"stopped at {why} before reaching the failure threshold: level {len(state.levels)}, "
                f"intermediate threshold g = {reached:.4g} > 0")
@@ -251,6 +368,7 @@ def _result(state: SubsetState, outcome: str, target_cov: float, max_evaluations
                              message, {**diagnostics, "reason": "no_failure"})
 
 
-def _history_point(finished: list[tuple[float, float, int]], confidence: float) -> tuple[float, float, float]:
-    pf, cov = combined(finished)
-    return (pf, *lognormal_interval(pf, cov, confidence))
+def _history_point(finished: list[tuple[float, float, int]], bounds: np.ndarray,
+                   confidence: float) -> tuple[float, float, float]:
+    pf, cov, basis = combined(finished, bounds)
+    return (pf, *lognormal_interval(pf, cov, confidence, len(finished) if basis == "spread" else None))
