@@ -195,7 +195,8 @@ def samples_per_level_value(value: Count) -> int:
 
 def reliability(*, limit: str, method: str = "subset", out: str | Path = "results/reliability.h5",
                 samples: Count | None = None, target_cov: Number = 0.1, max_evaluations: Count = "1e5",
-                samples_per_level: Count = 2000, wear: Number | None = None, mu: Number | None = None,
+                samples_per_level: Count = constraints.SUBSET_SAMPLES_PER_LEVEL, wear: Number | None = None,
+                mu: Number | None = None,
                 config: str | Path | None = None, set: Sets = None, steps: Count | None = None, seed: Count = 0,
                 threads: Count | None = None, resume: bool = False, force: bool = False, quiet: bool = False,
                 scheduler: str | None = None, worker_timeout: Number = 120,

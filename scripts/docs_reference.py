@@ -79,9 +79,9 @@ def cli_page() -> str:
     """docs/reference/cli.md: every command, its help, its arguments and options."""
     import typer
 
-    from flaptaichi.cli.app import app
+    from flaptaichi.cli.app import click_command
 
-    root = typer.main.get_command(app)
+    root = click_command()  # with the metavars --help shows (cli.options.apply_metavars)
     lines = [GENERATED.format(what="the command line"), "", "# CLI reference", "",
              "Every command and option of `flaptaichi`, as `flaptaichi COMMAND --help` gives them. What the commands "
              "are for, with examples: [Commands in detail](commands.md).", ""]

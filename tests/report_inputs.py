@@ -63,9 +63,9 @@ def rare_files(tmp_path_factory, taichi_cpu, small_config):
     results = [estimate(cfg, "deflection_accuracy", m, seed=1, target_cov=0.2, max_evaluations=50_000,
                         samples_per_level=500) for m in ("is", "subset")]
     paths = []
-    for r in results:
-        run = reliability_file.identity(cfg, "deflection_accuracy", r.method, 1, 0.2, 20_000, 500)
-        attrs = reliability_file.run_attributes(cfg, run, f"flaptaichi reliability --method {r.method}")
+    for method, r in zip(("is", "subset"), results, strict=True):
+        run = reliability_file.identity(cfg, "deflection_accuracy", method, 1, 0.2, 50_000, 500)
+        attrs = reliability_file.run_attributes(cfg, run, f"flaptaichi reliability --method {method}")
         paths.append(reliability_file.write_result(root / f"{r.method}.h5", r, attrs))
     return paths, results
 

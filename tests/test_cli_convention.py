@@ -13,13 +13,14 @@ from flaptaichi.cli.options import SAMPLES_MEANING, count
 # Gaps of the convention not closed yet: (command, what is missing). Each must still be a gap (the test below
 # fails once one is closed, so the list shrinks and never goes stale).
 KNOWN_GAPS = {
-    ("calibrate", "--resume"), ("compare", "--resume"), ("compare", "--quiet"), ("sensitivity", "--resume"),
+    ("compare", "--resume"), ("compare", "--quiet"),
     ("sweep wear", "--resume"), ("sweep friction", "--resume"),
     ("sensitivity", "--limit both"),
 }
 # A valid value for each required parameter, so that a command reaches its configuration.
 REQUIRED = {"--limit": "seizure", "--values": "0.1", "--hinge": "0.001", "--track": "0.001",
-            "--target": "paper_table2", "--vary": "friction.mu", "file": "missing.h5"}
+            "--target": "paper_table2", "--vary": "friction.mu", "file": "missing.h5",
+            "--require": "deflection_accuracy:pf<=1e-6"}
 ONE_OF = {"sensitivity": ["--output", "seizure_torque"]}  # one of two options is required
 
 

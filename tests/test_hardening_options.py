@@ -91,7 +91,8 @@ def mc_files(tmp_path_factory, taichi_cpu, small_config):
 def test_sensitivity_inputs_it_cannot_use_are_one_line(tmp_path, mc_files):
     wide = tmp_path / "wide.toml"
     wide.write_text("[mechanism]\nw3 = { nominal = 0.648, tolerance = 60 }\n[time]\nsteps = 40\n")
-    no_failure = (("--reliability", str(mc_files["full"]), "--limit", "deflection_accuracy"), "P_f = 0")
+    no_failure = (("--reliability", str(mc_files["full"]), "--limit", "deflection_accuracy"),
+                  "0 failures in 40 samples: too few for reliability sensitivities")
     full = mc_files["full"]
     calls = {
         ("--reliability", str(mc_files["outputs"]), "--limit", "seizure"): "holds no per-sample inputs",

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
-from flaptaichi.report import markdown
+from flaptaichi.report.inputs import read_input
 from flaptaichi.storage import store
 
 REPORTED = ("flaptaichi-reliability", "flaptaichi-reliability-sweep", "flaptaichi-sensitivity", "flaptaichi-life")
@@ -27,7 +27,7 @@ def originals(tmp_path_factory):
 def read(path, kind):
     """The reader a user meets: the report's for the formats it takes, store.open_h5 for the others."""
     if kind in REPORTED:
-        return markdown._read_extra(path)
+        return read_input(path)
     with store.open_h5(path, kind):
         return None
 

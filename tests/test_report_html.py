@@ -34,7 +34,8 @@ def _unconverged() -> ProbabilityResult:
 
 def _write(path, result, mu):
     cfg = load_config().with_values(wear=0.012, mu=mu, steps=40)
-    run = reliability_file.identity(cfg, result.limit_state, result.method, 0, 0.1, 10_000, 1000)
+    method = {"importance sampling": "is", "subset simulation": "subset"}[result.method]  # the command's --method
+    run = reliability_file.identity(cfg, result.limit_state, method, 0, 0.1, 10_000, 1000)
     return reliability_file.write_result(path, result, reliability_file.run_attributes(cfg, run, "flaptaichi test"))
 
 

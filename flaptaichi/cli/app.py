@@ -14,9 +14,9 @@ from typer._click import exceptions as click_errors  # typer 0.29 ships its own 
 
 from flaptaichi import api
 from flaptaichi.calibration.targets import TargetError
+from flaptaichi.cli.cluster_options import SchedulerOption as SchedulerOption  # (shared by every long job)
+from flaptaichi.cli.cluster_options import WorkerTimeoutOption as WorkerTimeoutOption
 from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, apply_metavars, choice, count, number
-from flaptaichi.cli.options import SchedulerOption as SchedulerOption  # (shared by every long job)
-from flaptaichi.cli.options import WorkerTimeoutOption as WorkerTimeoutOption
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
@@ -136,7 +136,7 @@ def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps:
 
 
 def _worker_timeout(ctx: typer.Context, text: str, scheduler: Optional[str]) -> float:
-    from flaptaichi.cli.options import worker_timeout_value
+    from flaptaichi.cli.cluster_options import worker_timeout_value
 
     return worker_timeout_value(ctx, text, scheduler)
 
@@ -396,7 +396,8 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
         target_cov: str = typer.Option("0.1", "--target-cov", help="With --method is|subset: the c.o.v. to reach."),
         max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="With --method is|subset: model "
                                             "evaluations per point at most."),
-        samples_per_level: str = typer.Option("1000", "--samples-per-level", help="With --method subset: N."),
+        samples_per_level: str = typer.Option(str(constraints.SUBSET_SAMPLES_PER_LEVEL), "--samples-per-level",
+                                          help="With --method subset: N."),
     ) -> None:
         held = {"mu": fixed, "wear": None} if fixed_flag == "--mu" else {"mu": None, "wear": fixed}
         held["sets"] = set_
@@ -411,7 +412,7 @@ def _register_sweep(parameter: str, fixed_flag: str, fixed_default: str, fixed_h
                       f"with --method {method} (a rare-event estimate per point)")
         rare = {"method": method, "target_cov": target_cov, "max_evaluations": max_evaluations,
                 "samples_per_level": samples_per_level}
-        from flaptaichi.cli.options import executor
+        from flaptaichi.cli.cluster_options import executor
 
         with executor(ctx, scheduler, worker_timeout) as units:  # one task per point on a cluster
             _run_rare_sweep(parameter, values, _config(config, steps=steps, **held), seed, out, threads, quiet,

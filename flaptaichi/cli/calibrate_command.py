@@ -21,15 +21,14 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import (
-    SAMPLES_MEANING,
+from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
-    count,
     executor,
     worker_timeout_value,
 )
+from flaptaichi.cli.options import SAMPLES_MEANING, count
 from flaptaichi.model.config import Config
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.run.montecarlo import MAX_SAMPLES

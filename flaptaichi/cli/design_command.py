@@ -16,6 +16,7 @@ import typer
 from flaptaichi.cli.app import (
     ConfigOption,
     QuietOption,
+    SetOption,
     StepsOption,
     ThreadsOption,
     _config,
@@ -24,7 +25,7 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import OptionError, count, value_range
+from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, count, value_range
 from flaptaichi.model import constraints
 
 SUFFIXES = (".toml", ".md", ".csv")  # the files written beside --out
@@ -66,9 +67,10 @@ def design(
                                         help="Levels of the first requirement's pf for the trade-off figure "
                                         "(4-6, e.g. 1e-5,3e-6,1e-6,3e-7,1e-7)."),
     samples: Optional[str] = typer.Option(None, "--samples", metavar="INTEGER",
-                                          help="Model samples per requirement and re-centring (default: "
-                                          "design.samples)."),
+                                          help=f"{SAMPLES_MEANING} per requirement and re-centring "
+                                          "(default: design.samples)."),
     config: ConfigOption = None,
+    set_: SetOption = None,
     steps: StepsOption = None,
     seed: str = typer.Option("0", "--seed", metavar="INTEGER", help="Seed of the design's samples."),
     threads: ThreadsOption = None,
@@ -94,7 +96,7 @@ def design(
     requirements = parse_requirements(require)
     levels = _front(front)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
-    cfg = _config(config, None, None, steps)
+    cfg = _config(config, None, None, steps, sets=set_)
     if samples is not None:
         cfg = dataclasses.replace(cfg, design=dataclasses.replace(cfg.design, samples=count(
             "--samples", samples, 100, 10**8)))

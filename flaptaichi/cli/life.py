@@ -8,13 +8,13 @@ from typing import Optional
 import typer
 
 from flaptaichi import api
-from flaptaichi.cli.options import (
-    SAMPLES_MEANING,
+from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
     worker_timeout_value,
 )
+from flaptaichi.cli.options import SAMPLES_MEANING
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 

@@ -26,16 +26,13 @@ from flaptaichi.cli.app import (
     refuse_unused,
     user_errors,
 )
-from flaptaichi.cli.options import (
-    SAMPLES_MEANING,
+from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
-    choice,
-    count,
-    number,
     worker_timeout_value,
 )
+from flaptaichi.cli.options import SAMPLES_MEANING, choice, count, number
 from flaptaichi.model import constraints
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.storage.store import partial_dir
@@ -85,7 +82,8 @@ def reliability(
                                           "exactly this many (no c.o.v. target): 1e5, 100000 or 100_000."),
     target_cov: str = typer.Option("0.1", "--target-cov", help="Stop when the estimate's c.o.v. is this small."),
     max_evaluations: str = typer.Option("1e5", "--max-evaluations", help="Model evaluations at most."),
-    samples_per_level: str = typer.Option("1000", "--samples-per-level", help="Subset simulation: N per level."),
+    samples_per_level: str = typer.Option(str(constraints.SUBSET_SAMPLES_PER_LEVEL), "--samples-per-level",
+                                          help="Subset simulation: N per level."),
     wear: Optional[str] = typer.Option(None, "--wear", help="Total wear Delta (m): lowers the mean of w3."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient."),
     config: ConfigOption = None,

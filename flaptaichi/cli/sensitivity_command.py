@@ -24,16 +24,13 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import (
-    SAMPLES_MEANING,
+from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
-    OptionError,
     SchedulerOption,
     WorkerTimeoutOption,
-    choice,
-    count,
     executor,
 )
+from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, choice, count
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 DEFAULT_SAMPLES = "1024"

@@ -37,6 +37,11 @@ UNITS: tuple[tuple[str, str], ...] = (
     ("limits.seizure_torque", "N m"), ("wear_life.*coefficient.*.median", "m²/N"),
     ("wear_life.track_coefficient.median", "m²/N"), ("wear_life.bushing_length.*", "m"),
     ("wear_life.track_contact_area", "m²"), ("wear_life.*_flights", "flights"), ("wear_life.*_deg", "deg"),
+    ("design.samples", "samples"), ("design.verify_max_evaluations", "evaluations"), ("design.cost.*.a", "cost"),
+    ("design.cost.clearance.b", "cost"), ("design.cost.clearance.exponent", "1/m"),
+    ("design.cost.aero_load.b", "cost N"), ("design.cost.alpha_deg.b", "cost deg"), ("design.cost.*.b", "cost m"),
+    ("design.cost.aero_load.[lu][op]*", "N"), ("design.cost.alpha_deg.[lu][op]*", "deg"),
+    ("design.cost.*.lower", "m"), ("design.cost.*.upper", "m"),
 )
 # What the list-valued keys allow (their checks are in parse_config, across keys).
 LIST_ALLOWED = {"mechanism.masses": "5 numbers > 0", "clearance.hinges": "distinct names from O, A, B, C, D, E",
@@ -81,7 +86,8 @@ def show_lines(config: Config) -> list[str]:
     """The effective configuration, one key a line: key = value, unit, allowed."""
     rows = [(key, toml_value(value), unit(key), allowed(key)) for key, value in leaves(config)]
     width = max(len(k) + len(v) + 3 for k, v, _, _ in rows)
-    return [f"{f'{k} = {v}':<{width}}  {u or '-':<8} {a}" for k, v, u, a in rows]
+    unit_width = max(len(u or "-") for _, _, u, _ in rows)
+    return [f"{f'{k} = {v}':<{width}}  {u or '-':<{unit_width}}  {a}" for k, v, u, a in rows]
 
 
 def parse_set(text: str) -> tuple[str, Any]:

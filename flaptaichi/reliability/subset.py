@@ -33,14 +33,14 @@ import numpy as np
 from scipy.stats import norm
 from scipy.stats import t as student_t
 
+from flaptaichi.model.constraints import SUBSET_SAMPLES_PER_LEVEL
 from flaptaichi.reliability.model import LimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.reliability.streams import Checkpoint, NoCheckpoint, generator
 
 METHOD = "subset simulation"
 P0 = 0.1                  # conditional probability of each level
-SAMPLES_PER_LEVEL = 1000  # N: the same variance x cost as 500-4000 on the harness, and MIN_REPLICAS replicas of
-#                           a 1e-6 limit state fit in 1e5 evaluations
+SAMPLES_PER_LEVEL = SUBSET_SAMPLES_PER_LEVEL  # N (model.constraints says why 1000)
 MIN_REPLICAS = 10         # replicas before their spread is trusted as the c.o.v. (t_9: the interval widens)
 TARGET_ACCEPTANCE = 0.44  # aCS target acceptance rate
 LAMBDA_START = 0.6        # aCS initial scaling
