@@ -6,10 +6,10 @@ the text has moved), the command that produces it and the value it states. A cla
 nowhere is reported "not found" (the text changed: update the claim here). Timings ("8 s", "about 2 min") are
 not claims. Numbers are compared at the digits they are printed with (half a unit in the last digit, relative).
 
-    nice python bench/readme_claims.py     # the rare-event tables (IS) and FORM/SORM: about 2 min
+    nice python bench/readme_claims.py     # the rare-event tables (IS, subset, FORM, SORM): about 3 min
 
 Not yet covered (each needs a claim entry here): the crude 1e5-sample tables of "Reproducing the paper", the
-sensitivity and calibration numbers, the subset column of the rare-event table.
+sensitivity and calibration numbers, the crude column of the rare-event table (1e7 and 1e8 samples).
 
 Exit status 1 if any claim does not match or is not found.
 """
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import subprocess
 import sys
 import tempfile
@@ -57,7 +58,7 @@ def where(snippet: str) -> str:
 
 def digits_match(stated: str, measured: float) -> bool:
     """measured rounds to `stated` at its printed precision (e.g. '7.3 %' -> 0.073 +- 0.0005; '5.29e-6')."""
-    text = stated.strip()
+    text = stated.strip().replace(",", "")
     percent = text.endswith("%")
     number = text.rstrip("%").strip()
     value = float(number) / (100 if percent else 1)
@@ -81,19 +82,55 @@ def run_sweep(args: list[str]) -> dict:
         return read_sweep(out)[1]
 
 
-def run_reliability(args: list[str]) -> dict:
-    """Pf of `flaptaichi reliability ... --out tmp.h5`."""
+def run_reliability(args: list[str], layer: str = "") -> dict:
+    """Pf, c.o.v. and evaluations of `flaptaichi reliability ... [--config LAYER] --out tmp.h5`; for a run with no
+    estimate, Pf and c.o.v. are NaN and `message_cov` is the c.o.v. its message gives ("c.o.v. 34.0 % above")."""
     from flaptaichi.storage.reliability_file import read_result
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "rel.h5"
+        if layer:
+            (Path(tmp) / "layer.toml").write_text(layer, encoding="utf-8")
+            args = [*args, "--config", str(Path(tmp) / "layer.toml")]
         done = subprocess.run([sys.executable, "-m", "flaptaichi", "reliability", *args, "--out", str(out),
                                "--quiet"], capture_output=True, text=True, cwd=ROOT)
         if done.returncode not in (0, 1):
             raise RuntimeError(f"flaptaichi reliability {' '.join(args)}: exit {done.returncode}: "
                                f"{done.stderr.strip()}")
         result = read_result(out)
-        return {"failure_probability": result.failure_probability}
+        said = re.search(r"c\.o\.v\. ([0-9.]+) % above", result.message)
+
+        def number(v: float | None) -> float:
+            return math.nan if v is None else float(v)
+
+        return {"failure_probability": number(result.failure_probability),
+                "coefficient_of_variation": number(result.coefficient_of_variation),
+                "evaluations": float(result.evaluations),
+                "message_cov": float(said.group(1)) / 100 if said else math.nan}
+
+
+# The rare-event table's cases (docs/tutorials/rare-events.md): key, row label, reliability arguments, config layer.
+DEG_16 = "[limits]\ndeflection_error_deg = 1.6\n"
+DEG_20 = "[limits]\ndeflection_error_deg = 2.0\n"
+RARE_CASES = (
+    ("d15", "deflection, wear 0, μ 0.05, [Δθ] 1.5°", ["--limit", "deflection_accuracy"], ""),
+    ("d16", "deflection, [Δθ] 1.6°", ["--limit", "deflection_accuracy"], DEG_16),
+    ("d20", "deflection, [Δθ] 2.0°", ["--limit", "deflection_accuracy"], DEG_20),
+    ("s16", "seizure, wear 0.012, μ 0.16", ["--limit", "seizure", "--wear", "0.012", "--mu", "0.16"], ""),
+    ("s14", "seizure, wear 0.012, μ 0.14", ["--limit", "seizure", "--wear", "0.012", "--mu", "0.14"], ""),
+)
+SUBSET_ARGS = ["--method", "subset", "--max-evaluations", "1e6", "--steps", "100", "--seed", "0"]
+
+
+def _rare_commands() -> dict[str, tuple[str, Callable[[], dict]]]:
+    commands = {}
+    for key, _, args, layer in RARE_CASES:
+        shown = " ".join(args) + (f" --config LAYER ({layer.strip().splitlines()[-1]})" if layer else "")
+        for method, extra in (("form", ["--method", "form"]), ("sorm", ["--method", "sorm"]),
+                              ("is", ["--method", "is", "--seed", "0"]), ("subset", SUBSET_ARGS)):
+            commands[f"{method}_{key}"] = (f"flaptaichi reliability {shown} {' '.join(extra)}",
+                                           lambda a=[*args, *extra], c=layer: run_reliability(a, c))
+    return commands
 
 
 COMMANDS: dict[str, tuple[str, Callable[[], dict]]] = {
@@ -102,10 +139,7 @@ COMMANDS: dict[str, tuple[str, Callable[[], dict]]] = {
     "friction_is": ("flaptaichi sweep friction --values 0.14:0.26:0.02 --wear 0.012 --method is",
                     lambda: run_sweep(["friction", "--values", "0.14:0.26:0.02", "--wear", "0.012", "--method",
                                        "is"])),
-    "form_deflection": ("flaptaichi reliability --limit deflection_accuracy --method form",
-                        lambda: run_reliability(["--limit", "deflection_accuracy", "--method", "form"])),
-    "sorm_deflection": ("flaptaichi reliability --limit deflection_accuracy --method sorm",
-                        lambda: run_reliability(["--limit", "deflection_accuracy", "--method", "sorm"])),
+    **_rare_commands(),
 }
 
 
@@ -129,10 +163,52 @@ def _cov_cells(cells: list[str]) -> list[str]:
     return [c.split(",")[0] for c in cells]
 
 
-WEAR_PF = ["5.29e-6", "1.941e-4", "7.432e-3", "8.771e-2", "0.3818", "0.7688"]
-WEAR_COV = ["7.3 %, 1,355", "6.4 %, 1,355", "5.3 %, 1,355", "4.2 %, 1,355", "3.3 %, 1,355", "4.5 %, 1,408"]
+WEAR_PF = ["5.29e-6", "1.941e-4", "7.432e-3", "8.771e-2", "0.3818", "0.764"]
+WEAR_COV = ["7.3 %, 1,355", "6.4 %, 1,355", "5.3 %, 1,355", "4.2 %, 1,355", "3.3 %, 1,355", "1.8 %, 1,408"]
 FRICTION_PF = ["4.085e-24", "1.012e-8", "7.616e-2", "0.993"]
 FRICTION_COV = ["7.6 %, 2,416", "7.5 %, 1,363", "4.1 %, 1,204", "0.3 %, 1,204"]
+
+# The rare-event table's rows: case key, crude cell, FORM, SORM, IS cell, subset cell (as printed).
+RARE_ROWS = (
+    ("d15", "5.90e-6, 13 % (59 failures)", "5.684e-6", "5.730e-6", "5.29e-6, 7.3 %, 1,355",
+     "5.852e-6, 9.4 %, 154,900"),
+    ("d16", "1.5e-6, 26 % (15 failures)", "1.339e-6", "1.353e-6", "1.26e-6, 7.5 %, 1,355",
+     "1.301e-6, 9.4 %, 200,300"),
+    ("d20", "—", "1.997e-9", "2.039e-9", "1.883e-9, 8.5 %, 1,408", "1.847e-9, 8.1 %, 983,900"),
+    ("s16", "— (none in 1e5)", "1.029e-8", "9.004e-9", "1.012e-8, 7.5 %, 1,363", "7.088e-9, 10.0 %, 127,600"),
+    ("s14", "—", "5.315e-24", "4.163e-24", "4.085e-24, 7.6 %, 2,416",
+     "no estimate: c.o.v. 34.0 % above the target 10 % at max evaluations (996,300)"),
+)
+
+
+def _rare_row_claims(key: str, crude: str, form: str, sorm: str, importance: str, subset: str) -> list[Claim]:
+    """FORM, SORM, IS (P_f, c.o.v., evaluations) and subset (the same, or a no-estimate's c.o.v. and evaluations)
+    of one row of the rare-event table (subset with `--max-evaluations 1e6`); FORM's, SORM's and IS's snippet is
+    the row up to the cell, subset's its cell without the seconds (timings are not claims)."""
+    label = next(row_label for k, row_label, _, _ in RARE_CASES if k == key)
+    head = f"| {label} | {crude} | "
+    pf = [("failure_probability", 0), ("coefficient_of_variation", 1), ("evaluations", 2)]
+    claims = [Claim(f"FORM, {label}", f"{head}{form} |", form, f"form_{key}", _column_of("failure_probability")),
+              Claim(f"SORM, {label}", f"{head}{form} | {sorm} |", sorm, f"sorm_{key}",
+                    _column_of("failure_probability"))]
+    cells = [c.strip() for c in importance.split(",", 2)]
+    claims += [Claim(f"IS, {label}: {name}", f"{head}{form} | {sorm} | {importance},", cells[i], f"is_{key}",
+                     _column_of(name)) for name, i in pf]
+    if subset.startswith("no estimate"):
+        said = re.search(r"c\.o\.v\. ([0-9.]+ %) above .*\(([0-9,]+)\)", subset)
+        return claims + [Claim(f"subset, {label}: c.o.v. (no estimate)", f"| {subset}", said.group(1),
+                               f"subset_{key}", _column_of("message_cov")),
+                         Claim(f"subset, {label}: evaluations (no estimate)", f"| {subset}", said.group(2),
+                               f"subset_{key}", _column_of("evaluations"))]
+    cells = [c.strip() for c in subset.split(",", 2)]
+    claims += [Claim(f"subset, {label}: {name}", f"| {subset},", cells[i], f"subset_{key}", _column_of(name))
+               for name, i in pf]
+    return claims
+
+
+def _column_of(key: str) -> Callable[[dict], float]:
+    return lambda columns: float(columns[key])
+
 
 CLAIMS: list[Claim] = [
     *_table_row_claims("wear_is", "P_f (IS)", WEAR_VALUES, WEAR_PF, "failure_probability", "Table 2, Delta"),
@@ -144,10 +220,7 @@ CLAIMS: list[Claim] = [
     *[Claim(f"Table 3, mu = {v:g}: c.o.v.", "| c.o.v., evaluations | " + " | ".join(FRICTION_COV[:i + 1]) + " |",
             _cov_cells(FRICTION_COV)[i], "friction_is", _column("coefficient_of_variation", i))
       for i, v in enumerate(FRICTION_VALUES)],
-    Claim("FORM, deflection, wear 0", "| 5.90e-6, 13 % (59 failures) | 5.684e-6 |", "5.684e-6", "form_deflection",
-          lambda c: c["failure_probability"]),
-    Claim("SORM, deflection, wear 0", "| 5.90e-6, 13 % (59 failures) | 5.684e-6 | 5.730e-6 |", "5.730e-6",
-          "sorm_deflection", lambda c: c["failure_probability"]),
+    *[claim for row in RARE_ROWS for claim in _rare_row_claims(*row)],
 ]
 
 
@@ -164,7 +237,12 @@ def main(argv: list[str] | None = None) -> int:
             outputs[claim.command] = run()
         measured = claim.measure(outputs[claim.command])
         ok = digits_match(claim.stated, measured)
-        shown = f"{100 * measured:.2f} %" if claim.stated.endswith("%") else f"{measured:.4g}"
+        if claim.stated.endswith("%"):
+            shown = f"{100 * measured:.2f} %"
+        elif "," in claim.stated:
+            shown = f"{measured:,.0f}"
+        else:
+            shown = f"{measured:.4g}"
         match = ("yes" if ok else "NO") if found else "not found"
         bad += match != "yes"
         print(f"| {claim.name} | {claim.stated} | {shown} | {match} | {found or '—'} | `{command}` |")
