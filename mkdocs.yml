@@ -37,17 +37,24 @@ nav:
       - Which tolerance to tighten: tutorials/tolerances.md
       - Wear life: tutorials/wear-life.md
       - Calibrate to your data: tutorials/calibrate.md
+      - Specify tolerances (design): tutorials/design.md
+      - Run on a Dask cluster: tutorials/cluster.md
   - How-to:
       - Change the config: howto/change-config.md
       - Read results: howto/read-results.md
       - Resume a killed run: howto/resume.md
       - Full stroke or limit states: howto/kernels.md
+      - Write a report: howto/report.md
   - Reference:
       - Commands in detail: reference/commands.md
       - CLI reference: reference/cli.md
+      - CLI conventions: reference/cli-convention.md
+      - Python API: reference/api.md
       - Config reference: reference/config.md
       - File formats: reference/files.md
       - Guarantees: reference/guarantees.md
+      - Input checks: reference/input-checks.md
+      - Coverage of the uncertainties: reference/coverage.md
       - The model: model.md
       - Architecture: reference/architecture.md
       - Measured performance: reference/performance.md
