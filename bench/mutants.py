@@ -138,6 +138,9 @@ MUTANTS: tuple[Mutant, ...] = (
            'elif phase == SCAN_DOWN and delta >= st[SET["window_lo"]] and k > 0:',
            'elif phase == SCAN_DOWN and delta >= st[SET["window_lo"]] and k < 0:',
            (LS, "-k", "ahead_of_the_nominal")),
+    Mutant("singular_friction_line_only_at_exact_zero", "kernels/dynamics.py",
+           "if ti.abs(scale) <= pivot_tol:", "if scale == 0.0:",
+           (LS, "-k", "singular_friction_line")),
     # ---- statistics, sampling, the Monte Carlo job
     Mutant("clopper_pearson_alpha_not_half", "flaptaichi/reliability/intervals.py",
            "tail = 0.5 * (1.0 - _check_confidence(confidence))\n    return _cp_lower(",

@@ -108,6 +108,35 @@ def test_unassemblable_sample_gets_the_full_kernels_status(taichi_cpu, small_con
         assert np.isnan(result.takeoff_deflection_deg[0]) and np.isnan(result.seizure_torque[0])
 
 
+def test_a_singular_friction_line_gives_the_full_kernels_singular_system(taichi_cpu, small_config):
+    """drive_torque's own singular check: FN = FN0 / (1 + mu sgn(FN) zFN) has no solution at mu = -1/zFN, where
+    the full kernel's 5x5 force core is singular too. The nominal mechanism at its first grid instant inside the
+    seizure window, where its limit-state position is the nominal seed (zFN = 1.07, FN0 = 284 N measured, so
+    mu = -0.94): at mu = -1/zFN and at 1 + mu zFN = pivot_tol / 2 both kernels give singular_system; at
+    10 pivot_tol both are ok (|1 + mu zFN| <= pivot_tol, not == 0, flags it, as the full kernel's pivot test)."""
+    settings = engine.run_settings(small_config)
+    steps = small_config.time.steps
+    params = sampling.parameter_table(small_config, sampling.nominal_inputs(small_config))
+    seeds = engine.branch_positions(settings, steps)
+    delta = -(seeds[:steps + 1, 1] - seeds[0, 1])
+    k = np.flatnonzero((settings.array[SET["window_lo"]] <= delta) & (delta <= settings.array[SET["window_hi"]]))[0]
+    instant = np.array([k * (settings.array[SET["stroke_time"]] / steps)])  # t_k as the kernel computes it
+    line, solved = engine.force_line_at(params, instant, seeds[k:k + 1], settings)
+    fn0, z_fn = line[0, 0], line[0, 2]
+    assert solved[0] and fn0 > 0.0  # the sgn(FN) = +1 solve is the first (and, singular, the final) one
+    pivot_tol = settings.array[SET["pivot_tol"]]
+    mus = -(1.0 - np.array([0.0, pivot_tol / 2, 10 * pivot_tol])) / z_fn
+    torques, status = engine.seizure_torque_multi_mu(params, settings, steps, mus)
+    singular, ok = STATUS["singular_system"], STATUS["ok"]
+    np.testing.assert_array_equal(status[0], [singular, singular, ok])
+    assert np.all(np.isnan(torques[0, :2])) and np.isfinite(torques[0, 2])
+    for m, mu in enumerate(mus):
+        one = params.copy()
+        one[:, P["mu"]] = mu
+        assert engine.limit_state_chunk(one, settings, steps, "seizure").status[0] == status[0, m]
+        assert engine.run_chunk(one, settings, steps).status[0] == status[0, m], mu
+
+
 def test_a_seed_that_leads_to_another_branch_falls_back_to_the_full_kernels_branch(taichi_cpu, small_config):
     """Grossly distorted mechanisms (lengths +-35 %) for which plain Newton from the nominal position lands on
     another assembly mode at the retracted crank angle: the kernel's branch check must send them to the

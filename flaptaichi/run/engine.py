@@ -275,6 +275,23 @@ def dynamics_at(params: np.ndarray, states: np.ndarray, settings: RunSettings) -
     return x, ok.astype(bool)
 
 
+def force_line_at(params: np.ndarray, times: np.ndarray, positions: np.ndarray,
+                  settings: RunSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The limit-state kernel's friction line (FN0 N, M0 N m, zFN, zM N m) of each row of params (n, 4) at time
+    times (n,) s of the stroke and position positions (n, 4) = (th2, th3, th5, s) rad and m, and ok (n,) bool
+    (False: singular at mu = 0). FN = FN0 / (1 + mu sgn(FN) zFN): the system is singular at mu sgn(FN) = -1 / zFN."""
+    if "key" not in _TAICHI:
+        init_taichi()
+    from flaptaichi.kernels import states as state_kernels
+
+    lines = np.empty((params.shape[0], 4))
+    ok = np.empty(params.shape[0], dtype=np.int32)
+    state_kernels.force_lines(np.ascontiguousarray(params, dtype=np.float64),
+                              np.ascontiguousarray(times, dtype=np.float64),
+                              np.ascontiguousarray(positions, dtype=np.float64), settings.array, lines, ok)
+    return lines, ok.astype(bool)
+
+
 def time_grid(config: Config, steps: int | None = None) -> np.ndarray:
     """Time of each step (s), steps + 1 points over the stroke (from its start)."""
     steps = steps or config.time.steps
