@@ -113,7 +113,9 @@ def test_a_singular_friction_line_gives_the_full_kernels_singular_system(taichi_
     the full kernel's 5x5 force core is singular too. The nominal mechanism at its first grid instant inside the
     seizure window, where its limit-state position is the nominal seed (zFN = 1.07, FN0 = 284 N measured, so
     mu = -0.94): at mu = -1/zFN and at 1 + mu zFN = pivot_tol / 2 both kernels give singular_system; at
-    10 pivot_tol both are ok (|1 + mu zFN| <= pivot_tol, not == 0, flags it, as the full kernel's pivot test)."""
+    10 pivot_tol both are ok (|1 + mu zFN| <= pivot_tol, not == 0, flags it, as the full kernel's pivot test).
+    Only scales >= 0 are tested: for -pivot_tol <= 1 + mu zFN < 0 the full kernel re-solves with sgn(FN) = -1 and
+    is ok, while drive_torque stays singular (a known difference between the kernels)."""
     settings = engine.run_settings(small_config)
     steps = small_config.time.steps
     params = sampling.parameter_table(small_config, sampling.nominal_inputs(small_config))
