@@ -28,6 +28,7 @@ tests/test_coverage.py runs a reduced version (fewer replications, wider accepta
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import json
 import math
@@ -262,6 +263,81 @@ def score_rows(replications: int, n: int = 20_000, d: int = 5, beta: float = 2.0
     return rows
 
 
+# ------------------------------------------------------------------------------------------ calibration
+#: The fitted keys, read by the closed-form model as the variable's mean theta (deg) and its c.o.v. c.
+CALIBRATION_KEYS = ("motion.takeoff_deflection_deg", "friction.mu_cov")
+CALIBRATION_TRUTH = (22.0, 0.05)
+CALIBRATION_START = (21.0, 0.07)
+CALIBRATION_BOUNDS = ("20:24", "0.02:0.12")
+CALIBRATION_QUANTILES = (-1.28, -0.67, 0.0, 0.67, 1.28)   # the thresholds: R = 0.1 .. 0.9 at the truth
+CALIBRATION_TARGET_SAMPLES, CALIBRATION_FIT_SAMPLES = 8000, 4000   # as tests/test_calibration.py
+
+
+def linear_gaussian_predictor(common: bool) -> Callable:
+    """A calibration.fit Predictor with a closed-form answer: the variable x = theta (1 + c u), u ~ N(0, 1) from
+    `samples` draws keyed by the seed, and every target a reliability P(x <= threshold) = Phi((t - theta) /
+    (c theta)), smoothed exactly as the flap's (predict._point_value, a one-sided limit state). `common`: every
+    target sees the same draws (common random numbers, as predict gives the targets of one condition); else
+    each target its own stream."""
+    from flaptaichi.calibration.predict import Prediction, _point_value
+
+    def predictor(config, points, samples, seed, steps, bandwidth, executor):
+        theta, c = config.motion.takeoff_deflection_deg, config.friction.mu_cov
+        values = []
+        for i, point in enumerate(points):
+            u = np.random.Generator(np.random.Philox(key=[seed, 0 if common else i + 1])).standard_normal(samples)
+            values.append(_point_value(point, config, theta * (1.0 + c * u), bandwidth))
+        return Prediction(values, samples * len(points))
+
+    return predictor
+
+
+def calibration_targets(replication: int, seed0: int = 0) -> list:
+    """Reliability targets at the truth: binomial counts of CALIBRATION_TARGET_SAMPLES trials per threshold,
+    seed (seed0, replication)."""
+    from flaptaichi.calibration.targets import TargetPoint
+
+    theta, c = CALIBRATION_TRUTH
+    rng = np.random.Generator(np.random.Philox(key=[seed0, replication]))
+    m, points = CALIBRATION_TARGET_SAMPLES, []
+    for line, q in enumerate(CALIBRATION_QUANTILES, start=2):
+        threshold = theta * (1.0 + c * q)
+        k = int(rng.binomial(m, norm.cdf((threshold - theta) / (c * theta))))
+        points.append(TargetPoint("analytic", line, "seizure", 0.0, 0.05, threshold, "reliability", k / m, m))
+    return points
+
+
+def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> list[Row]:
+    """calibration.fit.calibrate on the closed-form model (linear_gaussian_predictor), R replications with
+    independent target and model seeds; one row per fitted key: its value ± Z s.e. against the truth."""
+    from flaptaichi.calibration.fit import calibrate
+    from flaptaichi.calibration.parameters import apply, parse_vary
+    from flaptaichi.model.config import load_config
+
+    start = apply(load_config(), dict(zip(CALIBRATION_KEYS, CALIBRATION_START, strict=True)))
+    params = [parse_vary(f"{key}={bounds}", start) for key, bounds in zip(CALIBRATION_KEYS, CALIBRATION_BOUNDS,
+                                                                           strict=True)]
+    predictor = linear_gaussian_predictor(common)
+    values, ses, unconverged = [], [], 0
+    for r in range(replications):
+        fit = calibrate(start, calibration_targets(r, seed0), params, CALIBRATION_FIT_SAMPLES, seed=1000 + seed0 + r,
+                        steps=1, predictor=predictor)
+        if not fit.converged or not np.all(np.isfinite(fit.standard_errors)):
+            unconverged += 1
+            continue
+        values.append(fit.values)
+        ses.append(fit.standard_errors)
+    e, se = np.array(values), np.array(ses)
+    case = (f"linear-Gaussian, {len(CALIBRATION_QUANTILES)} thresholds, m {CALIBRATION_TARGET_SAMPLES}, "
+            f"n {CALIBRATION_FIT_SAMPLES}, {'common' if common else 'independent'} draws")
+    rows = []
+    for j, key in enumerate(CALIBRATION_KEYS):
+        row = absolute_row(f"calibration {key}, s.e.", case, np.array([CALIBRATION_TRUTH[j]]), e[:, [j]],
+                           se[:, [j]], e[:, [j]] - Z * se[:, [j]], e[:, [j]] + Z * se[:, [j]])
+        rows.append(dataclasses.replace(row, unconverged=unconverged))
+    return rows
+
+
 # ------------------------------------------------------------------------------------------ the flap
 FLAP_LIMIT = "deflection_accuracy"
 FLAP_REFERENCE_SEEDS = 120
@@ -318,7 +394,13 @@ def table(rows: Sequence[Row]) -> list[str]:
     return lines
 
 
-PARTS = {"analytic": analytic_rows, "subset": subset_rows, "sobol": sobol_rows, "score": score_rows, "flap": flap_rows}
+def calibration_parts(replications: int) -> list[Row]:
+    """The calibration rows with common random numbers (as predict.predict) and with independent draws."""
+    return calibration_rows(replications, common=True) + calibration_rows(replications, common=False)
+
+
+PARTS = {"analytic": analytic_rows, "subset": subset_rows, "sobol": sobol_rows, "score": score_rows,
+         "calibration": calibration_parts, "flap": flap_rows}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,7 +1,8 @@
 """The reduced CI form of bench/coverage.py: subset simulation's claimed c.o.v. against the spread of independent
-replications on the 20-D linear limit state at Pf 1e-6 (fewer replications and wider acceptance than the bench's
-[0.92, 0.98] coverage and [0.8, 1.25] ratio, still able to fail: bench/mutants.py's subset_gamma_dropped and
-subset_cov_from_one_replica_formula make it fail)."""
+replications on the 20-D linear limit state at Pf 1e-6, and calibration's standard errors on a closed-form model
+(fewer replications and wider acceptance than the bench's [0.92, 0.98] coverage and [0.8, 1.25] ratio, still able
+to fail: bench/mutants.py's subset_gamma_dropped, subset_cov_from_one_replica_formula and
+calibration_se_without_model_noise make it fail)."""
 from __future__ import annotations
 
 import importlib.util
@@ -40,3 +41,13 @@ def test_subset_one_replica_au_beck_cov_is_a_close_lower_bound():
     R = 300); without (1 + gamma) it would be 0.59 x."""
     row = COVERAGE.subset_replica_row("linear 1e-6", lambda: ANALYTIC.linear(BETA), EXACT, 200, seed0=900)
     assert row.failures(lower_bound_ratio=(0.72, 1.1)) == [], row
+
+
+def test_calibration_standard_errors_cover_the_generating_parameters():
+    """calibration.fit on the closed-form linear-Gaussian model with independent draws per target (the
+    independence its weights assume): 60 fits, targets of 8000 trials, 4000 model samples. Without the model's
+    own sampling error in the weights the ratio would be sqrt(1/3) = 0.58."""
+    rows = COVERAGE.calibration_rows(60, common=False, seed0=77)
+    for row in rows:
+        # 60 fits: coverage >= 0.85 fails with probability 0.2 % at the nominal 0.95; the ratio's spread ~ 9 %
+        assert row.failures(coverage=(0.85, 1.0), ratio=(0.75, 1.45), bias_sigmas=3.0) == [], row

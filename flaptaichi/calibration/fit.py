@@ -14,6 +14,9 @@ the same seed. The parameters are scaled to [0, 1] over their bounds. Standard e
 difference Jacobian at the solution, cov = (JᵀJ)⁻¹, scaled by chi2/dof when that exceeds 1 (a misfit larger
 than the sampling errors, which then says so); a parameter whose standard error exceeds its range (or
 whose column lies in the Jacobian's null space) is reported as not identifiable from the targets.
+
+The model's prediction is `predictor` (default: predict.predict, the flap); bench/coverage.py passes a closed-form
+one to check the standard errors' coverage over independent replications.
 """
 from __future__ import annotations
 
@@ -41,6 +44,9 @@ XTOL = 1e-4               # stop when a step moves the parameters by less than t
 FTOL = 1e-6               # or lowers chi2 by less than this fraction
 MISFIT_P = 1e-3          # chi2 above its (1 - MISFIT_P) quantile: a misfit warning
 MAX_STEPS = 40            # least_squares trial steps (each finite-difference Jacobian adds one call per key)
+
+#: The model at one parameter set: (config, points, samples, seed, steps, bandwidth, executor) -> Prediction.
+Predictor = Callable[[Config, list[TargetPoint], int, int, int, float, Executor], Prediction]
 
 
 def _probit(r: float, n: int) -> float:
@@ -142,10 +148,11 @@ def _warnings(params: list[Parameter], z: np.ndarray, se_unit: np.ndarray, touch
 def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter], samples: int, seed: int = 0,
               steps: int | None = None, bandwidth: float = 0.05, max_steps: int = MAX_STEPS,
               progress: Callable[[int, float], None] | None = None, executor: Executor = IN_PROCESS,
-              saved: EvaluationStore | None = None) -> FitResult:
+              saved: EvaluationStore | None = None, predictor: Predictor = predict) -> FitResult:
     """Fit the parameters to the targets (module docstring); `progress(evaluation, chi2)` after each. Each
     objective evaluation's sample blocks run on `executor` (run.units); with `saved`, every evaluation is kept
-    there as it finishes and one already kept is read instead of computed (a resumed fit)."""
+    there as it finishes and one already kept is read instead of computed (a resumed fit). `predictor`: the
+    model's values at the targets (default: the flap's, predict.predict)."""
     steps = steps or config.time.steps
     counter = {"objective": 0, "rows": 0}
     cache: dict[bytes, tuple[np.ndarray, Prediction]] = {}
@@ -154,7 +161,7 @@ def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter]
         cfg = apply(config, {p.key: p.from_unit(float(v)) for p, v in zip(params, z, strict=True)})
         prediction = saved.get(z) if saved is not None else None
         if prediction is None:
-            prediction = predict(cfg, points, samples, seed, steps, bandwidth, executor)
+            prediction = predictor(cfg, points, samples, seed, steps, bandwidth, executor)
             if saved is not None:
                 saved.put(z, prediction)
         counter["objective"] += 1
