@@ -309,7 +309,10 @@ def calibration_targets(replication: int, seed0: int = 0) -> list:
 
 def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> list[Row]:
     """calibration.fit.calibrate on the closed-form model (linear_gaussian_predictor), R replications with
-    independent target and model seeds; one row per fitted key: its value ± Z s.e. against the truth."""
+    independent target and model seeds; one row per fitted key (its value ± Z s.e. against the truth) and one of
+    the standardised residuals (claimed standard deviation 1 against sqrt(mean chi2 / dof); bias: mean chi2 /
+    dof - 1). The residuals' row sees wrong weights that the keys' rows miss where chi2 > dof rescales the
+    standard errors by sqrt(chi2 / dof)."""
     from flaptaichi.calibration.fit import calibrate
     from flaptaichi.calibration.parameters import apply, parse_vary
     from flaptaichi.model.config import load_config
@@ -318,7 +321,7 @@ def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> 
     params = [parse_vary(f"{key}={bounds}", start) for key, bounds in zip(CALIBRATION_KEYS, CALIBRATION_BOUNDS,
                                                                            strict=True)]
     predictor = linear_gaussian_predictor(common)
-    values, ses, unconverged = [], [], 0
+    values, ses, chi2s, unconverged = [], [], [], 0
     for r in range(replications):
         fit = calibrate(start, calibration_targets(r, seed0), params, CALIBRATION_FIT_SAMPLES, seed=1000 + seed0 + r,
                         steps=1, predictor=predictor)
@@ -327,7 +330,8 @@ def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> 
             continue
         values.append(fit.values)
         ses.append(fit.standard_errors)
-    e, se = np.array(values), np.array(ses)
+        chi2s.append(fit.chi2 / fit.dof)
+    e, se, chi2 = np.array(values), np.array(ses), np.array(chi2s)
     case = (f"linear-Gaussian, {len(CALIBRATION_QUANTILES)} thresholds, m {CALIBRATION_TARGET_SAMPLES}, "
             f"n {CALIBRATION_FIT_SAMPLES}, {'common' if common else 'independent'} draws")
     rows = []
@@ -335,6 +339,9 @@ def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> 
         row = absolute_row(f"calibration {key}, s.e.", case, np.array([CALIBRATION_TRUTH[j]]), e[:, [j]],
                            se[:, [j]], e[:, [j]] - Z * se[:, [j]], e[:, [j]] + Z * se[:, [j]])
         rows.append(dataclasses.replace(row, unconverged=unconverged))
+    dof = len(CALIBRATION_QUANTILES) - len(CALIBRATION_KEYS)
+    rows.append(Row("calibration residuals, chi2 / dof", case, len(chi2), None, 1.0, math.sqrt(chi2.mean()),
+                    float(chi2.mean() - 1.0), math.sqrt(2.0 / dof / len(chi2)), unconverged=unconverged))
     return rows
 
 

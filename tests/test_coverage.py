@@ -46,7 +46,8 @@ def test_subset_one_replica_au_beck_cov_is_a_close_lower_bound():
 def test_calibration_standard_errors_cover_the_generating_parameters():
     """calibration.fit on the closed-form linear-Gaussian model with independent draws per target (the
     independence its weights assume): 60 fits, targets of 8000 trials, 4000 model samples. Without the model's
-    own sampling error in the weights the ratio would be sqrt(1/3) = 0.58."""
+    own sampling error in the weights chi2 / dof is 3 (the residuals' ratio 0.58) and the sqrt(chi2 / dof)
+    rescaling of the standard errors, noisy at 3 degrees of freedom, brings the coverage to about 0.85."""
     rows = COVERAGE.calibration_rows(60, common=False, seed0=77)
     for row in rows:
         # 60 fits: coverage >= 0.85 fails with probability 0.2 % at the nominal 0.95; the ratio's spread ~ 9 %
