@@ -4,8 +4,10 @@ For each estimator that prints an uncertainty, R replications with independent s
 known: crude Monte Carlo (Clopper-Pearson and Wilson), importance sampling and subset simulation on the 20-D
 linear limit states of tests/test_rare_analytic.py (Pf 1e-3, 1e-6, 1e-9), the two-sided one and the parabolic
 one (exact integral); the Sobol' bootstrap intervals on Ishigami; the score-function standard errors on a
-linear-Gaussian limit state; subset simulation on the flap (deflection accuracy at wear 0, mu 0.05, the shipped
-100 steps) against a pooled importance-sampling reference that `--flap-reference` computes once and stores in
+linear-Gaussian limit state; calibration's standard errors (calibration.fit.calibrate itself, on a closed-form
+linear-Gaussian prediction model passed as its predictor: the flap is too slow for R = 200 fits on 2 cores);
+subset simulation on the flap (deflection accuracy at wear 0, mu 0.05, the shipped 100 steps) against a pooled
+importance-sampling reference that `--flap-reference` computes once and stores in
 bench/coverage_flap_reference.json with its command. Per row:
 
 - coverage: the fraction of replications whose 95 % interval holds the answer, with its Clopper-Pearson interval;
@@ -22,6 +24,7 @@ ignores the correlation between levels), so its target is a ratio in [0.7, 1.05]
     nice python bench/coverage.py                      # R = 200 analytic, 50 flap (about 400 s of CPU)
     nice python bench/coverage.py --replications 50 --flap-replications 0
     nice python bench/coverage.py --flap-reference     # recompute the flap reference (120 IS seeds)
+    nice python bench/coverage.py --only calibration   # the calibration rows alone (about 80 s)
 
 tests/test_coverage.py runs a reduced version (fewer replications, wider acceptance) in CI.
 """

@@ -15,6 +15,11 @@ difference Jacobian at the solution, cov = (JᵀJ)⁻¹, scaled by chi2/dof when
 than the sampling errors, which then says so); a parameter whose standard error exceeds its range (or
 whose column lies in the Jacobian's null space) is reported as not identifiable from the targets.
 
+The weights treat the model's sampling errors as independent across targets; predict.predict uses one seed for
+all (common random numbers), so they are correlated, and a key that moves every target together gets a standard
+error too small unless the model's samples far exceed the targets' (bench/coverage.py: 0.67x the spread at
+samples = half the targets', about right at 4x; docs/reference/coverage.md).
+
 The model's prediction is `predictor` (default: predict.predict, the flap); bench/coverage.py passes a closed-form
 one to check the standard errors' coverage over independent replications.
 """
