@@ -21,7 +21,7 @@ printed with "OUT"; the exit status is 1 if any row is. The row "subset, one rep
 c.o.v. sqrt(sum delta_j^2 (1 + gamma_j)) that subset simulation prints beside its estimate: a lower bound (it
 ignores the correlation between levels), so its target is a ratio in [0.7, 1.05] and it has no interval.
 
-    nice python bench/coverage.py                      # R = 200 analytic, 50 flap (about 400 s of CPU)
+    nice python bench/coverage.py                      # R = 200 analytic and calibration, 50 flap (about 460 s of CPU)
     nice python bench/coverage.py --replications 50 --flap-replications 0
     nice python bench/coverage.py --flap-reference     # recompute the flap reference (120 IS seeds)
     nice python bench/coverage.py --only calibration   # the calibration rows alone (about 80 s)
