@@ -26,7 +26,7 @@ os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 from flaptaichi.model.config import load_config  # noqa: E402
 from flaptaichi.run import cluster, engine, montecarlo  # noqa: E402
-from flaptaichi.run.montecarlo import RunSpec  # noqa: E402
+from flaptaichi.run.montecarlo import RunSpec
 
 
 def timed(source, spec, nominal, indices) -> float:

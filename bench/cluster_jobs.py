@@ -20,6 +20,7 @@ import numpy as np
 from flaptaichi.model.config import Config
 from flaptaichi.run import cluster, montecarlo
 from flaptaichi.run.units import IN_PROCESS
+from flaptaichi.studies import mc_job
 
 
 class Recorder:
@@ -63,7 +64,7 @@ def jobs(config: Config, threads: int) -> list[Job]:
         spec = montecarlo.RunSpec(config, samples=1024 * (2 * threads if small else 8), chunk=1024, threads=threads)
         source = executor.chunks if isinstance(executor, Recorder) else (
             montecarlo.in_process if executor is IN_PROCESS else executor)
-        montecarlo.run_mc(spec, tmp / "mc.h5", source=source, force=True)
+        mc_job.run_mc(spec, tmp / "mc.h5", source=source, force=True)
 
     def life_job(executor, tmp: Path, small: bool) -> None:
         spec = life.LifeSpec(config, tuple(range(0, 120_001, 10_000)), 128 * (2 * threads if small else 8),

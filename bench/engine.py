@@ -25,8 +25,9 @@ from flaptaichi.model.config import load_config  # noqa: E402
 from flaptaichi.model.layout import C, O  # noqa: E402
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.run import engine
-from flaptaichi.run.montecarlo import RunSpec, compute_chunk, nominal_run, run_mc  # noqa: E402
+from flaptaichi.run.montecarlo import RunSpec, compute_chunk, nominal_run
 from flaptaichi.run.reduce import RunningStats  # noqa: E402
+from flaptaichi.studies.mc_job import run_mc
 
 HERE = Path(__file__).resolve().parent
 

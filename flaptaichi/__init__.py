@@ -3,25 +3,37 @@
 The Python API (flaptaichi.api) is re-exported here: ``import flaptaichi as ft; ft.mc(samples=1e4)``. It is
 imported on first use, so ``import flaptaichi`` stays cheap (no Taichi until a model runs).
 """
-from importlib.metadata import PackageNotFoundError, version
+import types
 from typing import Any
 
-try:
-    __version__ = version("flaptaichi")  # from git when built (setuptools-scm): tag, commits since, commit
-except PackageNotFoundError:  # a source tree that was never installed
-    __version__ = "0+unknown"
+from flaptaichi.version import __version__
 
 API = ("load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "open_result")
-PACKAGES = ("reliability", "sensitivity")  # sub-packages of the same names, callable as the API (api_alias)
 __all__ = ["__version__", *API]
+
+
+class CallablePackage(types.ModuleType):
+    """A sub-package named like an API function which, called, runs that function of flaptaichi.api: importing a
+    sub-package sets it as this package's attribute, so `ft.reliability` is the package and must be callable."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        from flaptaichi import api
+
+        return getattr(api, self.__name__.rsplit(".", 1)[1])(*args, **kwargs)
+
+
+# The sub-packages named like API functions: their __init__ is a docstring, so importing them here costs nothing,
+# and every later `import flaptaichi.reliability.x` finds them already callable.
+from flaptaichi import reliability, sensitivity  # noqa: E402
+
+for _package in (reliability, sensitivity):
+    _package.__class__ = CallablePackage
 
 
 def __getattr__(name: str) -> Any:
     """flaptaichi.mc etc.: the functions of flaptaichi.api, imported on first use."""
     import importlib
 
-    if name in PACKAGES:
-        return importlib.import_module(f"flaptaichi.{name}")
     if name in API:
         return getattr(importlib.import_module("flaptaichi.api"), name)
     raise AttributeError(f"module 'flaptaichi' has no attribute {name!r}")

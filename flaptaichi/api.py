@@ -21,12 +21,12 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from flaptaichi.cli.options import OptionError, check_scheduler, choice, count, number, value_range
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
 from flaptaichi.model.config import load_config as _load_file
 from flaptaichi.model.keys import with_sets
 from flaptaichi.model.layout import STROKES
+from flaptaichi.model.options import OptionError, choice, count, number, value_range
 from flaptaichi.results import (
     CalibrationRun,
     LifeRun,
@@ -36,12 +36,13 @@ from flaptaichi.results import (
     SensitivityRun,
     open_tree,
 )
+from flaptaichi.run.cluster import check_scheduler
 
 __all__ = ["load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "open_result",
            "ConfigError", "OptionError"]
 
 MAX_SEED = 2**63 - 1
-MAX_SAMPLES = 10**9          # run.montecarlo.MAX_SAMPLES (checked there too)
+MAX_SAMPLES = constraints.MAX_SAMPLES
 Count = int | float | str    # 100000, 1e5, "1e5", "100_000"
 Number = float | str
 Sets = Sequence[str] | dict[str, Any] | None
@@ -105,7 +106,7 @@ def executor(scheduler: str | None, worker_timeout: Number = 120) -> Iterator[An
 
 @contextlib.contextmanager
 def chunk_source(scheduler: str | None, worker_timeout: Number) -> Iterator[dict]:
-    """{"source": the --scheduler's ChunkSource} ({} for in-process) for run.montecarlo and the crude sweeps."""
+    """{"source": the --scheduler's ChunkSource} ({} for in-process) for studies.mc_job and the crude sweeps."""
     with executor(scheduler, worker_timeout) as units:
         yield {} if scheduler is None else {"source": units}
 
@@ -134,6 +135,7 @@ def mc(*, config: str | Path | None = None, set: Sets = None, samples: Count = "
     from flaptaichi.run.engine import LIMIT_SELECTIONS
     from flaptaichi.storage.files import check_output_path
     from flaptaichi.storage.lock import output_lock
+    from flaptaichi.studies import mc_job
 
     _refuse_resume_force(resume, force)
     cfg = load_config(config, set=set, mu=mu, wear=wear, steps=steps, stroke=stroke)
@@ -143,26 +145,26 @@ def mc(*, config: str | Path | None = None, set: Sets = None, samples: Count = "
     timeout_s = _number("--worker-timeout", worker_timeout, constraints.WORKER_TIMEOUT)
     out = Path(out)
     if nominal:
-        path = montecarlo.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
+        path = mc_job.run_nominal(cfg, out, arch=arch, threads=n_threads, force=force)
         return MCRun(path, [f"nominal trajectory written to {path}"])
-    only = choice("--only", only, montecarlo.ONLY)
+    only = choice("--only", only, constraints.ONLY)
     limit = choice("--limit", limit, LIMIT_SELECTIONS)
     if only == "all" and limit != "both":
         raise OptionError(f"--limit {limit}: only with --only limit-states (a full run evaluates both limit states)")
     if only != "all" and cfg.motion.stroke != STROKES[0]:
         raise OptionError(f"--stroke {cfg.motion.stroke}: --only limit-states evaluates the extension stroke; "
                           "run the retraction with --only all")
-    spec = montecarlo.RunSpec(cfg, samples=_count("--samples", samples, 1, montecarlo.MAX_SAMPLES),
+    spec = montecarlo.RunSpec(cfg, samples=_count("--samples", samples, 1, MAX_SAMPLES),
                               seed=_count("--seed", seed, 0, MAX_SEED), chunk=_count("--chunk", chunk, 1, 10**7),
                               family=_count("--family", family, 0, 10**5) if only == "all" else 0,
                               arch=arch, threads=n_threads, only=only, limit=limit,
-                              store=choice("--store", store, montecarlo.STORE))
+                              store=choice("--store", store, constraints.STORE))
     spec.check_memory()  # before the progress bar appears, as the output checks (under the output's lock, so a
     check_output_path(out)  # run in progress on `out` is OutputBusy, not its half-written checkpoint)
     with output_lock(out):
-        montecarlo.check_output(spec, out, resume, force)
+        mc_job.check_output(mc_job.identity(spec), out, resume, force)
     with chunk_source(scheduler, timeout_s) as source, bar(spec.samples, quiet) as advance:
-        summary = montecarlo.run_mc(spec, out, resume=resume, force=force, progress=advance,
+        summary = mc_job.run_mc(spec, out, resume=resume, force=force, progress=advance,
                                     command=_command("mc", command), **source)
     return MCRun(summary.path, mc_lines(summary), run=summary)
 
@@ -410,18 +412,17 @@ def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both"
     from flaptaichi.report.figures import save
     from flaptaichi.report.figures_life import fig_life
     from flaptaichi.run.engine import LIMIT_SELECTIONS
-    from flaptaichi.run.montecarlo import MAX_SAMPLES as RUN_MAX
     from flaptaichi.studies import life as study
 
     flights_text = flights if isinstance(flights, str) else ",".join(str(f) for f in flights)
     method = choice("--method", method, study.METHODS)
     spec = study.LifeSpec(
-        load_config(config, set=set, mu=mu), flight_counts(flights_text), _count("--samples", samples, 1, RUN_MAX),
+        load_config(config, set=set, mu=mu), flight_counts(flights_text), _count("--samples", samples, 1, MAX_SAMPLES),
         seed=_count("--seed", seed, 0, MAX_SEED), model=choice("--model", model, study.MODELS),
         limit=choice("--limit", limit, LIMIT_SELECTIONS), chunk=_count("--chunk", chunk, 1, 10**7),
         block=None if block is None else _count("--block", block, 1, 10**7), threads=threads_value(threads),
         method=method, target_cov=_number("--target-cov", target_cov, constraints.TARGET_COV),
-        max_evaluations=_count("--max-evaluations", max_evaluations, 1, RUN_MAX))
+        max_evaluations=_count("--max-evaluations", max_evaluations, 1, MAX_SAMPLES))
     level = _number("--target", target, LIFE_TARGET)
     out = Path(out)
     check_scheduler(scheduler)

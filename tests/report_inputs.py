@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 
 from flaptaichi.report import markdown as report
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.sensitivity.model import flap_sobol
 from flaptaichi.storage import sensitivity_file
 from flaptaichi.studies import sweeps
+from flaptaichi.studies.mc_job import run_mc
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -8,7 +8,7 @@ import pytest
 import typer
 
 from flaptaichi.cli.app import click_command
-from flaptaichi.cli.options import SAMPLES_MEANING, count
+from flaptaichi.model.options import SAMPLES_MEANING, count
 
 # Gaps of the convention not closed yet: (command, what is missing). Each must still be a gap (the test below
 # fails once one is closed, so the list shrinks and never goes stale).

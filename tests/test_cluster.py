@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flaptaichi.cli.options import OptionError
+from flaptaichi.model.options import OptionError
 from flaptaichi.run import cluster
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage import store
+from flaptaichi.studies.mc_job import run_mc
 
 SAMPLES, CHUNK, SEED = 1200, 100, 11
 ENV = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON", "ENABLE_TAICHI_HEADER_PRINT": "False"}  # no banner on stdout

@@ -5,8 +5,9 @@ import numpy as np
 
 from cli_helpers import cli
 from flaptaichi.report import markdown as report
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage.design_file import read_design
+from flaptaichi.studies.mc_job import run_mc
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

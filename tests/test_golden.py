@@ -13,8 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage import store
+from flaptaichi.studies.mc_job import run_mc
 
 GOLDEN = Path(__file__).parent / "data" / "golden_mc.npz"
 

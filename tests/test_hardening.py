@@ -18,15 +18,17 @@ import pytest
 from interrupted_runs import Interrupt, stop_after
 
 from cli_helpers import ENV, cli, cli_many
-from flaptaichi.cli.options import OptionError, value_range
 from flaptaichi.model import constraints
 from flaptaichi.model.config import ConfigError, load_config
 from flaptaichi.model.layout import STATUS
+from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.options import OptionError, value_range
 from flaptaichi.reliability import crude
 from flaptaichi.run import montecarlo
-from flaptaichi.run.montecarlo import RunError, RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunError, RunSpec
 from flaptaichi.storage import checkpoints, files, lock, store
 from flaptaichi.studies import sweeps
+from flaptaichi.studies.mc_job import run_mc
 
 SAMPLES, CHUNK, SEED = 60, 20, 3
 
@@ -261,7 +263,7 @@ def test_value_ranges_with_too_many_or_too_fine_steps_are_refused(text):
 
 
 def test_long_values_are_cut_in_error_messages():
-    from flaptaichi.cli.options import count
+    from flaptaichi.model.options import count
 
     with pytest.raises(OptionError) as info:
         count("--samples", "9" * 50_000_000)
@@ -434,7 +436,7 @@ def test_samples_outside_physical_bounds_get_their_own_status_and_count_as_failu
     assert np.any(l1 <= 0) and np.array_equal(r.status == STATUS["invalid_input"], l1 <= 0)
     ok = r.status == 0
     for name, est in summary.reliability.items():
-        ls = montecarlo.LIMIT_STATES[name]
+        ls = LIMIT_STATES[name]
         failed_ok = int(np.count_nonzero(ls.failed(r.outputs, config) & ok))
         assert (est.failures, est.samples) == (failed_ok + int(np.count_nonzero(~ok)), 200)
         assert est.unsimulated == np.count_nonzero(~ok) and "did not simulate" in est.summary()

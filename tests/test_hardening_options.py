@@ -20,9 +20,10 @@ from cli_helpers import ENV, HERE, cli_many
 from flaptaichi.calibration.targets import TargetError, read_targets
 from flaptaichi.model.config import load_config
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.run.montecarlo import RunError, RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunError, RunSpec
 from flaptaichi.storage import reliability_file, store
 from flaptaichi.studies import life, rare_sweep, wear_model
+from flaptaichi.studies.mc_job import run_mc
 
 HEADER = "limit_state,wear,mu,threshold,statistic,value,samples\n"
 ROW = "deflection_accuracy,0,0.05,0.1,reliability,0.9,100\n"
@@ -101,8 +102,8 @@ def test_sensitivity_inputs_it_cannot_use_are_one_line(tmp_path, mc_files):
         ("--output", "seizure_torque", "--config", str(wide), "--samples", "16", "--bootstrap", "10", "--out",
          str(tmp_path / "s.h5")): "no index can be estimated",
     }
-    from flaptaichi.cli.options import OptionError
     from flaptaichi.cli.sensitivity_command import parse_scale
+    from flaptaichi.model.options import OptionError
 
     with pytest.raises(OptionError, match="allowed factors"):
         parse_scale("l2=1e-300", ("l2",))

@@ -17,9 +17,10 @@ from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.reliability.crude import reliabilities
 from flaptaichi.run import engine
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage import store
 from flaptaichi.studies import sweeps
+from flaptaichi.studies.mc_job import run_mc
 
 STEPS = 40
 UPWARD_GRAVITY = -40.0  # m/s^2: lifts the carriage off its track, so FN < 0 along the whole stroke

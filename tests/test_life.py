@@ -13,8 +13,8 @@ from flaptaichi.model.config import ConfigError, LogNormal, load_config
 from flaptaichi.model.layout import HINGES, O, P
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.run import engine
-from flaptaichi.run.montecarlo import run_nominal
 from flaptaichi.studies import life, life_table, wear_model
+from flaptaichi.studies.mc_job import run_nominal
 
 FLIGHTS = (0, 40000, 80000, 120000)
 SAMPLES = 240
@@ -201,7 +201,8 @@ def test_bad_life_options_give_one_line(tmp_path, args, needle):
 
 def test_report_adds_the_wear_life_section(tmp_path, worn_file, small_config):
     from flaptaichi.report.markdown import write_report
-    from flaptaichi.run.montecarlo import RunSpec, run_mc
+    from flaptaichi.run.montecarlo import RunSpec
+    from flaptaichi.studies.mc_job import run_mc
 
     mc = tmp_path / "mc.h5"
     run_mc(RunSpec(small_config, samples=32, family=4), mc)

@@ -13,9 +13,10 @@ import xarray as xr
 
 from cli_helpers import cli, cli_background
 from flaptaichi.run import montecarlo
-from flaptaichi.run.montecarlo import RunError, RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunError, RunSpec
 from flaptaichi.storage import store
 from flaptaichi.studies import sweeps
+from flaptaichi.studies.mc_job import run_mc
 
 N = 400
 CONDITIONS = {"wear": 0.012, "mu": 0.19}   # both limit states fail now and then (about 1 % and 6 %)

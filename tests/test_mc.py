@@ -11,12 +11,14 @@ import pytest
 from interrupted_runs import Interrupt, stop_after
 
 from cli_helpers import cli, cli_background
-from flaptaichi.cli.options import OptionError, count
 from flaptaichi.model.layout import CHANNELS, STATE_NAMES, UNKNOWNS
+from flaptaichi.model.options import OptionError, count
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.run import montecarlo
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage import store
+from flaptaichi.studies import mc_job
+from flaptaichi.studies.mc_job import run_mc
 
 SMALL = 300
 
@@ -96,7 +98,7 @@ def test_file_layout_and_statistics(reference_run, small_config):
 
 
 def test_nominal_run_stores_a_trajectory_that_balances_power(tmp_path, taichi_cpu, small_config):
-    path = montecarlo.run_nominal(small_config, tmp_path / "nominal.h5")
+    path = mc_job.run_nominal(small_config, tmp_path / "nominal.h5")
     with h5py.File(path) as f:
         assert f.attrs["format"] == store.NOMINAL_FORMAT
         state = np.stack([f["nominal/state"][n][()] for n in STATE_NAMES], axis=1)

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
+from flaptaichi.studies.mc_job import run_mc
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "explore_results.ipynb"
 

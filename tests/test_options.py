@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from flaptaichi.cli.options import OptionError, value_range
 from flaptaichi.model.constraints import Range
+from flaptaichi.model.options import OptionError, value_range
 
 
 @pytest.mark.parametrize("text, values", [

@@ -12,8 +12,9 @@ from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.model import sampling
 from flaptaichi.model.layout import P
 from flaptaichi.run import engine
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage import store
+from flaptaichi.studies.mc_job import run_mc
 
 MU, COV = 0.19, 0.06
 

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from flaptaichi.model.config import config_digest
 from flaptaichi.reliability.crude_batches import crude_monte_carlo
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import FlapLimitFunction
-from flaptaichi.run.montecarlo import RunError, config_digest
+from flaptaichi.run.montecarlo import RunError
 from flaptaichi.storage import reliability_file
 
 COV_FACTOR = 1.5  # as tests/test_rare_analytic.py: how far a claimed c.o.v. may be off

@@ -12,12 +12,13 @@ from cli_helpers import assert_user_error, cli, cli_many
 from flaptaichi.model.config import load_config
 from flaptaichi.model.sampling import input_space, sample_inputs
 from flaptaichi.run import engine
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.sensitivity import model as flap
 from flaptaichi.sensitivity import score
 from flaptaichi.sensitivity.from_result import RERUN, reliability_sensitivity
 from flaptaichi.sensitivity.sobol import SobolIndices
 from flaptaichi.storage import sensitivity_file, store
+from flaptaichi.studies.mc_job import run_mc
 
 LIMIT_OUTPUTS = ["takeoff_deflection_error_deg", "seizure_torque"]
 

@@ -11,8 +11,9 @@ import pytest
 from cli_helpers import assert_user_error, cli
 from flaptaichi.cli.sensitivity_command import reliability_lines
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.sensitivity.score import ScoreSensitivities, score_sensitivities
+from flaptaichi.studies.mc_job import run_mc
 
 
 def _sens(elasticity, elasticity_se) -> ScoreSensitivities:

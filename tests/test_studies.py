@@ -13,10 +13,11 @@ from flaptaichi.model.layout import C
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import estimate_curve
 from flaptaichi.run import engine, montecarlo
-from flaptaichi.run.montecarlo import RunSpec, run_mc
+from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.storage import store
 from flaptaichi.studies.convergence import convergence_study, cumulative_cv, sample_counts, stable_from
 from flaptaichi.studies.curves import error_curves, force_families
+from flaptaichi.studies.mc_job import run_mc
 from flaptaichi.studies.wear import contact_angle_gamma_deg, contact_direction_deg, project_wear
 
 N = 400

@@ -16,13 +16,15 @@ from flaptaichi import api
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.cluster_options import SchedulerOption as SchedulerOption  # (shared by every long job)
 from flaptaichi.cli.cluster_options import WorkerTimeoutOption as WorkerTimeoutOption
-from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, apply_metavars, choice, count, number
+from flaptaichi.cli.options import apply_metavars
 from flaptaichi.display import printable
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
+from flaptaichi.model.constraints import MAX_SAMPLES
+from flaptaichi.model.options import SAMPLES_MEANING, OptionError, choice, count, number
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
 from flaptaichi.run.engine import EngineError, quiet_taichi
-from flaptaichi.run.montecarlo import MAX_SAMPLES, RunError
+from flaptaichi.run.montecarlo import RunError
 from flaptaichi.storage.errors import DiskFull, is_disk_full
 from flaptaichi.storage.lock import OutputBusy
 from flaptaichi.storage.store import StoreError, partial_dir
@@ -33,7 +35,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 
 def _print_version(value: bool) -> None:
     if value:
-        from flaptaichi import __version__
+        from flaptaichi.version import __version__
 
         typer.echo(f"flaptaichi {__version__}")
         raise typer.Exit()
@@ -311,7 +313,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
                        threads: Optional[str], quiet: bool, force: bool, scheduler: Optional[str], only: str,
                        worker_timeout: float) -> None:
     from flaptaichi.cli import progress
-    from flaptaichi.cli.options import value_range
+    from flaptaichi.model.options import value_range
     from flaptaichi.studies import sweeps
 
     vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
@@ -339,7 +341,7 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
 def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Path, threads: Optional[str],
                     quiet: bool, force: bool, rare: dict[str, str], units) -> None:
     """A sweep by importance sampling or subset simulation (studies.rare_sweep)."""
-    from flaptaichi.cli.options import value_range
+    from flaptaichi.model.options import value_range
     from flaptaichi.run import engine
     from flaptaichi.studies import rare_sweep, sweeps
 

@@ -28,10 +28,10 @@ from flaptaichi.cli.cluster_options import (
     executor,
     worker_timeout_value,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING, count
 from flaptaichi.model.config import Config
+from flaptaichi.model.constraints import MAX_SAMPLES
+from flaptaichi.model.options import SAMPLES_MEANING, count
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
-from flaptaichi.run.montecarlo import MAX_SAMPLES
 
 TargetOption = Annotated[list[str], typer.Option("--target", help="Target table (CSV: limit_state, wear, mu, "
                                                  "threshold, statistic, value, samples), or a shipped one: "

@@ -8,9 +8,9 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from flaptaichi.cli.options import number
 from flaptaichi.display import shown
 from flaptaichi.model.constraints import WORKER_TIMEOUT, OptionError
+from flaptaichi.model.options import number
 
 SchedulerOption = Annotated[Optional[str], typer.Option(
     "--scheduler", help="Run the job's units on Dask: local:N (N worker processes here) or tcp://HOST:PORT (a "

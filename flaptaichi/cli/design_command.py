@@ -25,8 +25,8 @@ from flaptaichi.cli.app import (
     fail,
     user_errors,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, count, value_range
 from flaptaichi.model import constraints
+from flaptaichi.model.options import SAMPLES_MEANING, OptionError, count, value_range
 
 SUFFIXES = (".toml", ".md", ".csv")  # the files written beside --out
 FRONT_LEVELS = (1, 8)                # --front: at most this many levels (4-6 give the figure)
@@ -86,9 +86,9 @@ def design(
     from flaptaichi.design.flap import flap_problem
     from flaptaichi.design.requirements import parse_requirements
     from flaptaichi.design.run import run_study
+    from flaptaichi.model.config import config_digest
     from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
-    from flaptaichi.run.montecarlo import config_digest
     from flaptaichi.storage import design_file, reliability_file, store
     from flaptaichi.storage.files import atomic_write_text
     from flaptaichi.storage.lock import output_lock

@@ -14,7 +14,7 @@ from flaptaichi.cli.cluster_options import (
     WorkerTimeoutOption,
     worker_timeout_value,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING
+from flaptaichi.model.options import SAMPLES_MEANING
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 

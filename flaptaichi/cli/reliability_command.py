@@ -32,8 +32,8 @@ from flaptaichi.cli.cluster_options import (
     WorkerTimeoutOption,
     worker_timeout_value,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING, choice, count, number
 from flaptaichi.model import constraints
+from flaptaichi.model.options import SAMPLES_MEANING, choice, count, number
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.storage.store import partial_dir
 

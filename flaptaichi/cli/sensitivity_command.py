@@ -30,7 +30,7 @@ from flaptaichi.cli.cluster_options import (
     WorkerTimeoutOption,
     executor,
 )
-from flaptaichi.cli.options import SAMPLES_MEANING, OptionError, choice, count
+from flaptaichi.model.options import SAMPLES_MEANING, OptionError, choice, count
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 DEFAULT_SAMPLES = "1024"
@@ -144,7 +144,7 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     sensitivity_file.check_out(out, force, outputs=(output,))
     if not input_space(cfg).names:
         fail("the configuration has no random input (every tolerance is 0): there is no Sobol' index to compute")
-    from flaptaichi.run.montecarlo import config_digest
+    from flaptaichi.model.config import config_digest
     from flaptaichi.storage import reliability_file, store
 
     identity = {"format": "flaptaichi-sensitivity", "config_sha256": config_digest(cfg), "output": output,
@@ -175,7 +175,7 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
 
 
 def _sobol_attrs(cfg, model, seed: int, sequence: str, wall: float) -> dict:
-    from flaptaichi.run.montecarlo import config_digest
+    from flaptaichi.model.config import config_digest
     from flaptaichi.storage import provenance
 
     return {"config_toml": cfg.toml_text, "config_sha256": config_digest(cfg), "seed": seed, "sequence": sequence,

@@ -9,8 +9,8 @@ import numpy as np
 import typer
 
 from flaptaichi.cli.app import fail, refuse_unused
-from flaptaichi.cli.options import OptionError
 from flaptaichi.display import shown
+from flaptaichi.model.options import OptionError
 
 MAX_THRESHOLDS = 50
 METHODS = ("is", "subset")

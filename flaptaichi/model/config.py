@@ -8,6 +8,7 @@ allowed.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -544,3 +545,8 @@ def load_config(path: str | Path | None = None) -> Config:
     check_sections(layer)
     config = parse_config(_merge(base, layer))
     return dataclasses.replace(config, toml_text=to_toml(config))
+
+
+def config_digest(config: Config) -> str:
+    """SHA-256 of the configuration's values (not of its comments)."""
+    return hashlib.sha256(repr(config).encode()).hexdigest()

@@ -34,3 +34,7 @@ WORKER_TIMEOUT = Range(0.1, 86_400)     # --worker-timeout (s)
 # subset simulation's N per level: the same variance x cost as 500-4000 on the coverage harness, and 10 replicas of
 # a 1e-6 limit state fit in 1e5 evaluations (reliability.subset; every command's and the API's default)
 SUBSET_SAMPLES_PER_LEVEL = 1000
+
+MAX_SAMPLES = 10**9                   # --samples, and a result file's `samples`
+ONLY = ("all", "limit-states")       # --only: the full stroke, or the limit-state outputs alone
+STORE = ("all", "outputs", "none")   # --store: which per-sample arrays the file keeps

@@ -89,6 +89,15 @@ def require_dask() -> None:
 _WORKER_LOCK = threading.Lock()  # one Taichi launch at a time per worker process, whatever its --nthreads
 
 
+def check_scheduler(scheduler: str | None) -> None:
+    """Validate --scheduler (its address, its transport) and that Dask is installed, before any work (Dask is
+    imported only when a scheduler is given)."""
+    if scheduler is not None:
+        parse_scheduler(scheduler)
+        require_dask()
+        check_transport(scheduler)
+
+
 def worker_threads(spec: RunSpec) -> RunSpec:
     """The spec a worker runs: one Taichi CPU thread per worker unless --threads was given."""
     return spec if spec.threads else dataclasses.replace(spec, threads=1)

@@ -1,6 +1,3 @@
 """Sensitivity analysis: Sobol' indices, score-function reliability sensitivities and the what-if.
 
-Called, `flaptaichi.sensitivity(...)` is flaptaichi.api.sensitivity (flaptaichi.api_alias)."""
-from flaptaichi.api_alias import make_callable
-
-make_callable(__name__)
+Called, `flaptaichi.sensitivity(...)` is flaptaichi.api.sensitivity (made so by flaptaichi/__init__.py)."""

@@ -49,7 +49,7 @@ def versions() -> dict[str, str]:
     """flaptaichi, Taichi, NumPy, h5py and Python versions."""
     import taichi
 
-    from flaptaichi import __version__
+    from flaptaichi.version import __version__
 
     return {"flaptaichi_version": __version__, "taichi_version": taichi.__version__,
             "numpy_version": np.__version__, "h5py_version": h5py.__version__,

@@ -61,7 +61,7 @@ class FileCheckpoint:
 def identity(config: Config, limit: str, method: str, seed: int, target_cov: float, max_evaluations: int,
              samples_per_level: int) -> dict[str, Any]:
     """What makes two reliability runs the same run (compared on --resume and when a sweep reuses a point)."""
-    from flaptaichi.run.montecarlo import config_digest
+    from flaptaichi.model.config import config_digest
 
     return {"format": FORMAT, "config_sha256": config_digest(config), "limit": limit, "method": method,
             "seed": seed, "target_cov": target_cov, "max_evaluations": max_evaluations,

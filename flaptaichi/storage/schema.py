@@ -14,14 +14,11 @@ import h5py
 import numpy as np
 
 from flaptaichi.display import shown, shown_path
-from flaptaichi.model.constraints import MU, STEPS, WEAR
+from flaptaichi.model.constraints import MAX_SAMPLES, MU, ONLY, STEPS, STORE, WEAR
 from flaptaichi.model.layout import CHANNELS
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.storage.errors import StoreError
 
-MAX_SAMPLES = 10**9
-ONLY = ("all", "limit-states")       # --only: the full stroke, or the limit-state outputs alone
-STORE = ("all", "outputs", "none")   # --store: which per-sample arrays the file keeps
 STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
 STAT_KEYS = ("mean", "std", "min", "max")
 DIMENSIONS = ("sample", "member")    # dimension-only datasets (netCDF), no values

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from flaptaichi.model.config import Config, Limits
+from flaptaichi.model.config import Config, Limits, config_digest
 from flaptaichi.model.layout import STROKES
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import parameter_table, sample_inputs, wear_coefficients
@@ -38,12 +38,13 @@ from flaptaichi.reliability.estimate import run_method
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.reliability.split import split_calls
-from flaptaichi.run import engine, montecarlo
-from flaptaichi.run.montecarlo import RunError, config_digest, nominal_run
+from flaptaichi.run import engine
+from flaptaichi.run.montecarlo import RunError, nominal_run
 from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.storage import life_file, store
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.storage.outputs import check_outputs
+from flaptaichi.studies import mc_job
 from flaptaichi.studies.life_limit import LifeLimitFunction
 from flaptaichi.studies.life_table import (
     RARE_COLUMNS,
@@ -208,7 +209,7 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
     if resume and out.exists() and not store.partial_dir(out).exists() and not all(
             p.exists() for p in beside_files(out)):
         return False  # a finished file whose tables are missing: run_life writes them again (finished_tables)
-    return montecarlo.check_output(spec, out, resume, force)
+    return mc_job.check_output(spec.identity(), out, resume, force)
 
 
 def beside_files(out: Path) -> tuple[Path, Path, Path]:

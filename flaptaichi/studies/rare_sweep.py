@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flaptaichi.model.config import Config
+from flaptaichi.model.config import Config, config_digest
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.model import check_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.reliability.subset import SAMPLES_PER_LEVEL
-from flaptaichi.run.montecarlo import RunError, config_digest
+from flaptaichi.run.montecarlo import RunError
 from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.storage import provenance, reliability_file, store
 from flaptaichi.storage.lock import output_lock

@@ -29,15 +29,16 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.model import paper
-from flaptaichi.model.config import Config, load_config
+from flaptaichi.model.config import Config, config_digest, load_config
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
-from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, config_digest, in_process, run_mc
+from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, in_process
 from flaptaichi.storage import provenance, store
 from flaptaichi.storage.files import check_output_path
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.convergence import result_config
+from flaptaichi.studies.mc_job import run_mc
 
 PARAMETERS: dict[str, dict[str, str]] = {
     "wear": {"limit_state": "deflection_accuracy", "variable": "takeoff_deflection_error_deg", "unit": "deg",
