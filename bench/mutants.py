@@ -63,7 +63,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("failed_samples_counted_as_valid", "flaptaichi/reliability/crude.py",
            "ok = status == 0", "ok = status >= 0",
            (KB, "-k", "reliabilities_count")),
-    Mutant("mc_job_counts_failed_samples", "flaptaichi/run/montecarlo.py",
+    Mutant("mc_job_counts_failed_samples", "flaptaichi/studies/mc_job.py",
            "crude.from_counts(int(k), ok,", "crude.from_counts(int(k), spec.samples,",
            (KB, "-k", "job_counts")),
     Mutant("mc_job_counts_failures_of_failed_samples", "flaptaichi/run/montecarlo.py",
@@ -170,9 +170,9 @@ MUTANTS: tuple[Mutant, ...] = (
            "math.cos(math.radians(gamma_deg - alpha_deg))", "math.cos(math.radians(gamma_deg + alpha_deg))",
            ("tests/test_studies.py", "-k", "wear_projection_math")),
     # ---- issue 23: the gaps the hardening found by mutation
-    Mutant("resume_ignores_config_digest", "flaptaichi/run/montecarlo.py",
-           "    for key, value in spec.identity().items():\n        if meta.get(key) != value:",
-           "    for key, value in spec.identity().items():\n        if key != \"config_sha256\" and "
+    Mutant("resume_ignores_config_digest", "flaptaichi/studies/mc_job.py",
+           "    for key, value in identity.items():\n        if meta.get(key) != value:",
+           "    for key, value in identity.items():\n        if key != \"config_sha256\" and "
            "meta.get(key) != value:",
            ("tests/test_hardening_options.py", "-k", "another_configuration")),
     Mutant("life_history_stale_wear_rate", "flaptaichi/studies/wear_model.py",

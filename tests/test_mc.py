@@ -120,7 +120,7 @@ def test_refuses_to_overwrite_and_to_resume_a_different_run(tmp_path, reference_
     with pytest.raises(montecarlo.RunError, match="already exists"):
         run_mc(spec, reference_run)
     path = tmp_path / "x.h5"
-    store.start_checkpoint(path, spec.identity())
+    store.start_checkpoint(path, mc_job.identity(spec))
     with pytest.raises(montecarlo.RunError, match="interrupted run exists"):
         run_mc(spec, path)
     with pytest.raises(montecarlo.RunError, match="seed"):

@@ -13,6 +13,8 @@ import typer
 from typer._click import exceptions as click_errors  # typer 0.29 ships its own click
 
 from flaptaichi import api
+from flaptaichi.api.arguments import chunk_source, threads_value
+from flaptaichi.api.rare_events import MAX_EVALUATIONS, samples_per_level_value
 from flaptaichi.calibration.targets import TargetError
 from flaptaichi.cli.cluster_options import SchedulerOption as SchedulerOption  # (shared by every long job)
 from flaptaichi.cli.cluster_options import WorkerTimeoutOption as WorkerTimeoutOption
@@ -22,7 +24,10 @@ from flaptaichi.model import constraints
 from flaptaichi.model.config import Config, ConfigError
 from flaptaichi.model.constraints import MAX_SAMPLES
 from flaptaichi.model.options import SAMPLES_MEANING, OptionError, choice, count, number
-from flaptaichi.run.cluster import TaskFailed  # (no Dask import: that happens only for --scheduler)
+from flaptaichi.run.cluster import (
+    TaskFailed,  # (no Dask import: that happens only for --scheduler)
+    check_scheduler,
+)
 from flaptaichi.run.engine import EngineError, quiet_taichi
 from flaptaichi.run.montecarlo import RunError
 from flaptaichi.storage.errors import DiskFull, is_disk_full
@@ -128,7 +133,7 @@ def _one_line_errors(command: Callable, *args, **kwargs):
 
 def _threads(text: Optional[str]) -> Optional[int]:
     """--threads as a count (None: all cores)."""
-    return api.threads_value(text)
+    return threads_value(text)
 
 
 def _config(path: Optional[Path], mu: Optional[str], wear: Optional[str], steps: Optional[str] = None,
@@ -320,9 +325,9 @@ def _run_sweep_command(parameter: str, values: str, cfg, samples: str, seed: str
     n = count("--samples", samples, 1, MAX_SAMPLES)
     path = out
     command = command_line()
-    api.check_scheduler(scheduler)
+    check_scheduler(scheduler)
     try:
-        with api.chunk_source(scheduler, worker_timeout) as source, progress.bar(n * len(vals), quiet) as advance:
+        with chunk_source(scheduler, worker_timeout) as source, progress.bar(n * len(vals), quiet) as advance:
             table = sweeps.run_sweep(parameter, vals, cfg, n, count("--seed", seed, 0, 2**63 - 1), path,
                                      chunk=count("--chunk", chunk, 1, 10**7), threads=_threads(threads),
                                      force=force, progress=advance, command=command,
@@ -348,8 +353,8 @@ def _run_rare_sweep(parameter: str, values: str, cfg, seed: str, out: Path, thre
     vals = value_range("--values", values, constraints.WEAR if parameter == "wear" else constraints.MU)
     kwargs = {"seed": count("--seed", seed, 0, 2**63 - 1),
               "target_cov": number("--target-cov", rare["target_cov"], constraints.TARGET_COV),
-              "max_evaluations": count("--max-evaluations", rare["max_evaluations"], 1, api.MAX_EVALUATIONS),
-              "samples_per_level": api.samples_per_level_value(rare["samples_per_level"])}
+              "max_evaluations": count("--max-evaluations", rare["max_evaluations"], 1, MAX_EVALUATIONS),
+              "samples_per_level": samples_per_level_value(rare["samples_per_level"])}
     path = out
     command = command_line()
     engine.init_taichi("cpu", _threads(threads))

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 import typer
 
 from flaptaichi import api
+from flaptaichi.api.arguments import check_writable
 from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.cli.app import (
     ConfigOption,
@@ -123,7 +124,7 @@ def compare(
         check_expressible(points, cfg)
     n = count("--samples", samples, 1, MAX_SAMPLES)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
-    api.check_writable(out, force)
+    check_writable(out, force)
     engine.init_taichi("cpu", _threads(threads))
     steps_used = next(iter(models.values())).time.steps
     with executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each

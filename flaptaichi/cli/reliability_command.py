@@ -13,6 +13,8 @@ from typing import Optional
 import typer
 
 from flaptaichi import api
+from flaptaichi.api.arguments import MAX_SEED, threads_value
+from flaptaichi.api.rare_events import MAX_EVALUATIONS, samples_per_level_value
 from flaptaichi.cli.app import (
     ConfigOption,
     QuietOption,
@@ -145,7 +147,7 @@ def _thresholds(ctx: typer.Context, thresholds: str, limit: str, method: str, ou
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     cfg = api.load_config(config, set=set_, mu=mu, wear=wear, steps=steps)
     check_config(cfg)
-    run_thresholds_command(ctx, cfg, limit, method, thresholds, out, count("--seed", seed, 0, api.MAX_SEED),
+    run_thresholds_command(ctx, cfg, limit, method, thresholds, out, count("--seed", seed, 0, MAX_SEED),
                            number("--target-cov", target_cov, constraints.TARGET_COV),
-                           count("--max-evaluations", max_evaluations, 1, api.MAX_EVALUATIONS),
-                           api.samples_per_level_value(samples_per_level), api.threads_value(threads), force, quiet)
+                           count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS),
+                           samples_per_level_value(samples_per_level), threads_value(threads), force, quiet)

@@ -1,0 +1,116 @@
+"""What every API function shares: the options' values checked as the command line checks them (counts, numbers,
+--set), the configuration they make, the executor of --scheduler, the output checks of a text writer."""
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from flaptaichi.model import constraints
+from flaptaichi.model.config import Config
+from flaptaichi.model.config import load_config as _load_file
+from flaptaichi.model.keys import with_sets
+from flaptaichi.model.layout import STROKES
+from flaptaichi.model.options import OptionError, choice, count, number
+
+MAX_SEED = 2**63 - 1
+MAX_SAMPLES = constraints.MAX_SAMPLES
+Count = int | float | str    # 100000, 1e5, "1e5", "100_000"
+Number = float | str
+Sets = Sequence[str] | dict[str, Any] | None
+
+
+def text_value(value: Any) -> str:
+    """An API value as the command line would have received it."""
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return str(value)
+
+
+def count_value(option: str, value: Count, low: int = 1, high: int = MAX_SAMPLES) -> int:
+    return count(option, text_value(value), low, high)
+
+
+def number_value(option: str, value: Number, allowed: constraints.Range) -> float:
+    return number(option, text_value(value), allowed)
+
+
+def set_texts(sets: Sets) -> list[str]:
+    if sets is None:
+        return []
+    if isinstance(sets, dict):
+        from flaptaichi.model.config import toml_value
+
+        return [f"{key}={toml_value(value)}" for key, value in sets.items()]
+    if isinstance(sets, str):
+        return [sets]
+    return list(sets)
+
+
+def load_config(config: str | Path | None = None, *, set: Sets = None, mu: Number | None = None,
+                wear: Number | None = None, steps: Count | None = None, stroke: str | None = None) -> Config:
+    """The shipped configuration, the TOML file `config` layered over it, then each `set` ("KEY=VALUE" strings
+    or a {key: value} dict), then the options mu, wear (m), steps and stroke; validated like the file."""
+    cfg = with_sets(_load_file(config), set_texts(set))
+    return cfg.with_values(
+        stroke=None if stroke is None else choice("--stroke", stroke, STROKES),
+        mu=None if mu is None else number_value("--mu", mu, constraints.MU),
+        wear=None if wear is None else number_value("--wear", wear, constraints.WEAR),
+        steps=None if steps is None else count_value("--steps", steps, int(constraints.STEPS.low),
+                                                int(constraints.STEPS.high)))
+
+
+def threads_value(threads: Count | None) -> int | None:
+    """--threads as a count (None: all cores)."""
+    return None if threads is None else count_value("--threads", threads, 1, 1024)
+
+
+@contextlib.contextmanager
+def executor(scheduler: str | None, worker_timeout: Number = 120) -> Iterator[Any]:
+    """The run.units.Executor of `scheduler` (local:N, tcp://HOST:PORT; None: this process), checked before any
+    work, with `worker_timeout` s without any worker ending the run (finished units kept for --resume)."""
+    from flaptaichi.run import cluster
+
+    timeout_s = number_value("--worker-timeout", worker_timeout, constraints.WORKER_TIMEOUT)
+    with cluster.open_executor(scheduler, timeout_s) as units:
+        yield units
+
+
+@contextlib.contextmanager
+def chunk_source(scheduler: str | None, worker_timeout: Number) -> Iterator[dict]:
+    """{"source": the --scheduler's ChunkSource} ({} for in-process) for studies.mc_job and the crude sweeps."""
+    with executor(scheduler, worker_timeout) as units:
+        yield {} if scheduler is None else {"source": units}
+
+
+def command_text(name: str, command: str | None) -> str:
+    """What the file records as its command: the command line that called the API, or this API call."""
+    return command if command is not None else f"flaptaichi.api.{name}(...)"
+
+
+def refuse_resume_force(resume: bool, force: bool) -> None:
+    if resume and force:
+        raise OptionError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
+                          "discards it and starts again)")
+
+
+def refuse_given(mode: str, given: dict[str, Any]) -> None:
+    for option, value in given.items():
+        if value is not None:
+            raise OptionError(f"--{option.replace('_', '-')} = {value!r}: not used with {mode}")
+
+
+def check_writable(out: Path, force: bool) -> Path:
+    """--out of a text writer (calibrate, compare): a file whose directory exists (results/ is made), written only
+    with force where it exists."""
+    from flaptaichi.storage.outputs import check_outputs
+
+    check_outputs(out)  # not '', '/', a directory, a device or a FIFO, with or without --force
+    if out.parent == Path("results"):
+        out.parent.mkdir(exist_ok=True)
+    if not out.parent.is_dir():
+        raise OptionError(f"--out {str(out)!r}: must be a file in an existing directory")
+    if out.exists() and not force:
+        raise OptionError(f"--out {str(out)!r}: exists; use --force to overwrite it")
+    return out
