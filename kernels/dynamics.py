@@ -161,11 +161,13 @@ def force_line(p, st, th1: ti.f64, w1: ti.f64, a1: ti.f64, q, qd):
 @ti.func
 def drive_torque(line, mu: ti.f64, pivot_tol: ti.f64):
     """M (N m) at friction mu from force_line's (FN0, M0, zFN, zM): FN > 0 assumed, re-solved with sgn(FN) = -1
-    if FN < 0 (as solve_dynamics). Returns (M, ok); ok = 0 where the system at this mu is singular."""
+    if FN < 0 (as solve_dynamics). Returns (M, ok); ok = 0 where the system of the final attempt is singular (as
+    solve_dynamics, a singular first attempt whose FN comes out negative is re-solved, not kept)."""
     ok = 1
     torque = 0.0
     sgn = 1.0
     for _attempt in range(2):
+        ok = 1
         scale = 1.0 + mu * sgn * line[2]
         if ti.abs(scale) <= pivot_tol:
             ok = 0

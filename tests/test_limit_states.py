@@ -114,8 +114,8 @@ def test_a_singular_friction_line_gives_the_full_kernels_singular_system(taichi_
     seizure window, where its limit-state position is the nominal seed (zFN = 1.07, FN0 = 284 N measured, so
     mu = -0.94): at mu = -1/zFN and at 1 + mu zFN = pivot_tol / 2 both kernels give singular_system; at
     10 pivot_tol both are ok (|1 + mu zFN| <= pivot_tol, not == 0, flags it, as the full kernel's pivot test).
-    Only scales >= 0 are tested: for -pivot_tol <= 1 + mu zFN < 0 the full kernel re-solves with sgn(FN) = -1 and
-    is ok, while drive_torque stays singular (a known difference between the kernels)."""
+    At 1 + mu zFN = -pivot_tol / 2 the first solve is singular with FN hugely negative: both kernels re-solve with
+    sgn(FN) = -1, a regular system, and are ok with the same torque."""
     settings = engine.run_settings(small_config)
     steps = small_config.time.steps
     params = sampling.parameter_table(small_config, sampling.nominal_inputs(small_config))
@@ -127,16 +127,20 @@ def test_a_singular_friction_line_gives_the_full_kernels_singular_system(taichi_
     fn0, z_fn = line[0, 0], line[0, 2]
     assert solved[0] and fn0 > 0.0  # the sgn(FN) = +1 solve is the first (and, singular, the final) one
     pivot_tol = settings.array[SET["pivot_tol"]]
-    mus = -(1.0 - np.array([0.0, pivot_tol / 2, 10 * pivot_tol])) / z_fn
+    mus = -(1.0 - np.array([0.0, pivot_tol / 2, 10 * pivot_tol, -pivot_tol / 2])) / z_fn
     torques, status = engine.seizure_torque_multi_mu(params, settings, steps, mus)
     singular, ok = STATUS["singular_system"], STATUS["ok"]
-    np.testing.assert_array_equal(status[0], [singular, singular, ok])
-    assert np.all(np.isnan(torques[0, :2])) and np.isfinite(torques[0, 2])
+    np.testing.assert_array_equal(status[0], [singular, singular, ok, ok])
+    assert np.all(np.isnan(torques[0, :2])) and np.all(np.isfinite(torques[0, 2:]))
     for m, mu in enumerate(mus):
         one = params.copy()
         one[:, P["mu"]] = mu
         assert engine.limit_state_chunk(one, settings, steps, "seizure").status[0] == status[0, m]
-        assert engine.run_chunk(one, settings, steps).status[0] == status[0, m], mu
+        full = engine.run_chunk(one, settings, steps)
+        assert full.status[0] == status[0, m], mu
+        if status[0, m] == ok:
+            full_torque = full.outputs[0, O["seizure_torque"]]
+            assert abs(torques[0, m] - full_torque) <= 1e-8 * max(1.0, abs(full_torque)), mu
 
 
 def test_a_seed_that_leads_to_another_branch_falls_back_to_the_full_kernels_branch(taichi_cpu, small_config):
