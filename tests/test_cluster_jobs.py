@@ -245,3 +245,19 @@ def test_every_long_job_takes_the_shared_scheduler_options(tmp_path, command):
     unused = cli(*command, *out, "--worker-timeout", "5", timeout=120)
     assert_user_error(unused, "--worker-timeout", "--scheduler")
     assert not list(tmp_path.iterdir())
+
+
+def test_design_optimum_on_the_cluster_is_bit_identical(small_config, on_cluster, taichi_cpu):
+    """flaptaichi design --scheduler: the importance samples' model calls cut into tasks (min_rows 300) give the
+    optimum of one process, to the bit (tolerances, cost, iteration history, model evaluations)."""
+    from flaptaichi.design.flap import flap_problem
+    from flaptaichi.design.optimiser import optimise
+    from flaptaichi.design.requirements import parse_requirement
+
+    requirements = [parse_requirement("deflection_accuracy:pf<=1e-6")]
+    here = optimise(flap_problem(small_config, requirements), small_config.design, seed=2)
+    there = optimise(flap_problem(small_config, requirements, executor=on_cluster, min_rows=300),
+                     small_config.design, seed=2)
+    assert here.converged
+    assert np.array_equal(here.tolerances, there.tolerances) and here.cost == there.cost
+    assert np.array_equal(here.history, there.history) and here.evaluations == there.evaluations > 0

@@ -18,6 +18,8 @@ from flaptaichi.model.cost_model import CLEARANCE
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.sampling import input_space
 from flaptaichi.reliability.model import FlapLimitFunction, LimitFunction
+from flaptaichi.reliability.split import MIN_ROWS, split_calls
+from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.sensitivity.design import Factor, saltelli_design
 from flaptaichi.sensitivity.model import flap_model, standard_normal
 from flaptaichi.sensitivity.sobol import sobol_indices
@@ -61,11 +63,14 @@ def conditions_of(config: Config, requirement: Requirement) -> Config:
 
 @dataclass
 class FlapRequirement:
-    """A requirement on the flap model: one stroke (FlapLimitFunction) or after `flights` (LifeLimitFunction)."""
+    """A requirement on the flap model: one stroke (FlapLimitFunction) or after `flights` (LifeLimitFunction);
+    its model calls of at least 2 `min_rows` points are split over `executor` (reliability.split: bit-identical)."""
 
     requirement: Requirement
     config: Config
     names: tuple[str, ...]
+    executor: Executor = IN_PROCESS
+    min_rows: int = MIN_ROWS
 
     @property
     def label(self) -> str:
@@ -78,14 +83,16 @@ class FlapRequirement:
     def limit_function(self, t: np.ndarray) -> LimitFunction:
         config = with_tolerances(conditions_of(self.config, self.requirement), self.names, t)
         if self.requirement.flights:
-            return LifeLimitFunction(config, self.requirement.limit, self.requirement.flights)
-        return FlapLimitFunction(config, self.requirement.limit)
+            g: LimitFunction = LifeLimitFunction(config, self.requirement.limit, self.requirement.flights)
+        else:
+            g = FlapLimitFunction(config, self.requirement.limit)
+        return split_calls(g, self.executor, self.min_rows)
 
     def owners(self, g: LimitFunction) -> np.ndarray:
         return np.array([owner_of(name, self.names) for name in g.names])
 
     def with_target(self, target_pf: float) -> FlapRequirement:
-        return FlapRequirement(self.requirement.with_target(target_pf), self.config, self.names)
+        return dataclasses.replace(self, requirement=self.requirement.with_target(target_pf))
 
 
 def total_sobol(config: Config, requirement: Requirement, names: Sequence[str], seed: int) -> np.ndarray:
@@ -103,10 +110,12 @@ def total_sobol(config: Config, requirement: Requirement, names: Sequence[str], 
     return np.array([by_name.get(n, 0.0) for n in names])
 
 
-def flap_problem(config: Config, requirements: Sequence[Requirement], seed: int = 0) -> Problem:
-    """The allocation problem of config.design's variables under `requirements` (Sobol' ranking of the first)."""
+def flap_problem(config: Config, requirements: Sequence[Requirement], seed: int = 0, *,
+                 executor: Executor = IN_PROCESS, min_rows: int = MIN_ROWS) -> Problem:
+    """The allocation problem of config.design's variables under `requirements` (Sobol' ranking of the first);
+    large model calls split over `executor` (a --scheduler), the numbers those of this process."""
     names = config.design.variables
     laws = tuple(config.design.cost[n] for n in names)
-    models = tuple(FlapRequirement(r, config, names) for r in requirements)
+    models = tuple(FlapRequirement(r, config, names, executor, min_rows) for r in requirements)
     return Problem(names, shipped_tolerances(config, names), laws, models,
                    total_sobol=lambda: total_sobol(config, requirements[0], names, seed))
