@@ -254,10 +254,21 @@ def test_design_optimum_on_the_cluster_is_bit_identical(small_config, on_cluster
     from flaptaichi.design.optimiser import optimise
     from flaptaichi.design.requirements import parse_requirement
 
+    class Counted:
+        """on_cluster, counting the pieces it runs."""
+
+        slots, pieces = on_cluster.slots, 0
+
+        def map(self, task, units, shared=(), what="unit"):
+            self.pieces += len(units)
+            return on_cluster.map(task, units, shared, what)
+
     requirements = [parse_requirement("deflection_accuracy:pf<=1e-6")]
+    counted = Counted()
     here = optimise(flap_problem(small_config, requirements), small_config.design, seed=2)
-    there = optimise(flap_problem(small_config, requirements, executor=on_cluster, min_rows=300),
+    there = optimise(flap_problem(small_config, requirements, executor=counted, min_rows=300),
                      small_config.design, seed=2)
-    assert here.converged
+    assert here.converged and counted.pieces >= 2
     assert np.array_equal(here.tolerances, there.tolerances) and here.cost == there.cost
-    assert np.array_equal(here.history, there.history) and here.evaluations == there.evaluations > 0
+    assert np.array_equal(here.history, there.history, equal_nan=True)
+    assert here.evaluations == there.evaluations > 0
