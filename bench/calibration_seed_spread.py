@@ -2,11 +2,11 @@
 of the claimed standard error.
 
 tests/test_calibration.py's synthetic fit (8 targets of 8000 trials at 4 wears and 4 mus, 4000 model samples,
-40 steps) refitted with model seeds 100, 101, ...; the targets stay those of seed 7. The claimed standard error
-counts the model's sampling error as the share sqrt((1/n) / (1/m + 1/n)) of its variance, independent across
-targets; with common random numbers (one seed for every target) it is not, and bench/coverage.py's closed-form
-case finds the standard error of a key that shifts every target 0.67x the spread. This is the flap's check of the
-model part alone (R fits, about 5 s each on one core):
+40 steps) refitted with model seeds 100, 101, ...; the targets stay those of seed 7. The fit's standard error
+has a model part (`FitResult.model_standard_errors`: the sandwich's term from the model's sampling covariance
+across targets, which common random numbers make correlated); its root mean square over the fits is compared
+with the spread of the fitted values. This is the flap's check of the model part alone (R fits, about 5 s each
+on one core):
 
     nice python bench/calibration_seed_spread.py --fits 24
 """
@@ -55,7 +55,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     fits = [calibrate(start, points, params, n, 100 + s, start.time.steps) for s in range(args.fits)]
     values = np.array([f.values for f in fits])
     claimed = np.sqrt(np.mean(np.array([f.standard_errors for f in fits]) ** 2, axis=0))
-    model_part = claimed * math.sqrt((1 / n) / (1 / m + 1 / n))
+    model_part = np.sqrt(np.mean(np.array([f.model_standard_errors for f in fits]) ** 2, axis=0))
     spread = values.std(axis=0, ddof=1)
     shutil.rmtree(path.parent)
     for j, p in enumerate(params):

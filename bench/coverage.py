@@ -279,17 +279,18 @@ CALIBRATION_TARGET_SAMPLES, CALIBRATION_FIT_SAMPLES = 8000, 4000   # as tests/te
 def linear_gaussian_predictor(common: bool) -> Callable:
     """A calibration.fit Predictor with a closed-form answer: the variable x = theta (1 + c u), u ~ N(0, 1) from
     `samples` draws keyed by the seed, and every target a reliability P(x <= threshold) = Phi((t - theta) /
-    (c theta)), smoothed exactly as the flap's (predict._point_value, a one-sided limit state). `common`: every
+    (c theta)), smoothed exactly as the flap's (predict.point_value, a one-sided limit state). `common`: every
     target sees the same draws (common random numbers, as predict gives the targets of one condition); else
     each target its own stream."""
-    from flaptaichi.calibration.predict import Prediction, _point_value
+    from flaptaichi.calibration.predict import Prediction, point_value
 
     def predictor(config, points, samples, seed, steps, bandwidth, executor):
         theta, c = config.motion.takeoff_deflection_deg, config.friction.mu_cov
         values = []
         for i, point in enumerate(points):
             u = np.random.Generator(np.random.Philox(key=[seed, 0 if common else i + 1])).standard_normal(samples)
-            values.append(_point_value(point, config, theta * (1.0 + c * u), bandwidth))
+            ids = np.arange(samples) + (0 if common else (i + 1) * samples)  # which draws the targets share
+            values.append(point_value(point, config, theta * (1.0 + c * u), bandwidth, ids))
         return Prediction(values, samples * len(points))
 
     return predictor
@@ -310,12 +311,13 @@ def calibration_targets(replication: int, seed0: int = 0) -> list:
     return points
 
 
-def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> list[Row]:
+def calibration_rows(replications: int, common: bool = True, seed0: int = 0,
+                     fit_samples: int = CALIBRATION_FIT_SAMPLES) -> list[Row]:
     """calibration.fit.calibrate on the closed-form model (linear_gaussian_predictor), R replications with
     independent target and model seeds; one row per fitted key (its value ± Z s.e. against the truth) and one of
     the standardised residuals (claimed standard deviation 1 against sqrt(mean chi2 / dof); bias: mean chi2 /
     dof - 1). The residuals' row sees wrong weights that the keys' rows miss where chi2 > dof rescales the
-    standard errors by sqrt(chi2 / dof)."""
+    standard errors by sqrt(chi2 / dof). `fit_samples`: the model's samples per target (n)."""
     from flaptaichi.calibration.fit import calibrate
     from flaptaichi.calibration.parameters import apply, parse_vary
     from flaptaichi.model.config import load_config
@@ -326,7 +328,7 @@ def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> 
     predictor = linear_gaussian_predictor(common)
     values, ses, chi2s, unconverged = [], [], [], 0
     for r in range(replications):
-        fit = calibrate(start, calibration_targets(r, seed0), params, CALIBRATION_FIT_SAMPLES, seed=1000 + seed0 + r,
+        fit = calibrate(start, calibration_targets(r, seed0), params, fit_samples, seed=1000 + seed0 + r,
                         steps=1, predictor=predictor)
         if not fit.converged or not np.all(np.isfinite(fit.standard_errors)):
             unconverged += 1
@@ -336,7 +338,7 @@ def calibration_rows(replications: int, common: bool = True, seed0: int = 0) -> 
         chi2s.append(fit.chi2 / fit.dof)
     e, se, chi2 = np.array(values), np.array(ses), np.array(chi2s)
     case = (f"linear-Gaussian, {len(CALIBRATION_QUANTILES)} thresholds, m {CALIBRATION_TARGET_SAMPLES}, "
-            f"n {CALIBRATION_FIT_SAMPLES}, {'common' if common else 'independent'} draws")
+            f"n {fit_samples}, {'common' if common else 'independent'} draws")
     rows = []
     for j, key in enumerate(CALIBRATION_KEYS):
         row = absolute_row(f"calibration {key}, s.e.", case, np.array([CALIBRATION_TRUTH[j]]), e[:, [j]],

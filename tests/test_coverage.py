@@ -9,6 +9,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import numpy as np
 from scipy.stats import norm
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,3 +53,48 @@ def test_calibration_standard_errors_cover_the_generating_parameters():
     for row in rows:
         # 60 fits: coverage >= 0.85 fails with probability 0.2 % at the nominal 0.95; the ratio's spread ~ 9 %
         assert row.failures(coverage=(0.85, 1.0), ratio=(0.75, 1.45), bias_sigmas=3.0) == [], row
+
+
+def test_calibration_standard_errors_cover_with_common_random_numbers():
+    """The same with every target on the same draws (common random numbers, as predict.predict gives them) and
+    1000 model samples against 8000 trials per target, so that the model's errors, correlated across targets,
+    dominate: the sandwich covariance (fit.model_covariance) carries them (ratio 1.15-1.19 measured on two target
+    seeds; above 1 from the sqrt(chi2 / dof) rescaling at 3 degrees of freedom); with the weights' independent
+    errors alone the mean key's standard error is 0.75-0.78x its spread. 120 fits: the ratio's spread ~ 7 %. The
+    residuals' chi2 / dof is low by construction (the mean key absorbs the common part): only the two
+    standard-error rows are checked."""
+    rows = COVERAGE.calibration_rows(120, common=True, seed0=78, fit_samples=1000)
+    for row in rows[:len(COVERAGE.CALIBRATION_KEYS)]:
+        assert row.failures(coverage=(0.85, 1.0), ratio=(0.9, 1.45), bias_sigmas=3.0) == [], row
+
+
+def test_a_fit_read_back_from_its_kept_evaluations_has_the_same_standard_errors(tmp_path):
+    """A resumed calibrate reads every evaluation back (the model is not called for them) and runs the model once
+    at the solution for the sandwich's per-sample contributions, as the uninterrupted fit does: the same values,
+    standard errors and evaluation counts."""
+    from flaptaichi.calibration.evaluations import EvaluationStore
+    from flaptaichi.calibration.fit import calibrate
+    from flaptaichi.calibration.parameters import apply, parse_vary
+    from flaptaichi.model.config import load_config
+    from flaptaichi.storage import store
+
+    start = apply(load_config(), dict(zip(COVERAGE.CALIBRATION_KEYS, COVERAGE.CALIBRATION_START, strict=True)))
+    params = [parse_vary(f"{k}={b}", start) for k, b in zip(COVERAGE.CALIBRATION_KEYS, COVERAGE.CALIBRATION_BOUNDS,
+                                                            strict=True)]
+    targets = COVERAGE.calibration_targets(0, 5)
+    out = tmp_path / "fit.toml"
+    store.start_checkpoint(out, {"format": "test"})
+    model = COVERAGE.linear_gaussian_predictor(True)
+    first = calibrate(start, targets, params, 1000, seed=9, steps=1, saved=EvaluationStore(out), predictor=model)
+    calls = []
+
+    def counted(*args):
+        calls.append(args[0])
+        return model(*args)
+
+    again = calibrate(start, targets, params, 1000, seed=9, steps=1, saved=EvaluationStore(out), predictor=counted)
+    assert len(calls) == 1  # the solution's contributions; every evaluation of the fit was read back
+    assert np.array_equal(first.values, again.values)
+    assert np.array_equal(first.standard_errors, again.standard_errors)
+    assert np.array_equal(first.correlation, again.correlation, equal_nan=True)
+    assert (first.objective_evaluations, first.evaluations) == (again.objective_evaluations, again.evaluations)

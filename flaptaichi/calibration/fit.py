@@ -11,20 +11,25 @@ Optimiser: `scipy.optimize.least_squares`, method "trf" (trust-region reflective
 residual vector (so its Gauss-Newton step suits a sum of squares), and needs only the residuals; its finite
 differences are meaningful because the model's reliabilities are smoothed (predict.py) and every evaluation uses
 the same seed. The parameters are scaled to [0, 1] over their bounds. Standard errors come from a central-
-difference Jacobian at the solution, cov = (JᵀJ)⁻¹, scaled by chi2/dof when that exceeds 1 (a misfit larger
-than the sampling errors, which then says so); a parameter whose standard error exceeds its range (or
-whose column lies in the Jacobian's null space) is reported as not identifiable from the targets.
-
-The weights treat the model's sampling errors as independent across targets; predict.predict uses one seed for
-all (common random numbers), so they are correlated, and a key that moves every target together gets a standard
-error too small unless the model's samples far exceed the targets' (bench/coverage.py: 0.67x the spread at
-samples = half the targets', about right at 4x; docs/reference/coverage.md).
+difference Jacobian at the solution, as the sandwich cov = A Σ Aᵀ, A = (JᵀJ)⁻¹Jᵀ, with Σ the covariance of the
+standardised residuals: the targets' binomial errors (independent) plus the model's sampling errors, which
+predict.predict makes correlated across targets by using one seed for all (common random numbers: sample i has
+the same inputs at every target). Σ's model part is the covariance of the per-sample contributions over the
+samples two targets share, at the solution (model_covariance: the model is run there once more for them, one
+objective evaluation, rather than keeping every evaluation's samples x targets values); with independent errors it
+is the weights' own
+diagonal and cov = (JᵀJ)⁻¹. Without it, a key that moves every target together got a standard error 0.67x its
+spread at samples = half the targets' (bench/coverage.py; docs/reference/coverage.md). The result is scaled by
+sqrt(chi2/dof) when that exceeds 1 (a misfit larger than the sampling errors, which then says so); a parameter
+whose standard error exceeds its range (or whose column lies in the Jacobian's null space) is reported as not
+identifiable from the targets.
 
 The model's prediction is `predictor` (default: predict.predict, the flap); bench/coverage.py passes a closed-form
 one to check the standard errors' coverage over independent replications.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -58,6 +63,13 @@ def _probit(r: float, n: int) -> float:
     return float(ndtri((r * n + 0.5) / (n + 1)))
 
 
+def _variance_shares(point: TargetPoint, n: int) -> tuple[float, float]:
+    """The target's and the model's shares of residual i's variance under independent errors (1/m : 1/n)."""
+    m = point.samples
+    target, model = (0.5 / (m - 1), 0.5 / (n - 1)) if point.statistic == "std" else (1.0 / m, 1.0 / n)
+    return target / (target + model), model / (target + model)
+
+
 def _weight(point: TargetPoint, start: Prediction, i: int, n: int) -> float:
     """The standard error of residual i (in the statistic's probit or natural units)."""
     m, s = point.samples, start.points[i].variable_std
@@ -67,7 +79,51 @@ def _weight(point: TargetPoint, start: Prediction, i: int, n: int) -> float:
         return s * math.sqrt(0.5 / (m - 1) + 0.5 / (n - 1))
     r = (point.value * n + 0.5) / (n + 1)
     z = float(ndtri(r))
-    return math.sqrt(r * (1 - r) * (1.0 / m + 1.0 / n)) / (math.exp(-0.5 * z * z) / math.sqrt(2 * math.pi))
+    return math.sqrt(r * (1 - r) * (1.0 / m + 1.0 / n)) / _density(z)
+
+
+def _density(z: float) -> float:
+    return math.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)
+
+
+def _slope(point: TargetPoint, value: float, n: int) -> float:
+    """d residual / d model value, before dividing by se: the probit's slope for a reliability, else 1."""
+    if point.statistic != "reliability":
+        return 1.0
+    return n / (n + 1) / _density(_probit(value, n))
+
+
+def without_samples(prediction: Prediction) -> Prediction:
+    """The prediction without its per-sample contributions."""
+    return Prediction([dataclasses.replace(v, contributions=None, sample_ids=None) for v in prediction.points],
+                      prediction.evaluations)
+
+
+def model_covariance(points: list[TargetPoint], prediction: Prediction, se: np.ndarray, n: int) -> np.ndarray:
+    """The covariance of the standardised residuals' model part: cov(c_i, c_j) over the samples targets i and j
+    share, / (n_i n_j), times each residual's slope / se (None where a value has no per-sample contributions:
+    the weights' own model share, independent of the others)."""
+    k = len(points)
+    cov = np.zeros((k, k))
+    slopes = np.array([_slope(p, v.value, n) for p, v in zip(points, prediction.points, strict=True)]) / se
+    centred = []
+    for v in prediction.points:
+        if v.contributions is None or v.sample_ids is None:
+            centred.append(None)
+        else:
+            centred.append((np.asarray(v.sample_ids), np.asarray(v.contributions) - np.mean(v.contributions)))
+    for i in range(k):
+        if centred[i] is None:
+            cov[i, i] = _variance_shares(points[i], n)[1]
+            continue
+        for j in range(i, k):
+            if centred[j] is None:
+                continue
+            (ids_i, c_i), (ids_j, c_j) = centred[i], centred[j]
+            _, a, b = np.intersect1d(ids_i, ids_j, assume_unique=True, return_indices=True)
+            value = float(c_i[a] @ c_j[b]) / (c_i.size * c_j.size) * slopes[i] * slopes[j]
+            cov[i, j] = cov[j, i] = value
+    return cov
 
 
 def residuals(points: list[TargetPoint], prediction: Prediction, se: np.ndarray, n: int) -> np.ndarray:
@@ -101,6 +157,7 @@ class FitResult:
     seed: int
     steps: int
     warnings: list[str] = field(default_factory=list)
+    model_standard_errors: np.ndarray | None = None  # the part of the standard errors from the model's samples
 
     @property
     def chi2(self) -> float:
@@ -162,16 +219,19 @@ def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter]
     counter = {"objective": 0, "rows": 0}
     cache: dict[bytes, tuple[np.ndarray, Prediction]] = {}
 
+    def config_at(z: np.ndarray) -> Config:
+        return apply(config, {p.key: p.from_unit(float(v)) for p, v in zip(params, z, strict=True)})
+
     def run(z: np.ndarray) -> Prediction:
-        cfg = apply(config, {p.key: p.from_unit(float(v)) for p, v in zip(params, z, strict=True)})
+        """The model at z, kept without its per-sample contributions (memory: samples x targets each)."""
         prediction = saved.get(z) if saved is not None else None
         if prediction is None:
-            prediction = predictor(cfg, points, samples, seed, steps, bandwidth, executor)
+            prediction = predictor(config_at(z), points, samples, seed, steps, bandwidth, executor)
             if saved is not None:
                 saved.put(z, prediction)
         counter["objective"] += 1
         counter["rows"] += prediction.evaluations
-        return prediction
+        return without_samples(prediction)
 
     z0 = np.array([p.to_unit(p.start) for p in params])
     start = run(z0)
@@ -190,8 +250,17 @@ def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter]
     fit = least_squares(fun, z0, bounds=(0.0, 1.0), method="trf", diff_step=DIFF_STEP, x_scale=1.0, xtol=XTOL,
                         ftol=FTOL, max_nfev=max_steps)
     jac = _jacobian(fun, fit.x)
-    cov, touched = _covariance(jac)
+    inverse, touched = _covariance(jac)
     residual = fun(fit.x)
+    final = cache[fit.x.tobytes()][1]
+    # the model once more at the solution, for its per-sample contributions (deterministic: the same numbers)
+    at_solution = predictor(config_at(fit.x), points, samples, seed, steps, bandwidth, executor)
+    counter["objective"] += 1
+    counter["rows"] += at_solution.evaluations
+    model_part = model_covariance(points, at_solution, se, n)
+    sigma = np.diag([_variance_shares(p, n)[0] for p in points]) + model_part
+    cov = inverse @ jac.T @ sigma @ jac @ inverse
+    model_se = np.sqrt(np.clip(np.diag(inverse @ jac.T @ model_part @ jac @ inverse), 0.0, None))
     dof = len(points) - len(params)
     chi2 = float(np.sum(residual**2))
     birge = math.sqrt(chi2 / dof) if dof > 0 and chi2 > dof else 1.0
@@ -201,12 +270,12 @@ def calibrate(config: Config, points: list[TargetPoint], params: list[Parameter]
         d = np.sqrt(np.diag(cov))
         corr = cov / np.outer(d, d)
     values = np.array([p.from_unit(float(v)) for p, v in zip(params, fit.x, strict=True)])
-    final = cache[fit.x.tobytes()][1]
     notes = _warnings(params, fit.x, se_unit, touched, corr)
     if dof > 0 and chi2_distribution.sf(chi2, dof) < MISFIT_P:
         notes.insert(0, f"chi2 = {chi2:.3g} for {dof} degrees of freedom: the model does not reproduce the targets "
                         f"within their sampling errors (its form, not its values); standard errors scaled by "
                         f"sqrt(chi2/dof) = {birge:.3g}")
     return FitResult(params, values, se_unit * ranges, corr, points, final, residual, se, bool(fit.success),
-                     fit.message, counter["objective"], counter["rows"], samples, seed, steps, notes)
+                     fit.message, counter["objective"], counter["rows"], samples, seed, steps, notes,
+                     np.where(touched, np.inf, model_se) * ranges)
 

@@ -6,12 +6,16 @@ A crude reliability is a step function of the parameters even with common random
 flips when its margin crosses zero), so the fit uses a kernel-smoothed reliability, the mean of Φ(g / h) with
 h = `bandwidth` × std(g) over the samples: smooth in the parameters, and equal to the reliability of g blurred by
 N(0, h²) (std inflated by a factor sqrt(1 + bandwidth²): 0.1 % at 0.05). Crude counts are reported beside it.
+
+Every value comes with its per-sample contributions and their sample indices: sample i has the same inputs at
+every condition (common random numbers), so the model's sampling errors at two targets are correlated, and the
+fit's standard errors need their covariance (fit.model_covariance).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.special import ndtr
@@ -31,12 +35,16 @@ VARIABLES = {"deflection_accuracy": "takeoff_deflection_error_deg", "seizure": "
 @dataclass(frozen=True)
 class PointValue:
     """The model at one target: `value` (smoothed reliability, or the variable's mean/std), the crude count,
-    the variable's std (for the weights) and the valid samples."""
+    the variable's std (for the weights) and the valid samples; `contributions`, one per valid sample, whose mean
+    is `value` to first order (Φ(g/h); x; (x − mean)² / (2 std)), and `sample_ids`, their sample indices (None:
+    not known, the model's errors are then taken as independent across targets)."""
 
     value: float
     crude: ReliabilityEstimate | None
     variable_std: float
     samples: int
+    contributions: np.ndarray | None = field(default=None, compare=False, repr=False)
+    sample_ids: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -49,6 +57,13 @@ class Prediction:
 
 #: Samples per condition in one kernel launch (memory: about 320 bytes per row of parameters).
 BLOCK = 65536
+#: The limit-state variable of the valid samples of one condition and their sample indices.
+Variable = tuple[np.ndarray, np.ndarray]
+
+
+def _joined(parts: list[Variable]) -> Variable:
+    """The blocks' (values, sample indices) of one condition, in block order."""
+    return np.concatenate([v for v, _ in parts]), np.concatenate([i for _, i in parts])
 
 
 def _blocks(samples: int, block: int = BLOCK) -> list[tuple[int, int]]:
@@ -57,20 +72,20 @@ def _blocks(samples: int, block: int = BLOCK) -> list[tuple[int, int]]:
 
 
 def deflection_block(config: Config, conditions: list[tuple[float, float]], seed: int, steps: int,
-                     datum_deg: float, block: tuple[int, int]) -> list[np.ndarray]:
+                     datum_deg: float, block: tuple[int, int]) -> list[tuple[np.ndarray, np.ndarray]]:
     """The unit of work: take-off deflection errors (deg) of one block (start, count) of samples per condition,
-    every condition in one kernel call, no dynamics (the simulated samples only)."""
+    every condition in one kernel call, no dynamics: (values, sample indices) of the simulated samples."""
     start, count = block
     worn = [config.with_values(wear=w, mu=m) for w, m in conditions]
     params = np.concatenate([parameter_table(c, sample_inputs(c, seed, start, count)) for c in worn])
     chunk = engine.limit_state_chunk(params, engine.run_settings(config), steps, limit="deflection_accuracy")
     values = chunk.takeoff_deflection_deg - datum_deg
     rows = [slice(i * count, (i + 1) * count) for i in range(len(conditions))]
-    return [values[r][chunk.status[r] == 0] for r in rows]
+    return [(values[r][chunk.status[r] == 0], start + np.flatnonzero(chunk.status[r] == 0)) for r in rows]
 
 
 def _deflection_errors(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                       steps: int, executor: Executor, block: int) -> tuple[list[np.ndarray], int]:
+                       steps: int, executor: Executor, block: int) -> tuple[list[Variable], int]:
     """Take-off deflection errors (deg) per condition from the unworn nominal's datum, the sample blocks on
     `executor`."""
     settings = engine.run_settings(config)
@@ -81,14 +96,14 @@ def _deflection_errors(config: Config, conditions: list[tuple[float, float]], sa
         raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(datum.status[0])})")
     shared = (config, conditions, seed, steps, float(datum.takeoff_deflection_deg[0]))
     blocks = in_order(executor, deflection_block, _blocks(samples, block), shared, "block")
-    return [np.concatenate([b[i] for b in blocks]) for i in range(len(conditions))], samples * len(conditions) + 1
+    return [_joined([b[i] for b in blocks]) for i in range(len(conditions))], samples * len(conditions) + 1
 
 
 def seizure_block(config: Config, conditions: list[tuple[float, float]], seed: int, steps: int,
-                  unit: tuple[float, int, int]) -> list[np.ndarray]:
+                  unit: tuple[float, int, int]) -> list[tuple[np.ndarray, np.ndarray]]:
     """The unit of work: T (N m) of one block of samples at one wear (wear, start, count), for every mu of that
-    wear in one kernel call sharing its kinematics (the simulated samples only). With a random mu
-    (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as in `sample_inputs`."""
+    wear in one kernel call sharing its kinematics: (values, sample indices) of the simulated samples. With a
+    random mu (friction.mu_cov > 0) each sample's coefficient at mean mu is its own draw, as in `sample_inputs`."""
     wear, start, count = unit
     mus = [m for w, m in conditions if w == wear]
     worn = [config.with_values(wear=wear, mu=m) for m in mus]
@@ -96,38 +111,40 @@ def seizure_block(config: Config, conditions: list[tuple[float, float]], seed: i
     table = np.stack([sample_inputs(c, seed, start, count)[MU_INPUT] for c in worn], axis=1) \
         if config.friction.mu_cov > 0 else np.array(mus)
     torque, status = engine.seizure_torque_multi_mu(params, engine.run_settings(config), steps, table)
-    return [torque[status[:, j] == 0, j] for j in range(len(mus))]
+    return [(torque[status[:, j] == 0, j], start + np.flatnonzero(status[:, j] == 0)) for j in range(len(mus))]
 
 
 def _seizure_torques(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                     steps: int, executor: Executor, block: int) -> tuple[list[np.ndarray], int]:
+                     steps: int, executor: Executor, block: int) -> tuple[list[Variable], int]:
     """T (N m) per condition: one unit per wear and block of samples, on `executor`."""
     wears = sorted({w for w, _ in conditions})
     units = [(wear, start, count) for wear in wears for start, count in _blocks(samples, block)]
     values = in_order(executor, seizure_block, units, (config, conditions, seed, steps), "block")
-    parts: dict[tuple[float, float], list[np.ndarray]] = {c: [] for c in conditions}
+    parts: dict[tuple[float, float], list[Variable]] = {c: [] for c in conditions}
     for (wear, _, _), torques in zip(units, values, strict=True):
         for m, t in zip([m for w, m in conditions if w == wear], torques, strict=True):
             parts[(wear, m)].append(t)
-    return [np.concatenate(parts[c]) for c in conditions], samples * len(conditions)
+    return [_joined(parts[c]) for c in conditions], samples * len(conditions)
 
 
 _VARIABLE_OF = {"deflection_accuracy": _deflection_errors, "seizure": _seizure_torques}
 
 
-def _point_value(point: TargetPoint, config: Config, x: np.ndarray, bandwidth: float) -> PointValue:
+def point_value(point: TargetPoint, config: Config, x: np.ndarray, bandwidth: float,
+                sample_ids: np.ndarray | None = None) -> PointValue:
+    """The model's value at `point` from the limit-state variable x of its valid samples (indices `sample_ids`)."""
     std = float(x.std(ddof=1)) if x.size > 1 else math.nan
     if point.statistic == "mean":
-        return PointValue(float(x.mean()), None, std, x.size)
+        return PointValue(float(x.mean()), None, std, x.size, x, sample_ids)
     if point.statistic == "std":
-        return PointValue(std, None, std, x.size)
+        return PointValue(std, None, std, x.size, (x - x.mean()) ** 2 / (2.0 * std), sample_ids)
     ls = LIMIT_STATES[point.limit_state]
     limits = dataclasses.replace(config.limits, **{ls.threshold_field: point.threshold})
     g = ls.margin_of(x, limits)
     h = bandwidth * float(g.std()) if bandwidth > 0 else 0.0
-    smooth = float(np.mean(ndtr(g / h))) if h > 0 else float(np.mean(g >= 0.0))
+    terms = ndtr(g / h) if h > 0 else (g >= 0.0).astype(float)
     crude = ReliabilityEstimate(int(np.count_nonzero(g < 0.0)), x.size, confidence=config.limits.confidence)
-    return PointValue(smooth, crude, std, x.size)
+    return PointValue(float(np.mean(terms)), crude, std, x.size, terms, sample_ids)
 
 
 def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, steps: int,
@@ -144,8 +161,8 @@ def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, 
         per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps, executor, block)
         evaluations += rows
         for i in mine:
-            x = per_condition[conditions.index((points[i].wear, points[i].mu))]
+            x, ids = per_condition[conditions.index((points[i].wear, points[i].mu))]
             if x.size < 2:
                 raise engine.EngineError(f"{points[i].label}: fewer than 2 samples simulated")
-            values[i] = _point_value(points[i], config, x, bandwidth)
+            values[i] = point_value(points[i], config, x, bandwidth, ids)
     return Prediction([values[i] for i in range(len(points))], evaluations)
