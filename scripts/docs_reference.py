@@ -81,7 +81,7 @@ def cli_page() -> str:
 
     from flaptaichi.cli.app import click_command
 
-    root = click_command()  # with the metavars --help shows (cli.options.apply_metavars)
+    root = click_command()  # with the metavars --help shows (cli.metavars.apply_metavars)
     lines = [GENERATED.format(what="the command line"), "", "# CLI reference", "",
              "Every command and option of `flaptaichi`, as `flaptaichi COMMAND --help` gives them. What the commands "
              "are for, with examples: [Commands in detail](commands.md).", ""]

@@ -16,3 +16,18 @@ def stop_after(n: int):
                 raise Interrupt
             yield montecarlo.compute_chunk(spec, nominal, index)
     return source
+
+
+def stop_across_runs(n: int):
+    """A chunk source for several runs (a sweep's points) that computes n chunks in all, then stops like an
+    interrupted sweep."""
+    done = 0
+
+    def source(spec, nominal, indices):
+        nonlocal done
+        for index in indices:
+            if done == n:
+                raise Interrupt
+            done += 1
+            yield montecarlo.compute_chunk(spec, nominal, index)
+    return source

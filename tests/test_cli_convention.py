@@ -14,7 +14,6 @@ from flaptaichi.model.options import SAMPLES_MEANING, count
 # fails once one is closed, so the list shrinks and never goes stale).
 KNOWN_GAPS = {
     ("compare", "--resume"), ("compare", "--quiet"),
-    ("sweep wear", "--resume"), ("sweep friction", "--resume"),
     ("sensitivity", "--limit both"),
 }
 # A valid value for each required parameter, so that a command reaches its configuration.

@@ -156,7 +156,7 @@ def test_disk_full_while_saving_a_chunk_or_a_report_leaves_no_temporary_file(tmp
 def test_disk_full_is_one_line_and_exit_1_on_the_command_line(capsys):
     import typer
 
-    from flaptaichi.cli.app import user_errors
+    from flaptaichi.cli.errors import user_errors
 
     @user_errors
     def command():

@@ -77,14 +77,82 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
     cfg = config.with_values(steps=STEPS, mu=0.05)
     with pytest.raises(RunError, match="already exists"):
         sweeps.run_sweep("wear", [0.008, 0.012, 0.016], cfg, 1000, 0, out, chunk=500, threads=2)
-    # without the sweep file, complete points are reused (a source that computes anything fails)
+    # without the sweep file, the sweep is an interrupted one: refused without --resume; with it, complete points
+    # are reused (a source that computes anything fails)
     out.unlink()
-    again = sweeps.run_sweep("wear", [0.012, 0.016], cfg, 1000, 0, out, chunk=500, threads=2, source=never)
+    with pytest.raises(RunError, match="interrupted sweep .* use --resume to finish it or --force"):
+        sweeps.run_sweep("wear", [0.012, 0.016], cfg, 1000, 0, out, chunk=500, threads=2, source=never)
+    again = sweeps.run_sweep("wear", [0.012, 0.016], cfg, 1000, 0, out, chunk=500, threads=2, source=never,
+                             resume=True)
     assert [p.estimate.failures for p in again.points] == [p.estimate.failures for p in wear_sweep.points[1:]]
     # a point made with other settings is refused, not silently reused
     with pytest.raises(RunError, match="differs"):
         out.unlink()
-        sweeps.run_sweep("wear", [0.012], cfg, 500, 0, out, chunk=500, threads=2, source=never)
+        sweeps.run_sweep("wear", [0.012], cfg, 500, 0, out, chunk=500, threads=2, source=never, resume=True)
+
+
+def _arrays(path) -> dict[str, np.ndarray]:
+    """Every dataset of an HDF5 file by its name (the sweep's tables and each point's samples)."""
+    import h5py
+
+    found = {}
+
+    def keep(name, item) -> None:  # (visititems stops at the first non-None return)
+        if isinstance(item, h5py.Dataset):
+            found[name] = item[()]
+    with h5py.File(path, "r") as f:
+        f.visititems(keep)
+    return found
+
+
+def test_an_interrupted_sweep_is_finished_with_resume_to_the_uninterrupted_numbers(tmp_path, small_config,
+                                                                                   taichi_cpu):
+    """Stopped in its second point (after one of that point's two chunks), the sweep is refused without --resume,
+    refused with --resume and --force, and finished by --resume to the bits of a sweep never interrupted."""
+    from interrupted_runs import Interrupt, stop_across_runs
+
+    args = ("friction", [0.16, 0.2, 0.24], small_config, 300, 0)
+    whole = sweeps.run_sweep(*args, tmp_path / "whole.h5", chunk=150, threads=2)
+    out = tmp_path / "cut.h5"
+    with pytest.raises(Interrupt):
+        sweeps.run_sweep(*args, out, chunk=150, threads=2, source=stop_across_runs(3))
+    assert not out.exists() and store.partial_dir(sweeps.point_file(out, "friction", 0.2)).exists()
+    with pytest.raises(RunError, match="interrupted sweep"):
+        sweeps.run_sweep(*args, out, chunk=150, threads=2)
+    with pytest.raises(RunError, match="--resume and --force"):
+        sweeps.run_sweep(*args, out, chunk=150, threads=2, resume=True, force=True)
+    done = sweeps.run_sweep(*args, out, chunk=150, threads=2, resume=True)
+    assert done.csv_text() == whole.csv_text()
+    assert out.with_suffix(".csv").read_text() == whole.path.with_suffix(".csv").read_text()
+    cut, ref = _arrays(out), _arrays(whole.path)
+    assert cut.keys() == ref.keys() and any(name.endswith("outputs/seizure_torque") for name in ref)
+    for name, value in ref.items():
+        assert np.array_equal(cut[name], value, equal_nan=True), name
+
+
+def test_cli_sweep_resume_and_force(tmp_path, small_config, taichi_cpu):
+    """The command line: an interrupted sweep is one line naming --resume and --force (exit 2, nothing touched);
+    --resume --force is refused; --resume finishes it; --force starts it again."""
+    from interrupted_runs import Interrupt, stop_across_runs
+
+    out = tmp_path / "s.h5"
+    with pytest.raises(Interrupt):
+        sweeps.run_sweep("wear", [0.004, 0.008], small_config.with_values(mu=0.05), 200, 0, out, chunk=100,
+                         threads=1, source=stop_across_runs(3))
+    before = sorted(p.name for p in sweeps.points_dir(out).iterdir())
+    base = ("sweep", "wear", "--values", "0.004,0.008", "--samples", "200", "--steps", "40", "--chunk", "100",
+            "--threads", "1", "--out", str(out), "--quiet")
+    refused, both = cli_many([base, (*base, "--resume", "--force")])
+    for result, words in ((refused, ("interrupted sweep", "--resume", "--force")), (both, ("--resume and --force",))):
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2 and len(lines) == 1 and all(w in lines[0] for w in words), result.stderr
+    assert sorted(p.name for p in sweeps.points_dir(out).iterdir()) == before and not out.exists()
+    resumed, = cli_many([(*base, "--resume")])
+    assert resumed.returncode == 0, resumed.stderr
+    table = out.with_suffix(".csv").read_text()
+    again, = cli_many([(*base, "--force")])
+    assert again.returncode == 0, again.stderr
+    assert out.with_suffix(".csv").read_text() == table
 
 
 # docs/model.md's reference per point: R, and mean / std of the limit-state variable (rounded to 0.01 there).

@@ -7,21 +7,8 @@ from typing import Annotated, Optional
 import typer
 
 from flaptaichi import api
-from flaptaichi.api.arguments import check_writable
+from flaptaichi.api.arguments import check_writable, threads_value
 from flaptaichi.calibration.targets import TargetPoint
-from flaptaichi.cli.app import (
-    ConfigOption,
-    QuietOption,
-    SamplesOption,
-    SetOption,
-    StepsOption,
-    ThreadsOption,
-    _config,
-    _threads,
-    app,
-    fail,
-    user_errors,
-)
 from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
@@ -29,10 +16,19 @@ from flaptaichi.cli.cluster_options import (
     executor,
     worker_timeout_value,
 )
+from flaptaichi.cli.errors import resumable
+from flaptaichi.cli.options import (
+    ConfigOption,
+    QuietOption,
+    SamplesOption,
+    SetOption,
+    StepsOption,
+    ThreadsOption,
+    layered_config,
+)
 from flaptaichi.model.config import Config
 from flaptaichi.model.constraints import MAX_SAMPLES
 from flaptaichi.model.options import SAMPLES_MEANING, count
-from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
 TargetOption = Annotated[list[str], typer.Option("--target", help="Target table (CSV: limit_state, wear, mu, "
                                                  "threshold, statistic, value, samples), or a shipped one: "
@@ -48,8 +44,6 @@ def _targets(files: list[str], cfg: Config) -> list[TargetPoint]:
     return points
 
 
-@app.command()
-@user_errors
 def calibrate(
     ctx: typer.Context,
     target: TargetOption,
@@ -76,22 +70,14 @@ def calibrate(
     probit space, the limit-state kernel, common random numbers); write the fitted values as a TOML overlay."""
     from flaptaichi.storage import store
 
-    try:
+    with resumable(f"the finished objective evaluations are kept in {store.partial_dir(out)}"):
         run = api.calibrate(target=target, vary=vary, out=out, samples=samples, seed=seed, config=config,
                             set=set_, steps=steps, threads=threads, max_steps=max_steps, force=force, resume=resume,
                             quiet=quiet, scheduler=scheduler,
                             worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler))
-    except KeyboardInterrupt:
-        fail(f"interrupted: finished objective evaluations are kept in {store.partial_dir(out)}; "
-             "run the same command with --resume to finish", code=130)
-    except TaskFailed as exc:  # a block failed for good on the cluster, or no worker came
-        fail(f"{exc}; the finished objective evaluations are kept in {store.partial_dir(out)}; "
-             "fix the cause and run the same command with --resume to finish", code=1)
     typer.echo(run.summary())
 
 
-@app.command()
-@user_errors
 def compare(
     ctx: typer.Context,
     target: TargetOption,
@@ -115,17 +101,17 @@ def compare(
     from flaptaichi.run import engine
     from flaptaichi.storage import store
 
-    models = {"shipped default": _config(None, None, None, steps, sets=set_)}
+    models = {"shipped default": layered_config(None, steps=steps, sets=set_)}
     stems = [path.stem for path in config or []]
     for path in config or []:  # a config is named by its file's stem, by its path where two stems are equal
-        models[path.stem if stems.count(path.stem) == 1 else str(path)] = _config(path, None, None, steps, sets=set_)
+        models[path.stem if stems.count(path.stem) == 1 else str(path)] = layered_config(path, steps=steps, sets=set_)
     points = _targets(target, models["shipped default"])
     for cfg in models.values():
         check_expressible(points, cfg)
     n = count("--samples", samples, 1, MAX_SAMPLES)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
     check_writable(out, force)
-    engine.init_taichi("cpu", _threads(threads))
+    engine.init_taichi("cpu", threads_value(threads))
     steps_used = next(iter(models.values())).time.steps
     with executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
         lines = comparison_lines(points, models, n, n_seed, steps_used, units)

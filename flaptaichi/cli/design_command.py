@@ -6,24 +6,21 @@ verification (no overlay); 2 bad input (nothing written).
 """
 from __future__ import annotations
 
-import shlex
-import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from flaptaichi.cli.app import (
+from flaptaichi.api.arguments import threads_value
+from flaptaichi.cli.errors import fail, resumable
+from flaptaichi.cli.options import (
     ConfigOption,
     QuietOption,
     SetOption,
     StepsOption,
     ThreadsOption,
-    _config,
-    _threads,
-    app,
-    fail,
-    user_errors,
+    command_line,
+    layered_config,
 )
 from flaptaichi.model import constraints
 from flaptaichi.model.options import SAMPLES_MEANING, OptionError, count, value_range
@@ -55,8 +52,6 @@ def _summary(study, problem, verification_lines: list[str]) -> list[str]:
     return lines
 
 
-@app.command("design")
-@user_errors
 def design(
     require: list[str] = typer.Option(..., "--require", metavar="TEXT",
                                       help="A requirement, repeatable: LIMIT:pf<=P, optionally "
@@ -96,7 +91,7 @@ def design(
     requirements = parse_requirements(require)
     levels = _front(front)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
-    cfg = _config(config, None, None, steps, sets=set_)
+    cfg = layered_config(config, steps=steps, sets=set_)
     if samples is not None:
         cfg = dataclasses.replace(cfg, design=dataclasses.replace(cfg.design, samples=count(
             "--samples", samples, 100, 10**8)))
@@ -109,28 +104,24 @@ def design(
                 "requirements": [r.text for r in requirements], "front": levels, "steps": cfg.time.steps}
     with output_lock(out):
         reliability_file.prepare(out, identity, resume, force)
-        engine.init_taichi("cpu", _threads(threads))
+        engine.init_taichi("cpu", threads_value(threads))
         problem = flap_problem(cfg, requirements, n_seed)
-        try:
+        with resumable(f"the finished outer iterations are kept in {store.partial_dir(out)}"):
             study = run_study(problem, cfg.design, seed=n_seed, front_levels=levels,
                               confidence=cfg.limits.confidence,
                               checkpoint=lambda stage: design_file.StageCheckpoint(out, stage),
                               progress=None if quiet else typer.echo)
-        except KeyboardInterrupt:
-            fail(f"interrupted: the finished outer iterations are kept in {store.partial_dir(out)}; "
-                 "run the same command with --resume to finish", code=130)
         verification = [f"verification ({v.result.method}, fresh seed): {v.label}: {v.verdict}; pf "
                         + (f"{v.result.failure_probability:.3g} [{v.result.pf_lower:.3g}, {v.result.pf_upper:.3g}] "
                            f"({100 * v.result.confidence:g} % interval), c.o.v. "
                            f"{100 * v.result.coefficient_of_variation:.1f} %" if v.result.converged else "none")
                         + f", {v.result.evaluations:,} model evaluations" for v in study.verification]
         summary = _summary(study, problem, verification)
-        command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         design_file.write_design(out, study, problem.start, problem.cost(problem.start),
                                  {**{k: v for k, v in identity.items() if k not in ("format", "requirements",
                                                                                     "front")},
                                   "requirements": "\n".join(identity["requirements"]), "front": levels or [0.0],
-                                  "config_toml": cfg.toml_text, "command": command})
+                                  "config_toml": cfg.toml_text, "command": command_line()})
         status = "VERIFIED" if study.verified else "NOT A RESULT: FAILED VERIFICATION OR DID NOT CONVERGE"
         atomic_write_text(beside[1], f"# Tolerance design ({status})\n\n" + "\n".join(f"- {x}" for x in summary)
                           + "\n\n" + tables.markdown_table(problem, study.optimum))

@@ -1,63 +1,41 @@
-"""What `--help` shows for every option: one metavar per option name (docs/reference/cli-convention.md)."""
+"""The options several commands share, declared once (typer annotations), and what they are read as: the
+configuration of --config, --set and the dedicated options, the command line the files record."""
 from __future__ import annotations
 
-# ------------------------------------------------------------------------------------------------ metavars
-# What --help shows for the options that typer reads as text (docs/reference/cli-convention.md): one name, one
-# meaning, one type in every command. INTEGER options accept 1e5, 100000 and 100_000 (count above).
-INTEGER = "INTEGER"
-FLOAT = "FLOAT"
-RANGE = "RANGE"  # START:STOP:STEP or A,B,C
-METAVARS = {
-    **dict.fromkeys(("--samples", "--seed", "--chunk", "--threads", "--steps", "--family", "--points",
-                     "--max-evaluations", "--samples-per-level", "--bootstrap", "--block", "--max-steps"), INTEGER),
-    **dict.fromkeys(("--wear", "--mu", "--hinge", "--track", "--target-cov", "--worker-timeout"), FLOAT),
-    "--values": RANGE, "--flights": RANGE, "--set": "KEY=VALUE", "--scale": "NAME=FACTOR", "--vary": "KEY=RANGE",
-    "--target": "CSV|NAME", "--scheduler": "ADDRESS",
-}
-COMMAND_METAVARS = {("life", "--target"): FLOAT}  # life's --target is a reliability level, not a target table
+import shlex
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from flaptaichi import api
+from flaptaichi.model.config import Config
+from flaptaichi.model.options import SAMPLES_MEANING
+
+ConfigOption = Annotated[Optional[Path], typer.Option("--config", help="TOML file layered over the shipped config.")]
+SetOption = Annotated[Optional[list[str]], typer.Option("--set", help="Set one config key, validated like the TOML, "
+                                                        "e.g. --set friction.mu=0.1 --set "
+                                                        "mechanism.l3.tolerance=0.003 (repeatable; over --config).")]
+SamplesOption = Annotated[str, typer.Option("--samples", help=f"{SAMPLES_MEANING} (in a sweep: per point): 1e5, "
+                                            "100000 or 100_000.")]
+SeedOption = Annotated[str, typer.Option("--seed", help="Seed; sample i depends on (seed, i) only (in a sweep every "
+                                         "point sees the same samples: common random numbers).")]
+StepsOption = Annotated[Optional[str], typer.Option("--steps", help="Time steps over the stroke (default: config).")]
+ChunkOption = Annotated[str, typer.Option("--chunk", help="Samples per kernel launch and checkpoint.")]
+ThreadsOption = Annotated[Optional[str], typer.Option("--threads", help="CPU threads (default: all cores).")]
+QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
+OnlyOption = Annotated[str, typer.Option("--only", help="all (the full stroke: curves, statistics, family) or "
+                                         "limit-states (the limit-state outputs alone, 10-100x faster).")]
 
 
-def _metavar(param, name: str) -> str | None:
-    """The metavar of one parameter of the command `name` (None: leave typer's)."""
-    from pathlib import Path
-
-    annotation = param.type_descriptor.annotation
-    option = param.opts[0] if param.opts[0].startswith("--") else None
-    if getattr(param, "is_flag", False):
-        return " "  # (a flag takes no value)
-    if (name, option) in COMMAND_METAVARS:
-        return COMMAND_METAVARS[name, option]
-    if option in METAVARS:
-        return METAVARS[option]
-    if annotation in (Path, list[Path]):
-        return "PATH"
-    return "TEXT" if annotation in (str, list[str]) else None
+def layered_config(path: Optional[Path], mu: Optional[str] = None, wear: Optional[str] = None,
+                   steps: Optional[str] = None, stroke: Optional[str] = None,
+                   sets: Optional[list[str]] = None) -> Config:
+    """The --config layer, then each --set, then the --mu, --wear, --steps and --stroke options (each validated)."""
+    return api.load_config(path, set=sets, mu=mu, wear=wear, steps=steps, stroke=stroke)
 
 
-def apply_metavars(command, name: str = "") -> None:
-    """Give every parameter of the click `command` (and of its subcommands) its metavar: METAVARS for the text
-    options, PATH for paths, TEXT for other text, none for flags. An argument keeps its name in the usage line
-    (FILE) and shows its type beside it (typer 0.29 reads the type of an argument from its annotation)."""
-    import types
-
-    for sub_name, sub in getattr(command, "commands", {}).items():
-        apply_metavars(sub, sub_name)
-    help_option = command.get_help_option
-
-    def get_help_option(self, ctx):
-        option = help_option(ctx)
-        if option is not None:
-            option.metavar = " "
-        return option
-    command.get_help_option = types.MethodType(get_help_option, command)
-    for param in command.params:
-        metavar = _metavar(param, name)
-        if metavar is None or param.metavar is not None:
-            continue
-        if param.param_type_name == "argument":
-            many = param.nargs != 1
-            param.display_type_rich = lambda ctx, m=metavar + ("..." if many else ""): m
-            param._usage_display_name = (lambda n=param.name.upper(), required=param.required, many=many:
-                                         (n if required else f"[{n}]") + ("..." if many else ""))
-        else:
-            param.metavar = metavar
+def command_line() -> str:
+    """The command line as typed, as the files record it."""
+    return "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])

@@ -15,28 +15,24 @@ import typer
 from flaptaichi import api
 from flaptaichi.api.arguments import MAX_SEED, threads_value
 from flaptaichi.api.rare_events import MAX_EVALUATIONS, samples_per_level_value
-from flaptaichi.cli.app import (
-    ConfigOption,
-    QuietOption,
-    SeedOption,
-    SetOption,
-    StepsOption,
-    ThreadsOption,
-    app,
-    command_line,
-    fail,
-    refuse_unused,
-    user_errors,
-)
 from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
     worker_timeout_value,
 )
+from flaptaichi.cli.errors import refuse_unused, resumable
+from flaptaichi.cli.options import (
+    ConfigOption,
+    QuietOption,
+    SeedOption,
+    SetOption,
+    StepsOption,
+    ThreadsOption,
+    command_line,
+)
 from flaptaichi.model import constraints
 from flaptaichi.model.options import SAMPLES_MEANING, choice, count, number
-from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.storage.store import partial_dir
 
 
@@ -72,8 +68,6 @@ def approximation_caveats(result, argv: list[str]) -> None:
                    f"{suggestion(with_method(argv, 'subset'))}", err=True)
 
 
-@app.command("reliability")
-@user_errors
 def reliability(
     ctx: typer.Context,
     limit: str = typer.Option(..., "--limit", help="deflection_accuracy, seizure or both (one estimate per limit "
@@ -115,18 +109,14 @@ def reliability(
         return
     if samples is not None:
         refuse_unused(ctx, ("target_cov", "max_evaluations"), "with --samples (a fixed sample count)")
-    try:
+    kept = partial_dir(out) if limit != "both" else out.parent
+    with resumable(f"the run so far is kept in {kept}"):
         run = api.reliability(limit=limit, method=method, out=out, samples=samples, target_cov=target_cov,
                               max_evaluations=max_evaluations, samples_per_level=samples_per_level, wear=wear, mu=mu,
                               config=config, set=set_, steps=steps, seed=seed, threads=threads, resume=resume,
                               force=force, quiet=quiet, scheduler=scheduler,
                               worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler),
                               command=command_line())
-    except (KeyboardInterrupt, TaskFailed) as exc:
-        interrupted = isinstance(exc, KeyboardInterrupt)
-        fail(f"{'interrupted' if interrupted else exc}: the run so far is kept in "
-             f"{partial_dir(out) if limit != 'both' else out.parent}; run the same command with --resume to finish",
-             code=130 if interrupted else 1)
     typer.echo(run.summary())
     for estimate in run.estimates.values():
         approximation_caveats(estimate, sys.argv[1:])

@@ -12,24 +12,16 @@ from typing import Optional
 
 import typer
 
-from flaptaichi.cli.app import (
-    ConfigOption,
-    QuietOption,
-    SetOption,
-    StepsOption,
-    ThreadsOption,
-    _config,
-    _threads,
-    app,
-    fail,
-    user_errors,
-)
+from flaptaichi.api.arguments import threads_value as _threads
 from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
     executor,
 )
+from flaptaichi.cli.errors import fail
+from flaptaichi.cli.options import ConfigOption, QuietOption, SetOption, StepsOption, ThreadsOption
+from flaptaichi.cli.options import layered_config as _config
 from flaptaichi.model.options import SAMPLES_MEANING, OptionError, choice, count
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 
@@ -68,8 +60,6 @@ def _refuse(mode: str, **given: object) -> None:
             fail(f"--{option.replace('_', '-')} = {value!r}: not used with {mode}")
 
 
-@app.command()
-@user_errors
 def sensitivity(
     ctx: typer.Context,
     output: Optional[str] = typer.Option(None, "--output", help="Sobol' indices of this per-sample output, e.g. "
@@ -124,7 +114,7 @@ def sensitivity(
 
 def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Optional[Path], force: bool,
            quiet: bool, threads: Optional[int], units, resume: bool) -> None:
-    from flaptaichi.cli import progress
+    from flaptaichi import progress
     from flaptaichi.model.sampling import input_space
     from flaptaichi.report import figures, figures_sensitivity
     from flaptaichi.run import engine

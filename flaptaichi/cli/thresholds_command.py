@@ -1,14 +1,13 @@
 """`flaptaichi reliability --thresholds A:B:N`: IS or subset simulation at N thresholds of one limit state."""
 from __future__ import annotations
 
-import shlex
-import sys
 from pathlib import Path
 
 import numpy as np
 import typer
 
-from flaptaichi.cli.app import fail, refuse_unused
+from flaptaichi.cli.errors import fail, refuse_unused
+from flaptaichi.cli.options import command_line
 from flaptaichi.display import shown
 from flaptaichi.model.options import OptionError
 
@@ -41,12 +40,11 @@ def run_thresholds_command(ctx: typer.Context, cfg, limit: str, method: str, tex
     refuse_unused(ctx, ("resume",), "with --thresholds (an interrupted run, repeated, reuses its finished "
                   "thresholds)")
     values = threshold_values(text)
-    command = "flaptaichi " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     with output_lock(out):
         engine.init_taichi("cpu", threads)
         try:
             results = run_thresholds(cfg, limit, method, values, out, seed=seed, target_cov=target_cov,
-                                     max_evaluations=budget, samples_per_level=per_level, command=command,
+                                     max_evaluations=budget, samples_per_level=per_level, command=command_line(),
                                      force=force, progress=None if quiet else typer.echo)
         except KeyboardInterrupt:
             fail(f"interrupted: finished thresholds are kept in {out.with_name(out.name + '.partial')}; "

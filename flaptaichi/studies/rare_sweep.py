@@ -2,14 +2,15 @@
 also where crude Monte Carlo sees no failure (`flaptaichi sweep wear|friction --method is|subset`).
 
 Each point is one `reliability.estimate.estimate` run with the same seed, kept as a reliability file
-`PATH.points/<parameter>-<value>.h5` (`storage.reliability_file`): a finished point of the same settings is not
-recomputed and an interrupted one resumes from its checkpoint, so running the same command again finishes a
-killed sweep. On a cluster (`executor`, --scheduler) each unfinished point is one task (its estimate runs on a
-worker without a checkpoint; the client writes the point file when it arrives, so a killed sweep keeps every
-finished point and recomputes the running ones from their start, to the same numbers). Then the sweep file PATH
-(format `reliability_file.SWEEP_FORMAT`: one dataset per column over `/value`) and PATH.csv / PATH.md with the
-columns `COLUMNS`. A point whose estimator did not converge has no number (NaN in the files, "no estimate" and the
-reason on the terminal).
+`PATH.points/<parameter>-<value>.h5` (`storage.reliability_file`): with `resume` (--resume) a finished point of
+the same settings is not recomputed and an interrupted one resumes from its checkpoint, so the same command with
+--resume finishes a killed sweep (refused without --resume or --force, sweeps.check_sweep_output). On a cluster
+(`executor`, --scheduler) each unfinished point is one task (its estimate runs on a worker without a checkpoint;
+the client writes the point file when it arrives, so a killed sweep keeps every finished point and recomputes the
+running ones from their start, to the same numbers). Then the sweep file PATH (format
+`reliability_file.SWEEP_FORMAT`: one dataset per column over `/value`) and PATH.csv / PATH.md with the columns
+`COLUMNS`. A point whose estimator did not converge has no number (NaN in the files, "no estimate" and the reason
+on the terminal).
 """
 from __future__ import annotations
 
@@ -27,7 +28,14 @@ from flaptaichi.run.montecarlo import RunError
 from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.storage import provenance, reliability_file, store
 from flaptaichi.storage.lock import output_lock
-from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
+from flaptaichi.studies.sweeps import (
+    PARAMETERS,
+    check_sweep_output,
+    paper_value,
+    point_config,
+    point_file,
+    points_dir,
+)
 
 COLUMNS = ("value", "failure_probability", "pf_lower", "pf_upper", "coefficient_of_variation", "evaluations",
            "reliability", "paper")
@@ -92,12 +100,12 @@ class RareSweepTable:
 
 def run_rare_sweep(parameter: str, values: list[float], config: Config, method: str, *, seed: int = 0,
                    target_cov: float = 0.1, max_evaluations: int = 100_000, samples_per_level: int = SAMPLES_PER_LEVEL,
-                   out: str | Path, force: bool = False, command: str = "",
+                   out: str | Path, resume: bool = False, force: bool = False, command: str = "",
                    progress: Callable[[str], None] | None = None, executor: Executor = IN_PROCESS) -> RareSweepTable:
     """Estimate the sweep's limit state at every value by `method` and write the sweep file `out` (+ .csv, .md).
 
-    `config` holds the fixed settings (mu for a wear sweep, wear for a friction sweep, steps). Resumable point
-    by point unless `force` (which recomputes every point).
+    `config` holds the fixed settings (mu for a wear sweep, wear for a friction sweep, steps). An interrupted
+    sweep is finished with `resume` (point by point) or started again with `force` (which recomputes every point).
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter {parameter!r}: allowed {', '.join(PARAMETERS)}")
@@ -107,6 +115,7 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     settings = (limit, method, seed, target_cov, max_evaluations, samples_per_level)
     configs = [point_config(parameter, value, config) for value in values]
     with output_lock(out):  # one writer per sweep, as the crude sweeps
+        check_sweep_output(out, resume, force)
         if force:
             store.discard(out)
         elif out.exists() and all(p.exists() for p in (out.with_suffix(".csv"), out.with_suffix(".md"))):

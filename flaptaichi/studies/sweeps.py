@@ -2,9 +2,10 @@
 
 Each point is a full `run_mc` with the same seed (common random numbers: sample i has the same tolerances,
 clearances and load at every point, only the swept parameter differs), into its own MC file
-`PATH.points/<parameter>-<value>.h5`. A point whose MC file is complete and was made with the same settings is
-not recomputed, and an interrupted point is resumed from its checkpoint, so a killed sweep is finished by running
-the same command again (also one killed after its .h5 but before its tables: they are written from the .h5).
+`PATH.points/<parameter>-<value>.h5`. A killed sweep is finished by the same command with `resume` (--resume):
+a point whose MC file is complete and was made with the same settings is not recomputed, and an interrupted point
+is resumed from its checkpoint (also a sweep killed after its .h5 but before its tables: they are written from the
+.h5). Without `resume` or `force` an interrupted sweep is refused (check_sweep_output), as an interrupted mc run.
 When every point is done the sweep file PATH (format `store.SWEEP_FORMAT`) is written with one group per point,
 and beside it PATH.csv and PATH.md with the columns
 `value,reliability,ci_low,ci_high,failures,samples,paper`.
@@ -82,6 +83,19 @@ def points_dir(out: Path) -> Path:
 
 def point_file(out: Path, parameter: str, value: float) -> Path:
     return points_dir(out) / f"{parameter}-{value:.6g}.h5"
+
+
+def check_sweep_output(out: Path, resume: bool, force: bool) -> None:
+    """Before any work: --resume with --force, and an interrupted sweep (its points directory holds something,
+    the sweep's tables are not all written) without --resume or --force, are refused (RunError)."""
+    if resume and force:
+        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted sweep, --force "
+                       "recomputes every point)")
+    points = points_dir(out)
+    finished = out.exists() and all(p.exists() for p in tables_of(out))
+    if not (resume or force or finished) and points.is_dir() and any(points.iterdir()):
+        raise RunError(f"--out {str(out)!r}: an interrupted sweep exists in {str(points)!r}; use --resume to "
+                       "finish it or --force to start again")
 
 
 @dataclass
@@ -199,12 +213,14 @@ def _complete(path: Path, spec: RunSpec) -> bool:
 
 def run_sweep(parameter: str, values: list[float], config: Config, samples: int, seed: int = 0,
               out: str | Path | None = None, *, chunk: int = 4096, threads: int | None = None, arch: str = "cpu",
-              family: int = 0, force: bool = False, progress: Callable[[int], None] | None = None,
+              family: int = 0, resume: bool = False, force: bool = False,
+              progress: Callable[[int], None] | None = None,
               source: ChunkSource = in_process, command: str = "", only: str = "all") -> SweepTable:
     """Run one MC per value (same seed) and write the sweep file `out` with its .csv and .md tables.
 
     `config` holds the fixed settings (μ for a wear sweep, Δ for a friction sweep, steps); `source` is passed
-    to every run_mc (a scheduler's ChunkSource). Resumable point by point unless `force` (which recomputes all).
+    to every run_mc (a scheduler's ChunkSource). An interrupted sweep is finished with `resume` (its finished
+    points reused, the running one resumed) or started again with `force` (which recomputes all).
     only = "limit-states" evaluates the sweep's limit state alone (no stroke curves; per-sample outputs kept).
     """
     if parameter not in PARAMETERS:
@@ -216,6 +232,7 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
     RunSpec(config, samples=samples, seed=seed, chunk=chunk, family=family if only == "all" else 0,
             only=only).check_memory()  # before any point's file or directory exists
     with output_lock(out):
+        check_sweep_output(out, resume, force)
         if force:
             _discard_sweep(out, parameter, values)
         elif out.exists():
