@@ -113,6 +113,17 @@ def test_limit_offers_both(name):
         assert not _gap(name, "--limit both"), name
 
 
+def test_one_option_name_has_one_metavar_in_every_command():
+    """An option name means one thing: the same metavar (type) wherever it appears (life's reliability level is
+    --min-reliability, not the --target tables of calibrate and compare)."""
+    shown: dict[str, dict[str, list[str]]] = {}
+    for name, command in COMMANDS.items():
+        for param in command.params:
+            for option in (o for o in param.opts if o.startswith("--")):
+                shown.setdefault(option, {}).setdefault(_shown_type(param, command), []).append(name)
+    assert not {option: kinds for option, kinds in shown.items() if len(kinds) > 1}
+
+
 def test_known_gaps_are_still_gaps():
     assert not [gap for gap in KNOWN_GAPS if not _gap(*gap)]
 

@@ -193,7 +193,7 @@ def test_life_command_writes_its_files(tmp_path):
 
 @pytest.mark.parametrize("args, needle", [
     (("--method", "form"), "--method"), (("--flights", "0,5.5"), "whole"), (("--model", "vec"), "--model"),
-    (("--target", "1.5"), "--target"),
+    (("--min-reliability", "1.5"), "--min-reliability"),
 ])
 def test_bad_life_options_give_one_line(tmp_path, args, needle):
     assert_user_error(cli("life", *args, "--out", str(tmp_path / "x.h5")), needle)

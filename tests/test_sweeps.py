@@ -230,3 +230,19 @@ def test_cli_sweep_and_bad_input(tmp_path):
     for r, w in zip(again, ("already exists", "flaptaichi-sweep"), strict=False):
         assert r.returncode == 2 and w in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert np.isfinite(sweeps.read_sweep(out).points[0].std)
+
+
+def test_a_rare_event_sweep_follows_the_same_resume_convention(tmp_path, small_config):
+    """sweep --method is|subset: a points directory left by a killed sweep is refused without --resume or --force,
+    and --resume with --force is refused, both before any estimate (nothing in the directory changes)."""
+    from flaptaichi.studies.rare_sweep import run_rare_sweep
+
+    out = tmp_path / "rare.h5"
+    leftover = sweeps.point_file(out, "wear", 0.004)
+    leftover.parent.mkdir()
+    leftover.write_bytes(b"a point being written")
+    for flags, words in (({}, "interrupted sweep .* --resume .* --force"), ({"resume": True, "force": True},
+                                                                            "--resume and --force")):
+        with pytest.raises(RunError, match=words):
+            run_rare_sweep("wear", [0.004, 0.008], small_config, "subset", out=out, **flags)
+    assert [p.name for p in leftover.parent.iterdir()] == [leftover.name] and not out.exists()

@@ -25,7 +25,7 @@ from flaptaichi.results import (
 from flaptaichi.run.cluster import check_scheduler
 
 FLIGHTS = constraints.Range(0, 1e8)
-LIFE_TARGET = constraints.Range(0.0, 1.0, high_open=True)
+MIN_RELIABILITY = constraints.Range(0.0, 1.0, high_open=True)  # --min-reliability: a reliability level
 
 
 def flight_counts(text: str) -> tuple[int, ...]:
@@ -38,7 +38,7 @@ def flight_counts(text: str) -> tuple[int, ...]:
 
 def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both", method: str = "crude",
          target_cov: Number = 0.1, max_evaluations: Count = "1e5", samples: Count = "1e5",
-         model: str = "projection", seed: Count = 0, target: Number = 0.999, block: Count | None = None,
+         model: str = "projection", seed: Count = 0, min_reliability: Number = 0.999, block: Count | None = None,
          mu: Number | None = None, config: str | Path | None = None, set: Sets = None, chunk: Count = 4096,
          threads: Count | None = None, out: str | Path = "results/life.h5", resume: bool = False,
          force: bool = False, quiet: bool = False, scheduler: str | None = None, worker_timeout: Number = 120,
@@ -61,7 +61,7 @@ def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both"
         block=None if block is None else count_value("--block", block, 1, 10**7), threads=threads_value(threads),
         method=method, target_cov=number_value("--target-cov", target_cov, constraints.TARGET_COV),
         max_evaluations=count_value("--max-evaluations", max_evaluations, 1, MAX_SAMPLES))
-    level = number_value("--target", target, LIFE_TARGET)
+    level = number_value("--min-reliability", min_reliability, MIN_RELIABILITY)
     out = Path(out)
     check_scheduler(scheduler)
     study.check_output(spec, out, resume, force)

@@ -32,7 +32,8 @@ def life(
     model: str = typer.Option("projection", "--model", help="projection (the paper's Δ lowers w3) or vector "
                               "(each hinge's wear vector offsets that hinge, the track wear lowers w3)."),
     seed: str = typer.Option("0", "--seed", help="Seed; sample i and its wear coefficients depend on (seed, i)."),
-    target: str = typer.Option("0.999", "--target", help="Report the flights at which R falls below this."),
+    min_reliability: str = typer.Option("0.999", "--min-reliability", help="Report the flights at which R falls "
+                                        "below this reliability."),
     block: Optional[str] = typer.Option(None, "--block", help="Flights between wear-rate updates "
                                         "(default: wear_life.block_flights)."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient (default: config)."),
@@ -55,7 +56,8 @@ def life(
                       "stopping rule; crude follows every --samples sample)")
     with resumable(f"the finished chunks are kept in {out}.partial"):
         run = api.life(flights=flights, limit=limit, method=method, target_cov=target_cov,
-                       max_evaluations=max_evaluations, samples=samples, model=model, seed=seed, target=target,
+                       max_evaluations=max_evaluations, samples=samples, model=model, seed=seed,
+                       min_reliability=min_reliability,
                        block=block, mu=mu, config=config, set=set_, chunk=chunk, threads=threads, out=out,
                        resume=resume, force=force, quiet=quiet, scheduler=scheduler,
                        worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler),
