@@ -17,6 +17,7 @@ TAICHI_VARIABLES = ("TI_SKIP_VERSION_CHECK", "ENABLE_TAICHI_HEADER_PRINT", "TI_E
 ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 # "[Taichi] version 1.7.4, ..." and Taichi's log lines, e.g. "[I 12/17/26 14:51:21.611 9943] [shell.py:...] ..."
 TAICHI_LINES = re.compile(r"\[Taichi\]|\[[IWEDT] \d\d/\d\d/\d\d \d\d:\d\d:\d\d")
+PYTHON_WARNING = re.compile(r"\w+Warning: ")
 BAR = re.compile(r"samples\s.*\d+/\d+")
 
 
@@ -45,8 +46,11 @@ def in_terminal(args: list[str], cwd: Path, timeout: float = 300) -> tuple[int, 
 
 
 def assert_no_taichi_lines(stdout: str, stderr: str) -> None:
+    """No Taichi banner or log line, and no Python warning a library raises on import (Taichi's
+    DeprecationWarning of locale.getdefaultlocale on Python 3.11), on either stream."""
     for name, text in (("stdout", stdout), ("stderr", stderr)):
         assert not TAICHI_LINES.search(text), f"Taichi wrote into the {name}:\n{text}"
+        assert not PYTHON_WARNING.search(text), f"a Python warning in the {name}:\n{text}"
 
 
 @pytest.fixture(scope="module")

@@ -61,11 +61,11 @@ def resumable(kept: str) -> Iterator[None]:
 
 def user_errors(command: Callable) -> Callable:
     """Turn the library's input errors into one line on stderr and exit code 2 (warnings the failing command
-    raised on the way, e.g. NumPy's overflow on an absurd input, are dropped: the line says what is wrong)."""
+    raised on the way, e.g. NumPy's overflow on an absurd input, are dropped: the line says what is wrong). The
+    warning filters stay Python's: a library's DeprecationWarning (Taichi's on import) is not shown."""
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
         with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("default")
             try:
                 result = _one_line_errors(command, *args, **kwargs)
             except typer.Exit as exit_:
