@@ -4,17 +4,20 @@ identifiable; the overlay loads back; bad targets and --vary specs are one-line 
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from interrupted_runs import Interrupt
 from typer.testing import CliRunner
 
 from cli_helpers import assert_user_error
 from flaptaichi.calibration import predict as predict_module
-from flaptaichi.calibration.compare import comparison_lines
+from flaptaichi.calibration.compare import comparison_lines, identity
 from flaptaichi.calibration.fit import calibrate
+from flaptaichi.calibration.kept_units import KeptUnits
 from flaptaichi.calibration.overlay import overlay_text
 from flaptaichi.calibration.parameters import apply, parse_vary
 from flaptaichi.calibration.predict import predict
@@ -22,6 +25,7 @@ from flaptaichi.calibration.targets import COLUMNS, read_targets
 from flaptaichi.cli.app import app
 from flaptaichi.model import paper
 from flaptaichi.model.config import load_config
+from flaptaichi.storage import reliability_file
 
 TRUTH = {"motion.takeoff_deflection_deg": 22.0, "friction.mu_cov": 0.05}
 START = {"motion.takeoff_deflection_deg": 19.0, "friction.mu_cov": 0.02}
@@ -103,13 +107,73 @@ def test_compare_reproduces_the_targets_at_their_seed(synthetic):
         assert printed == pytest.approx([float(c) for c in target.split("|")[2:-1]], abs=5.1e-6)
 
 
-def test_sample_blocks_change_no_number(synthetic, monkeypatch):
+def test_sample_blocks_change_no_number(synthetic):
     truth, points = synthetic
     whole = predict(truth, points, 2500, 3, truth.time.steps)
-    monkeypatch.setattr(predict_module, "BLOCK", 1000)
-    blocked = predict(truth, points, 2500, 3, truth.time.steps)
+    blocked = predict(truth, points, 2500, 3, truth.time.steps, block=1000)
     assert [v.value for v in blocked.points] == [v.value for v in whole.points]
     assert [v.variable_std for v in blocked.points] == [v.variable_std for v in whole.points]
+
+
+class StopAfterUnits:
+    """An executor in this process that computes n units in all, then stops like Ctrl-C."""
+
+    slots = 1
+
+    def __init__(self, n: int) -> None:
+        self.left = n
+
+    def map(self, task, units, shared=(), what="unit"):
+        for position, unit in enumerate(units):
+            if self.left == 0:
+                raise Interrupt
+            self.left -= 1
+            yield position, task(*shared, unit)
+
+
+def test_an_interrupted_comparison_resumes_to_the_uninterrupted_tables(synthetic, tmp_path):
+    """Two models x (deflection, seizure) = 4 sample blocks: stopped after 3, the resumed comparison computes
+    only the last one (an executor allowed one unit) and prints the tables of an uninterrupted one, digit for
+    digit."""
+    truth, points = synthetic
+    args = (points, {"truth": truth, "start": apply(truth, START)}, 2500, 3, truth.time.steps)
+    whole = comparison_lines(*args)
+    out = tmp_path / "compare.md"
+    reliability_file.prepare(out, identity(*args), resume=False, force=False)
+    with pytest.raises(Interrupt):
+        comparison_lines(*args, executor=KeptUnits(StopAfterUnits(3), out))
+    assert comparison_lines(*args, executor=KeptUnits(StopAfterUnits(1), out)) == whole
+
+
+def test_cli_compare_resume_force_and_quiet(tmp_path, monkeypatch, taichi_cpu):
+    """compare: Ctrl-C keeps the finished blocks (exit 130, one line naming --resume); the same command is then
+    refused without --resume, and with --resume --force; --resume writes the tables of an uninterrupted run;
+    --quiet prints only the tables, without it a bar counts the model evaluations (2 conditions x 1500)."""
+    targets = _write(tmp_path / "t.csv", [("deflection_accuracy", 0.012, 0.05, 1.5, "reliability", 0.9, 1000),
+                                          ("seizure", 0.012, 0.18, 9.0, "reliability", 0.9, 1000)])
+    base = ["compare", "--target", str(targets), "--samples", "1500", "--steps", "40", "--threads", "1", "--quiet"]
+    runner = CliRunner()
+    whole = runner.invoke(app, [*base, "--out", str(tmp_path / "whole.md")])
+    assert whole.exit_code == 0, whole.output
+    tables = (tmp_path / "whole.md").read_text()
+    assert whole.stdout == tables + f"wrote {tmp_path / 'whole.md'}\n"  # --quiet: no progress output
+    out = ["--out", str(tmp_path / "c.md")]
+
+    def ctrl_c(*args):
+        raise KeyboardInterrupt
+    with monkeypatch.context() as m:
+        m.setattr(predict_module, "seizure_block", ctrl_c)  # after the deflection block
+        stopped = runner.invoke(app, [*base, *out])
+    assert stopped.exit_code == 130 and "--resume to finish" in stopped.stderr, stopped.output
+    assert (tmp_path / "c.md.partial").is_dir() and not (tmp_path / "c.md").exists()
+    for flags, words in (([], "use --resume to finish it or --force"), (["--resume", "--force"], "use one of them")):
+        refused = runner.invoke(app, [*base, *out, *flags])
+        assert refused.exit_code == 2 and words in refused.stderr, refused.output
+    monkeypatch.setattr(predict_module, "deflection_block", lambda *args: pytest.fail("a kept block was recomputed"))
+    resumed = runner.invoke(app, [*base[:-1], *out, "--resume"])  # without --quiet: the bar, kept blocks counted
+    assert resumed.exit_code == 0, resumed.output
+    assert re.search(r"samples .* 3000/3000", resumed.stdout), resumed.stdout
+    assert (tmp_path / "c.md").read_text() == tables and not (tmp_path / "c.md.partial").exists()
 
 
 def test_fit_to_a_mean_and_a_std_recovers_rc3_and_the_mu_scatter(tmp_path, taichi_cpu, small_config):

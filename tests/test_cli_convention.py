@@ -13,7 +13,6 @@ from flaptaichi.model.options import SAMPLES_MEANING, count
 # Gaps of the convention not closed yet: (command, what is missing). Each must still be a gap (the test below
 # fails once one is closed, so the list shrinks and never goes stale).
 KNOWN_GAPS = {
-    ("compare", "--resume"), ("compare", "--quiet"),
     ("sensitivity", "--limit both"),
 }
 # A valid value for each required parameter, so that a command reaches its configuration.

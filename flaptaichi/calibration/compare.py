@@ -3,10 +3,24 @@ reliabilities with their intervals (no smoothing), c.o.v. of the failure probabi
 per target file, limit state and statistic."""
 from __future__ import annotations
 
-from flaptaichi.calibration.predict import VARIABLES, PointValue, predict
+import hashlib
+from typing import Any
+
+from flaptaichi.calibration.predict import BLOCK, VARIABLES, PointValue, Progress, predict
 from flaptaichi.calibration.targets import TargetPoint
-from flaptaichi.model.config import Config
+from flaptaichi.model.config import Config, config_digest
 from flaptaichi.run.units import IN_PROCESS, Executor
+
+FORMAT = "flaptaichi-compare"
+
+
+def identity(points: list[TargetPoint], models: dict[str, Config], samples: int, seed: int,
+             steps: int) -> dict[str, Any]:
+    """What a resumed comparison must share with the interrupted one (its checkpoint's run.json): then it asks
+    for the same sample blocks in the same order (kept_units)."""
+    return {"format": FORMAT, "models": {label: config_digest(cfg) for label, cfg in models.items()},
+            "targets_sha256": hashlib.sha256(repr(points).encode()).hexdigest(), "samples": samples, "seed": seed,
+            "steps": steps, "block": BLOCK}
 
 
 def _condition(point: TargetPoint, varying: list[str]) -> str:
@@ -24,11 +38,12 @@ def _value(value: PointValue) -> tuple[str, str, str]:
 
 
 def comparison_lines(points: list[TargetPoint], models: dict[str, Config], samples: int, seed: int,
-                     steps: int, executor: Executor = IN_PROCESS) -> list[str]:
+                     steps: int, executor: Executor = IN_PROCESS, progress: Progress | None = None) -> list[str]:
     """Markdown: per target file, limit state and statistic, a row of targets and per model its value, interval
     and c.o.v. at `samples` samples per condition (seed `seed`); then the model evaluations it took. The sample
-    blocks run on `executor`."""
-    predictions = {label: predict(config, points, samples, seed, steps, bandwidth=0.0, executor=executor)
+    blocks run on `executor`, each reported to `progress` with its model evaluations."""
+    predictions = {label: predict(config, points, samples, seed, steps, bandwidth=0.0, executor=executor,
+                                  progress=progress)
                    for label, config in models.items()}
     lines: list[str] = []
     for group in dict.fromkeys((p.source, p.limit_state, p.statistic) for p in points):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,19 @@ def _blocks(samples: int, block: int = BLOCK) -> list[tuple[int, int]]:
     return [(start, min(block, samples - start)) for start in range(0, samples, block)]
 
 
+Progress = Callable[[int], None]  # called with the model evaluations of each finished block
+
+
+def _reporting(progress: Progress | None, rows: Callable[[tuple], int]) -> Callable[[tuple], None] | None:
+    """in_order's `finished` that reports a finished unit's model evaluations, rows(unit), to `progress`."""
+    return None if progress is None else (lambda unit: progress(rows(unit)))
+
+
+def planned_evaluations(points: list[TargetPoint], samples: int) -> int:
+    """The model evaluations predict reports through `progress` for `points`: `samples` per condition."""
+    return samples * sum(len({(p.wear, p.mu) for p in points if p.limit_state == name}) for name in VARIABLES)
+
+
 def deflection_block(config: Config, conditions: list[tuple[float, float]], seed: int, steps: int,
                      datum_deg: float, block: tuple[int, int]) -> list[np.ndarray]:
     """The unit of work: take-off deflection errors (deg) of one block (start, count) of samples per condition,
@@ -70,7 +84,8 @@ def deflection_block(config: Config, conditions: list[tuple[float, float]], seed
 
 
 def _deflection_errors(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                       steps: int, executor: Executor, block: int) -> tuple[list[np.ndarray], int]:
+                       steps: int, executor: Executor, block: int,
+                       progress: Progress | None) -> tuple[list[np.ndarray], int]:
     """Take-off deflection errors (deg) per condition from the unworn nominal's datum, the sample blocks on
     `executor`."""
     settings = engine.run_settings(config)
@@ -80,7 +95,8 @@ def _deflection_errors(config: Config, conditions: list[tuple[float, float]], sa
     if datum.status[0] != 0:
         raise engine.EngineError(f"the nominal mechanism did not simulate (status {int(datum.status[0])})")
     shared = (config, conditions, seed, steps, float(datum.takeoff_deflection_deg[0]))
-    blocks = in_order(executor, deflection_block, _blocks(samples, block), shared, "block")
+    blocks = in_order(executor, deflection_block, _blocks(samples, block), shared, "block",
+                      _reporting(progress, lambda unit: unit[1] * len(conditions)))
     return [np.concatenate([b[i] for b in blocks]) for i in range(len(conditions))], samples * len(conditions) + 1
 
 
@@ -100,11 +116,13 @@ def seizure_block(config: Config, conditions: list[tuple[float, float]], seed: i
 
 
 def _seizure_torques(config: Config, conditions: list[tuple[float, float]], samples: int, seed: int,
-                     steps: int, executor: Executor, block: int) -> tuple[list[np.ndarray], int]:
+                     steps: int, executor: Executor, block: int,
+                     progress: Progress | None) -> tuple[list[np.ndarray], int]:
     """T (N m) per condition: one unit per wear and block of samples, on `executor`."""
     wears = sorted({w for w, _ in conditions})
     units = [(wear, start, count) for wear in wears for start, count in _blocks(samples, block)]
-    values = in_order(executor, seizure_block, units, (config, conditions, seed, steps), "block")
+    values = in_order(executor, seizure_block, units, (config, conditions, seed, steps), "block",
+                      _reporting(progress, lambda unit: unit[2] * sum(w == unit[0] for w, _ in conditions)))
     parts: dict[tuple[float, float], list[np.ndarray]] = {c: [] for c in conditions}
     for (wear, _, _), torques in zip(units, values, strict=True):
         for m, t in zip([m for w, m in conditions if w == wear], torques, strict=True):
@@ -131,9 +149,11 @@ def _point_value(point: TargetPoint, config: Config, x: np.ndarray, bandwidth: f
 
 
 def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, steps: int,
-            bandwidth: float = 0.05, executor: Executor = IN_PROCESS, block: int = BLOCK) -> Prediction:
+            bandwidth: float = 0.05, executor: Executor = IN_PROCESS, block: int = BLOCK,
+            progress: Progress | None = None) -> Prediction:
     """The model's value at each target with `samples` samples per condition (seed `seed`, `steps` time steps);
-    the blocks of `block` samples (no number depends on it) are the units of `executor` (run.units)."""
+    the blocks of `block` samples (no number depends on it) are the units of `executor` (run.units), each
+    reported to `progress` with its model evaluations as it finishes."""
     values: dict[int, PointValue] = {}
     evaluations = 0
     for name in VARIABLES:
@@ -141,7 +161,8 @@ def predict(config: Config, points: list[TargetPoint], samples: int, seed: int, 
         if not mine:
             continue
         conditions = sorted({(points[i].wear, points[i].mu) for i in mine})
-        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps, executor, block)
+        per_condition, rows = _VARIABLE_OF[name](config, conditions, samples, seed, steps, executor, block,
+                                                 progress)
         evaluations += rows
         for i in mine:
             x = per_condition[conditions.index((points[i].wear, points[i].mu))]

@@ -91,15 +91,22 @@ def compare(
     threads: ThreadsOption = None,
     out: Path = typer.Option(Path("results/compare.md"), "--out", help="The Markdown tables (also printed)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing --out."),
+    resume: bool = typer.Option(False, "--resume", help="Finish an interrupted comparison (same command line): "
+                                "its finished sample blocks are kept in PATH.partial/."),
+    quiet: QuietOption = False,
     scheduler: SchedulerOption = None,
     worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """Targets beside the model (the shipped config and each --config, each with every --set): crude Monte Carlo
     reliabilities with their Clopper-Pearson intervals and c.o.v., or the output statistics, as Markdown tables."""
-    from flaptaichi.calibration.compare import comparison_lines
+    from flaptaichi import progress
+    from flaptaichi.calibration.compare import comparison_lines, identity
+    from flaptaichi.calibration.kept_units import KeptUnits
+    from flaptaichi.calibration.predict import planned_evaluations
     from flaptaichi.calibration.targets import check_expressible
     from flaptaichi.run import engine
-    from flaptaichi.storage import store
+    from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage.lock import output_lock
 
     models = {"shipped default": layered_config(None, steps=steps, sets=set_)}
     stems = [path.stem for path in config or []]
@@ -111,10 +118,14 @@ def compare(
     n = count("--samples", samples, 1, MAX_SAMPLES)
     n_seed = count("--seed", seed, 0, 2**63 - 1)
     check_writable(out, force)
-    engine.init_taichi("cpu", threads_value(threads))
     steps_used = next(iter(models.values())).time.steps
-    with executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
-        lines = comparison_lines(points, models, n, n_seed, steps_used, units)
-    store.write_text(out, "\n".join(lines) + "\n")
+    with output_lock(out), executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
+        reliability_file.prepare(out, identity(points, models, n, n_seed, steps_used), resume, force)
+        engine.init_taichi("cpu", threads_value(threads))
+        with (resumable(f"the finished sample blocks are kept in {store.partial_dir(out)}"),
+              progress.bar(len(models) * planned_evaluations(points, n), quiet) as advance):
+            lines = comparison_lines(points, models, n, n_seed, steps_used, KeptUnits(units, out), advance)
+        store.write_text(out, "\n".join(lines) + "\n")
+        store.discard_checkpoint(out)
     for line in [*lines, f"wrote {out}"]:
         typer.echo(line)

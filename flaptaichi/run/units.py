@@ -44,9 +44,12 @@ IN_PROCESS = InProcess()
 
 
 def in_order(executor: Executor, task: Callable[..., Any], units: Sequence[Any], shared: tuple = (),
-             what: str = "unit") -> list[Any]:
-    """task(*shared, unit) for every unit, in unit order (a job that needs all of them before going on)."""
+             what: str = "unit", finished: Callable[[Any], None] | None = None) -> list[Any]:
+    """task(*shared, unit) for every unit, in unit order (a job that needs all of them before going on);
+    finished(unit) as each one finishes (a progress bar)."""
     results: list[Any] = [None] * len(units)
     for position, value in executor.map(task, units, shared, what):
         results[position] = value
+        if finished is not None:
+            finished(units[position])
     return results
