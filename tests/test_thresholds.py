@@ -37,3 +37,33 @@ def test_bad_thresholds_are_one_line(tmp_path, args, needle):
     result = cli("reliability", "--limit", "deflection_accuracy", "--out", str(tmp_path / "t.h5"), *args)
     assert result.returncode == 2 and needle in result.stderr and result.stderr.count("\n") == 1, result.stderr
     assert not (tmp_path / "t.h5").exists()
+
+
+def test_an_interrupted_run_is_finished_with_resume_only(tmp_path, taichi_cpu, small_config):
+    """Stopped after its first threshold: refused without --resume (or --force) and with both; --resume computes
+    only the second threshold and gives the numbers of an uninterrupted run."""
+    from interrupted_runs import Interrupt
+
+    xs = np.array([1.0, 1.5])
+    whole = run_thresholds(small_config, "deflection_accuracy", "is", xs, tmp_path / "whole.h5", command="test",
+                           force=False, **KW)
+    out = tmp_path / "cut.h5"
+
+    def stop_after_first(message: str) -> None:
+        if message.startswith("threshold "):
+            raise Interrupt
+    with pytest.raises(Interrupt):
+        run_thresholds(small_config, "deflection_accuracy", "is", xs, out, command="test", force=False,
+                       progress=stop_after_first, **KW)
+    assert point_path(out, 0).exists() and not point_path(out, 1).exists()
+    for flags, words in (({}, "interrupted run .* use --resume to finish it or --force"),
+                         ({"resume": True, "force": True}, "--resume and --force")):
+        with pytest.raises(StoreError, match=words):
+            run_thresholds(small_config, "deflection_accuracy", "is", xs, out, command="test",
+                           **{"force": False, **flags}, **KW)
+    messages: list[str] = []
+    done = run_thresholds(small_config, "deflection_accuracy", "is", xs, out, command="test", force=False,
+                          resume=True, progress=messages.append, **KW)
+    assert [m for m in messages if m.startswith("threshold ")] == [f"threshold 1.5: {done[1].summary()}"]
+    assert [r.failure_probability for r in done] == [r.failure_probability for r in whole]
+    assert [r.evaluations for r in done] == [r.evaluations for r in whole]

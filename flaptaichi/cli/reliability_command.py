@@ -105,7 +105,7 @@ def reliability(
     if thresholds is not None:
         refuse_unused(ctx, ("scheduler", "worker_timeout"), "with --thresholds (in this process)")
         _thresholds(ctx, thresholds, limit, method, out, target_cov, max_evaluations, samples_per_level, wear, mu,
-                    config, set_, steps, seed, threads, force, quiet)
+                    config, set_, steps, seed, threads, resume, force, quiet)
         return
     if samples is not None:
         refuse_unused(ctx, ("target_cov", "max_evaluations"), "with --samples (a fixed sample count)")
@@ -126,8 +126,8 @@ def reliability(
 
 def _thresholds(ctx: typer.Context, thresholds: str, limit: str, method: str, out: Path, target_cov: str,
                 max_evaluations: str, samples_per_level: str, wear: str | None, mu: str | None, config: Path | None,
-                set_: list[str] | None, steps: str | None, seed: str, threads: str | None, force: bool,
-                quiet: bool) -> None:
+                set_: list[str] | None, steps: str | None, seed: str, threads: str | None, resume: bool,
+                force: bool, quiet: bool) -> None:
     """`--thresholds A:B:N`: the options validated as for one estimate, then one file of N estimates."""
     from flaptaichi.cli.thresholds_command import run_thresholds_command
     from flaptaichi.model.limit_states import LIMIT_STATES
@@ -137,7 +137,7 @@ def _thresholds(ctx: typer.Context, thresholds: str, limit: str, method: str, ou
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     cfg = api.load_config(config, set=set_, mu=mu, wear=wear, steps=steps)
     check_config(cfg)
-    run_thresholds_command(ctx, cfg, limit, method, thresholds, out, count("--seed", seed, 0, MAX_SEED),
+    run_thresholds_command(cfg, limit, method, thresholds, out, count("--seed", seed, 0, MAX_SEED),
                            number("--target-cov", target_cov, constraints.TARGET_COV),
                            count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS),
-                           samples_per_level_value(samples_per_level), threads_value(threads), force, quiet)
+                           samples_per_level_value(samples_per_level), threads_value(threads), resume, force, quiet)

@@ -6,10 +6,11 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from flaptaichi.cli.errors import fail, refuse_unused
+from flaptaichi.cli.errors import resumable
 from flaptaichi.cli.options import command_line
 from flaptaichi.display import shown
 from flaptaichi.model.options import OptionError
+from flaptaichi.storage.store import partial_dir
 
 MAX_THRESHOLDS = 50
 METHODS = ("is", "subset")
@@ -28,8 +29,8 @@ def threshold_values(text: str) -> np.ndarray:
     return np.linspace(a, b, n)
 
 
-def run_thresholds_command(ctx: typer.Context, cfg, limit: str, method: str, text: str, out: Path, seed: int,
-                           target_cov: float, budget: int, per_level: int, threads: int | None, force: bool,
+def run_thresholds_command(cfg, limit: str, method: str, text: str, out: Path, seed: int, target_cov: float,
+                           budget: int, per_level: int, threads: int | None, resume: bool, force: bool,
                            quiet: bool) -> None:
     from flaptaichi.run import engine
     from flaptaichi.storage.lock import output_lock
@@ -37,18 +38,13 @@ def run_thresholds_command(ctx: typer.Context, cfg, limit: str, method: str, tex
 
     if method not in METHODS:
         raise OptionError(f"--method = {shown(method)}: with --thresholds must be one of {', '.join(METHODS)}")
-    refuse_unused(ctx, ("resume",), "with --thresholds (an interrupted run, repeated, reuses its finished "
-                  "thresholds)")
     values = threshold_values(text)
     with output_lock(out):
         engine.init_taichi("cpu", threads)
-        try:
+        with resumable(f"the finished thresholds are kept in {partial_dir(out)}"):
             results = run_thresholds(cfg, limit, method, values, out, seed=seed, target_cov=target_cov,
                                      max_evaluations=budget, samples_per_level=per_level, command=command_line(),
-                                     force=force, progress=None if quiet else typer.echo)
-        except KeyboardInterrupt:
-            fail(f"interrupted: finished thresholds are kept in {out.with_name(out.name + '.partial')}; "
-                 "run the same command again to finish", code=130)
+                                     resume=resume, force=force, progress=None if quiet else typer.echo)
     for x, r in zip(values, results, strict=True):
         typer.echo(f"{x:g}: {r.summary()}")
     typer.echo(f"wrote {out}")

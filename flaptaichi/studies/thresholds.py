@@ -34,11 +34,19 @@ def point_path(out: Path, k: int) -> Path:
 
 def run_thresholds(config: Config, limit: str, method: str, thresholds: np.ndarray, out: Path, *, seed: int,
                    target_cov: float, max_evaluations: int, samples_per_level: int, command: str, force: bool,
-                   progress: Callable[[str], None] | None = None) -> list[ProbabilityResult]:
-    """Estimate P_f at every threshold, reusing the finished points of an earlier run of the same command, and
-    write `out` (thresholds_file); return the results in threshold order."""
+                   resume: bool = False, progress: Callable[[str], None] | None = None) -> list[ProbabilityResult]:
+    """Estimate P_f at every threshold and write `out` (thresholds_file); return the results in threshold order.
+    An interrupted run (its finished thresholds in PATH.partial/) is finished with `resume`, which reuses them, or
+    started again with `force`; without either it is refused (StoreError), as is `resume` with `force`."""
+    partial = store.partial_dir(out)
+    if resume and force:
+        raise store.StoreError("--resume and --force: use one of them (--resume finishes the interrupted run, "
+                               "--force discards it and starts again)")
     if out.exists() and not force:
         raise store.StoreError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
+    if not (resume or force) and partial.is_dir() and any(partial.iterdir()):
+        raise store.StoreError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; use --resume "
+                               "to finish it or --force to start again")
     if force:
         store.discard_checkpoint(out)
     store.partial_dir(out).mkdir(parents=True, exist_ok=True)
