@@ -8,7 +8,9 @@ import pytest
 import typer
 
 from flaptaichi.cli.app import click_command
+from flaptaichi.cli.errors import resumable
 from flaptaichi.model.options import SAMPLES_MEANING, count
+from flaptaichi.run.cluster import TaskFailed
 
 # Gaps of the convention not closed yet: (command, what is missing). Each must still be a gap (the test below
 # fails once one is closed, so the list shrinks and never goes stale).
@@ -150,3 +152,18 @@ def test_set_on_every_command_with_config(name, capsys, tmp_path, monkeypatch):
     assert code == 2 and len(err) == 1, (name, code, err)
     assert err[0] == "flaptaichi: error: --set: friction.mu = 1.5: must be in [0.0, 1.0)", (name, err)
     assert list(tmp_path.iterdir()) == [], name  # nothing written
+
+
+@pytest.mark.parametrize("stop, code, words", [
+    (KeyboardInterrupt(), 130, "interrupted: the finished chunks are kept in r.h5.partial; run the same command "
+                               "with --resume to finish"),
+    (TaskFailed("chunk 3 failed 4 times"), 1, "chunk 3 failed 4 times; the finished chunks are kept in "
+                                              "r.h5.partial; fix the cause and run the same command with --resume"),
+])
+def test_an_interrupted_run_says_what_it_kept_and_to_resume(stop, code, words, capsys):
+    """cli.errors.resumable, the one message of every long command: Ctrl-C exits 130, a unit that failed for good
+    on a cluster 1, each with one line naming what is kept and --resume."""
+    with pytest.raises(typer.Exit) as exit_, resumable("the finished chunks are kept in r.h5.partial"):
+        raise stop
+    err = capsys.readouterr().err.splitlines()
+    assert exit_.value.exit_code == code and len(err) == 1 and err[0].startswith("flaptaichi: error: " + words), err
