@@ -15,28 +15,24 @@ import typer
 from flaptaichi import api
 from flaptaichi.api.arguments import MAX_SEED, threads_value
 from flaptaichi.api.rare_events import MAX_EVALUATIONS, samples_per_level_value
-from flaptaichi.cli.app import (
-    ConfigOption,
-    QuietOption,
-    SeedOption,
-    SetOption,
-    StepsOption,
-    ThreadsOption,
-    app,
-    command_line,
-    fail,
-    refuse_unused,
-    user_errors,
-)
 from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
     worker_timeout_value,
 )
+from flaptaichi.cli.errors import refuse_unused, resumable
+from flaptaichi.cli.options import (
+    ConfigOption,
+    QuietOption,
+    SeedOption,
+    SetOption,
+    StepsOption,
+    ThreadsOption,
+    command_line,
+)
 from flaptaichi.model import constraints
 from flaptaichi.model.options import SAMPLES_MEANING, choice, count, number
-from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
 from flaptaichi.storage.store import partial_dir
 
 
@@ -72,8 +68,6 @@ def approximation_caveats(result, argv: list[str]) -> None:
                    f"{suggestion(with_method(argv, 'subset'))}", err=True)
 
 
-@app.command("reliability")
-@user_errors
 def reliability(
     ctx: typer.Context,
     limit: str = typer.Option(..., "--limit", help="deflection_accuracy, seizure or both (one estimate per limit "
@@ -111,22 +105,18 @@ def reliability(
     if thresholds is not None:
         refuse_unused(ctx, ("scheduler", "worker_timeout"), "with --thresholds (in this process)")
         _thresholds(ctx, thresholds, limit, method, out, target_cov, max_evaluations, samples_per_level, wear, mu,
-                    config, set_, steps, seed, threads, force, quiet)
+                    config, set_, steps, seed, threads, resume, force, quiet)
         return
     if samples is not None:
         refuse_unused(ctx, ("target_cov", "max_evaluations"), "with --samples (a fixed sample count)")
-    try:
+    kept = partial_dir(out) if limit != "both" else out.parent
+    with resumable(f"the run so far is kept in {kept}"):
         run = api.reliability(limit=limit, method=method, out=out, samples=samples, target_cov=target_cov,
                               max_evaluations=max_evaluations, samples_per_level=samples_per_level, wear=wear, mu=mu,
                               config=config, set=set_, steps=steps, seed=seed, threads=threads, resume=resume,
                               force=force, quiet=quiet, scheduler=scheduler,
                               worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler),
                               command=command_line())
-    except (KeyboardInterrupt, TaskFailed) as exc:
-        interrupted = isinstance(exc, KeyboardInterrupt)
-        fail(f"{'interrupted' if interrupted else exc}: the run so far is kept in "
-             f"{partial_dir(out) if limit != 'both' else out.parent}; run the same command with --resume to finish",
-             code=130 if interrupted else 1)
     typer.echo(run.summary())
     for estimate in run.estimates.values():
         approximation_caveats(estimate, sys.argv[1:])
@@ -136,8 +126,8 @@ def reliability(
 
 def _thresholds(ctx: typer.Context, thresholds: str, limit: str, method: str, out: Path, target_cov: str,
                 max_evaluations: str, samples_per_level: str, wear: str | None, mu: str | None, config: Path | None,
-                set_: list[str] | None, steps: str | None, seed: str, threads: str | None, force: bool,
-                quiet: bool) -> None:
+                set_: list[str] | None, steps: str | None, seed: str, threads: str | None, resume: bool,
+                force: bool, quiet: bool) -> None:
     """`--thresholds A:B:N`: the options validated as for one estimate, then one file of N estimates."""
     from flaptaichi.cli.thresholds_command import run_thresholds_command
     from flaptaichi.model.limit_states import LIMIT_STATES
@@ -147,7 +137,7 @@ def _thresholds(ctx: typer.Context, thresholds: str, limit: str, method: str, ou
     limit = choice("--limit", limit, tuple(LIMIT_STATES))
     cfg = api.load_config(config, set=set_, mu=mu, wear=wear, steps=steps)
     check_config(cfg)
-    run_thresholds_command(ctx, cfg, limit, method, thresholds, out, count("--seed", seed, 0, MAX_SEED),
+    run_thresholds_command(cfg, limit, method, thresholds, out, count("--seed", seed, 0, MAX_SEED),
                            number("--target-cov", target_cov, constraints.TARGET_COV),
                            count("--max-evaluations", max_evaluations, 1, MAX_EVALUATIONS),
-                           samples_per_level_value(samples_per_level), threads_value(threads), force, quiet)
+                           samples_per_level_value(samples_per_level), threads_value(threads), resume, force, quiet)
