@@ -82,20 +82,49 @@ class ReliabilityRun(Result):
 
 @dataclasses.dataclass
 class SensitivityRun(Result):
-    """`sensitivity`: the Sobol' result (`sobol`) or the reliability-sensitivity study (`study`)."""
+    """`sensitivity`: the Sobol' result (`sobol`), or the reliability-sensitivity study of each limit state
+    (`studies`; `study` the first), their files (`files`) and the limit states of --limit both that got no table,
+    with why (`skipped`)."""
 
     sobol: Any = None
     study: Any = None
+    studies: dict[str, Any] = dataclasses.field(default_factory=dict)
+    files: dict[str, Path] = dataclasses.field(default_factory=dict)
+    skipped: dict[str, str] = dataclasses.field(default_factory=dict)
+
+    @property
+    def complete(self) -> bool:
+        """Every limit state asked for got its table (False: the command's exit code 1)."""
+        return not self.skipped
+
+    @property
+    def stable(self) -> bool:
+        """The Sobol' convergence check passed (no index >= 0.05 moved by more than its half-width from N/2 to N)."""
+        return bool(self.sobol.stable[0]) if self.sobol is not None else True
 
     def to_xarray(self) -> Any:
+        """The file as an xarray DataTree (one child per file with --limit both); without a file, the
+        score-function sensitivities from memory (a Dataset, or a DataTree with one child per limit state)."""
         if self.path is not None:
             return open_tree(self.path)
         import xarray
 
-        s = self.study.score
-        return xarray.Dataset({name: ("input", getattr(s, name)) for name in
-                               ("d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity", "elasticity_se")},
-                              coords={"input": list(s.names)}, attrs={"limit": self.study.limit})
+        if self.files:
+            return xarray.DataTree.from_dict({f"/{name}": open_tree(path) for name, path in self.files.items()})
+        studies = self.studies or {self.study.limit: self.study}
+        sets = {name: _score_dataset(study) for name, study in studies.items()}
+        if len(sets) == 1:
+            return next(iter(sets.values()))
+        return xarray.DataTree.from_dict({f"/{name}": data for name, data in sets.items()})
+
+
+def _score_dataset(study: Any) -> Any:
+    import xarray
+
+    s = study.score
+    return xarray.Dataset({name: ("input", getattr(s, name)) for name in
+                           ("d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity", "elasticity_se")},
+                          coords={"input": list(s.names)}, attrs={"limit": study.limit})
 
 
 @dataclasses.dataclass

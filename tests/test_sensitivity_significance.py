@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cli_helpers import assert_user_error, cli
-from flaptaichi.cli.sensitivity_command import reliability_lines
+from flaptaichi.report.text_sensitivity import reliability_lines
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.sensitivity.score import ScoreSensitivities, score_sensitivities

@@ -1,9 +1,9 @@
-"""`flaptaichi sensitivity` as a function: Sobol' indices of a per-sample output, or the score-function
-sensitivities of the failures in an mc result."""
+"""`flaptaichi sensitivity` as a function (the command is a thin wrapper over it): Sobol' indices of a per-sample
+output, or the score-function sensitivities of the failures in an mc result, per limit state."""
 from __future__ import annotations
 
+import time
 from pathlib import Path
-from typing import Any
 
 from flaptaichi.api.arguments import (
     MAX_SEED,
@@ -12,15 +12,19 @@ from flaptaichi.api.arguments import (
     Sets,
     command_text,
     count_value,
+    executor,
     load_config,
     refuse_given,
     threads_value,
 )
 from flaptaichi.model.config import Config
+from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.model.options import OptionError, choice
-from flaptaichi.results import (
-    SensitivityRun,
-)
+from flaptaichi.results import SensitivityRun
+from flaptaichi.run.cluster import check_scheduler
+from flaptaichi.sensitivity import options as so
+
+RELIABILITY_FIXED = "--reliability (the file holds the configuration and the samples)"
 
 
 def sensitivity(*, output: str | None = None, reliability: str | Path | None = None, limit: str | None = None,
@@ -28,94 +32,174 @@ def sensitivity(*, output: str | None = None, reliability: str | Path | None = N
                 mu: Number | None = None, config: str | Path | None = None, set: Sets = None,
                 steps: Count | None = None, seed: Count | None = None, sequence: str | None = None,
                 bootstrap: Count | None = None, chunk: Count | None = None, threads: Count | None = None,
-                force: bool = False, quiet: bool = False, out: str | Path | None = None,
+                force: bool = False, resume: bool = False, quiet: bool = False, out: str | Path | None = None,
+                scheduler: str | None = None, worker_timeout: Number = 120,
                 command: str | None = None) -> SensitivityRun:
-    """`flaptaichi sensitivity`: Sobol' indices of the per-sample `output` (samples: base samples N of the
-    Saltelli design, N (2 + inputs + groups) model evaluations), or the score-function sensitivities of the
-    failures in the mc result `reliability` for `limit` (no new model run)."""
-    from flaptaichi.cli import sensitivity_command as cmd  # (its table and attribute helpers; no command runs)
+    """`flaptaichi sensitivity`, one of two modes:
 
+    - `output`: Sobol' indices of that per-sample output into `out` (PATH.h5, required; CSV and PNG beside it).
+      samples: the base samples N of the Saltelli design (default 1024; N (2 + inputs + groups) model
+      evaluations), seed (default 0), sequence random or sobol, bootstrap resamples (default 500), chunk base rows
+      per launch (default 256); resume finishes an interrupted run from PATH.h5.partial/; scheduler/worker_timeout
+      run the blocks on Dask. `.stable` is False where the convergence check failed (the lines say so).
+    - `reliability`: score-function sensitivities of the failures in that mc result (no new model run) for
+      `limit` (deflection_accuracy, seizure, or both: one table per limit state the file holds), with FORM's
+      alpha^2 and the what-if of `scale` ("l3=0.5,w3=0.8"); chunk: samples per launch of FORM and a what-if rerun
+      (default 4096). `out` (optional) writes PATH.h5, .csv and .md; with limit "both" PATH-<limit>.h5 each. The
+      series system gets no table (see docs/tutorials/tolerances.md). `.complete` is False where a limit state
+      of "both" had too few failures for a table (the command's exit code 1).
+
+    KeyboardInterrupt and run.cluster.TaskFailed propagate (the finished blocks stay in the checkpoint)."""
     if (output is None) == (reliability is None):
         raise OptionError("give --output NAME (Sobol' indices) or --reliability FILE.h5 (reliability "
                           "sensitivities), one of them")
     n_threads = threads_value(threads)
     if reliability is not None:
-        given = {"samples": samples, "wear": wear, "mu": mu, "config": config, "set": set, "steps": steps,
-                 "seed": seed, "sequence": sequence, "bootstrap": bootstrap}
-        refuse_given("--reliability (the file holds the configuration and the samples)", given)
-        return _reliability_sensitivity(cmd, Path(reliability), limit, scale, count_value("--chunk", chunk or 4096, 1,
-                                        10**7), None if out is None else Path(out), force, n_threads, command)
+        if resume:
+            raise OptionError("--resume: not used with --reliability (nothing to resume: no new model run)")
+        refuse_given(RELIABILITY_FIXED, {"samples": samples, "wear": wear, "mu": mu, "config": config, "set": set,
+                                         "steps": steps, "seed": seed, "sequence": sequence, "bootstrap": bootstrap,
+                                         "scheduler": scheduler})
+        rows = count_value("--chunk", chunk if chunk is not None else so.RELIABILITY_CHUNK, 1,
+                           so.MAX_RELIABILITY_CHUNK)
+        return _reliability_sensitivity(Path(reliability), limit, scale, rows, None if out is None else Path(out),
+                                        force, n_threads, command_text("sensitivity", command))
     refuse_given("--output (they need --reliability)", {"limit": limit, "scale": scale})
-    return _sobol(cmd, output, load_config(config, set=set, mu=mu, wear=wear, steps=steps), samples, seed,
-                  sequence, bootstrap, chunk, Path(out) if out is not None else None, force, quiet, n_threads,
-                  command)
+    cfg = load_config(config, set=set, mu=mu, wear=wear, steps=steps)
+    return _sobol(output, cfg, samples, seed, sequence, bootstrap, chunk, None if out is None else Path(out), force,
+                  resume, quiet, n_threads, scheduler, worker_timeout, command_text("sensitivity", command))
 
 
-def _sobol(cmd: Any, output: str, cfg: Config, samples: Count | None, seed: Count | None, sequence: str | None,
-           bootstrap: Count | None, chunk: Count | None, out: Path | None, force: bool, quiet: bool,
-           threads: int | None, command: str | None) -> SensitivityRun:
-    import time
-
+def _sobol(output: str, cfg: Config, samples: Count | None, seed: Count | None, sequence: str | None,
+           bootstrap: Count | None, chunk: Count | None, out: Path | None, force: bool, resume: bool, quiet: bool,
+           threads: int | None, scheduler: str | None, worker_timeout: Number, command: str) -> SensitivityRun:
+    from flaptaichi.model.config import config_digest
+    from flaptaichi.model.sampling import input_space
     from flaptaichi.progress import bar
     from flaptaichi.report import figures, figures_sensitivity
+    from flaptaichi.report.text_sensitivity import sobol_lines
     from flaptaichi.run import engine
     from flaptaichi.sensitivity import model as flap
-    from flaptaichi.storage import sensitivity_file
+    from flaptaichi.storage import reliability_file, sensitivity_file, store
 
     choice("--output", output, tuple(flap.OUTPUTS))
     if out is None:
         raise OptionError("--out PATH.h5 is required with --output")
-    n = count_value("--samples", samples or cmd.DEFAULT_SAMPLES, cmd.MIN_BASE_SAMPLES, cmd.MAX_BASE_SAMPLES)
-    seq = choice("--sequence", sequence or "random", ("random", "sobol"))
+    n = count_value("--samples", samples if samples is not None else so.DEFAULT_SAMPLES, so.MIN_BASE_SAMPLES,
+                    so.MAX_BASE_SAMPLES)
+    seq = choice("--sequence", sequence if sequence is not None else "random", so.SEQUENCES)
     if seq == "sobol" and n & (n - 1):
         raise OptionError(f"--samples = {n}: a Sobol' sequence needs a power of two (e.g. {1 << n.bit_length()})")
-    resamples = count_value("--bootstrap", bootstrap or 500, 10, 100_000)
-    rows = count_value("--chunk", chunk or 256, 1, 10**6)
-    seed_value = count_value("--seed", seed if seed is not None else cmd.DEFAULT_SEED, 0, MAX_SEED)
-    sensitivity_file.check_out(out, force)
-    engine.init_taichi("cpu", threads)
-    t0 = time.perf_counter()
-    with bar(n * flap.design_blocks(cfg), quiet) as advance:
-        res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples, chunk=rows,
-                                     progress=advance)
+    resamples = count_value("--bootstrap", bootstrap if bootstrap is not None else so.DEFAULT_BOOTSTRAP,
+                            *so.BOOTSTRAP_RESAMPLES)
+    rows = count_value("--chunk", chunk if chunk is not None else so.SOBOL_CHUNK, 1, so.MAX_SOBOL_CHUNK)
+    seed_value = count_value("--seed", seed if seed is not None else so.DEFAULT_SEED, 0, MAX_SEED)
+    sensitivity_file.check_out(out, force, outputs=(output,))
+    if not input_space(cfg).names:
+        raise OptionError("the configuration has no random input (every tolerance is 0): there is no Sobol' index "
+                          "to compute")
+    check_scheduler(scheduler)
+    identity = {"format": "flaptaichi-sensitivity", "config_sha256": config_digest(cfg), "output": output,
+                "samples": n, "seed": seed_value, "sequence": seq, "chunk": rows}
+    with executor(scheduler, worker_timeout) as units:  # one task per `chunk` base rows on a cluster
+        reliability_file.prepare(out, identity, resume, force)  # the checkpoint of the finished blocks
+        engine.init_taichi("cpu", threads)
+        t0 = time.perf_counter()
+        try:
+            with bar(n * flap.design_blocks(cfg), quiet) as advance:
+                res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples,
+                                             chunk=rows, progress=advance, executor=units, checkpoint=out)
+        except ValueError as exc:  # too few base rows simulated in every block: the same again on --resume
+            store.discard_checkpoint(out)
+            raise OptionError(f"--output {output}: {exc}; no index can be estimated (check the configuration's "
+                              "tolerances)") from None
     wall = time.perf_counter() - t0
-    attrs = {**cmd._sobol_attrs(cfg, model, seed_value, seq, wall), "command": command_text("sensitivity", command)}
+    engine_path = "limit_state_chunk" if model.limit_selection else "run_chunk"
+    attrs = sensitivity_file.sobol_attributes(cfg, seed_value, seq, wall, command, engine_path,
+                                              model.nominal_takeoff_deg, model.status_counts)
     written = sensitivity_file.write_sobol(out, res, attrs, flap.group_members(cfg))
+    store.discard_checkpoint(out)
     written.append(figures.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
-    lines = [*cmd.sobol_lines(res, model.status_counts, wall, model.limit_selection),
+    lines = [*sobol_lines(res, model.status_counts, wall, model.limit_selection),
              "wrote " + ", ".join(str(p) for p in written)]
     return SensitivityRun(out, lines, sobol=res)
 
 
-def _reliability_sensitivity(cmd: Any, path: Path, limit: str | None, scale: str | None, chunk: int,
-                             out: Path | None, force: bool, threads: int | None,
-                             command: str | None) -> SensitivityRun:
-    from flaptaichi.model.limit_states import LIMIT_STATES
+def limit_paths(out: Path, limit: str) -> dict[str, Path]:
+    """limit state -> its file: `out` for one, PATH-<limit>.h5 for each with "both" (as `reliability`)."""
+    if limit != "both":
+        return {limit: out}
+    return {name: out.with_name(f"{out.stem}-{name}{out.suffix}") for name in LIMIT_STATES}
+
+
+def _reliability_sensitivity(path: Path, limit: str | None, scale: str | None, chunk: int, out: Path | None,
+                             force: bool, threads: int | None, command: str) -> SensitivityRun:
     from flaptaichi.model.sampling import input_space
-    from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.run import engine
-    from flaptaichi.sensitivity.from_result import reliability_sensitivity
-    from flaptaichi.storage import provenance, sensitivity_file, store
+    from flaptaichi.storage import sensitivity_file, store
     from flaptaichi.studies.convergence import result_config
 
     if limit is None:
-        raise OptionError(f"--limit is required with --reliability: one of {', '.join(LIMIT_STATES)}")
-    choice("--limit", limit, tuple(LIMIT_STATES))
-    if out is not None:
-        sensitivity_file.check_out(out, force)
+        raise OptionError(f"--limit is required with --reliability: one of {', '.join(LIMIT_STATES)} or both")
+    limit = choice("--limit", limit, (*LIMIT_STATES, "both"))
     result = store.read_mc(path)
-    factors = cmd.parse_scale(scale, input_space(result_config(result)).names) if scale is not None else None
+    if result.attrs.get("store", "all") != "all" or not result.inputs:
+        raise OptionError(f"--reliability {str(path)!r}: holds no per-sample inputs (written with --store "
+                          f"{result.attrs.get('store')}); the sensitivities need them: run mc with --store all")
+    wanted = tuple(LIMIT_STATES) if limit == "both" else (limit,)
+    held = [name for name in wanted if LIMIT_STATES[name].output in result.outputs]
+    lines = [f"--limit both: {str(path)!r} holds no {LIMIT_STATES[name].output} samples (run with --limit "
+             f"{result.attrs.get('limit')}): no table for {name}" for name in wanted if name not in held]
+    if not held:
+        raise OptionError(f"--limit {limit}: {str(path)!r} holds no {LIMIT_STATES[limit].output} samples (run with "
+                          f"--limit {result.attrs.get('limit')}); give that limit state" if limit != "both" else
+                          f"--limit both: {str(path)!r} holds the samples of no limit state")
+    files = {name: p for name, p in limit_paths(out, limit).items() if name in held} if out is not None else {}
+    for target in files.values():
+        sensitivity_file.check_out(target, force)
+    factors = so.parse_scale(scale, input_space(result_config(result)).names) if scale is not None else None
     engine.init_taichi("cpu", threads)
-    study = reliability_sensitivity(result, limit, factors, chunk)
-    lines = cmd.reliability_lines(study)
-    if out is not None:
-        written = sensitivity_file.write_reliability_sensitivity(
-            out, study.score, {"source": str(path), "limit": limit, "samples": study.samples,
-                               "form_evaluations": study.form_evaluations, "scale": scale or "",
-                               "config_toml": study.config.toml_text, "command": command_text("sensitivity", command),
-                               "git_commit": provenance.git_commit(), "created": provenance.created(),
-                               **provenance.versions()}, study.design_points)
-        written.append(store.write_text(out.with_suffix(".md"), score_table(study.score,
-                                                                            design_points=study.design_points)))
-        lines.append("wrote " + ", ".join(str(p) for p in written))
-    return SensitivityRun(out, lines, study=study)
+    studies, skipped = {}, {}
+    for name in held:
+        study = _study(result, name, factors, chunk, limit, path)
+        if isinstance(study, str):
+            skipped[name] = study
+            lines.append(f"{name}: no table: {study}")
+            continue
+        studies[name] = study
+        lines += _report_study(study, path, files.get(name), scale, command)
+    if not studies:
+        raise OptionError(f"--reliability {path}, --limit {limit}: " + "; ".join(f"{k}: {v}" for k, v in
+                                                                               skipped.items()))
+    written = {name: p for name, p in files.items() if name in studies}
+    return SensitivityRun(out if limit != "both" else None, lines, study=next(iter(studies.values())),
+                          studies=studies, files=written, skipped=skipped)
+
+
+def _study(result, name: str, factors: dict[str, float] | None, chunk: int, limit: str, path: Path):
+    """The ReliabilitySensitivity of limit state `name`, or (with --limit both) why there is none."""
+    from flaptaichi.sensitivity.from_result import TooFewFailures, reliability_sensitivity
+
+    try:
+        return reliability_sensitivity(result, name, factors, chunk)
+    except TooFewFailures as exc:
+        if limit != "both":
+            raise OptionError(f"--reliability {path}, --limit {limit}: {exc}") from None
+        return str(exc)
+
+
+def _report_study(study, source: Path, out: Path | None, scale: str | None, command: str) -> list[str]:
+    """The printed lines of one limit state's study, and its files (PATH.h5, .csv, .md) where `out` is given."""
+    from flaptaichi.report.markdown_sensitivity import score_table
+    from flaptaichi.report.text_sensitivity import reliability_lines
+    from flaptaichi.storage import sensitivity_file, store
+
+    lines = reliability_lines(study)
+    if out is None:
+        return lines
+    attrs = sensitivity_file.reliability_attributes(source, study.limit, study.samples, study.form_evaluations,
+                                                    scale or "", study.config.toml_text, command)
+    written = sensitivity_file.write_reliability_sensitivity(out, study.score, attrs, study.design_points)
+    written.append(store.write_text(out.with_suffix(".md"), score_table(study.score,
+                                                                        design_points=study.design_points)))
+    return [*lines, "wrote " + ", ".join(str(p) for p in written)]

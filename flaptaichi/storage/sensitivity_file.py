@@ -15,13 +15,16 @@ Reliability-sensitivity file (format `flaptaichi-reliability-sensitivity`): `/in
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
 
+from flaptaichi.model.config import Config, config_digest
+from flaptaichi.storage import provenance
 from flaptaichi.storage.outputs import check_outputs, data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, _dataset, open_h5, write_text
 
@@ -34,6 +37,26 @@ SCORE_COLUMNS = ("sigma", "d_pf_d_mean", "d_pf_d_mean_se", "d_pf_d_sigma", "d_pf
                  "elasticity_se")
 SCORE_FIELDS = dict(zip(SCORE_COLUMNS, ("sigmas", "d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity",
                                         "elasticity_se"), strict=True))
+
+
+def sobol_attributes(cfg: Config, seed: int, sequence: str, wall: float, command: str, engine_path: str,
+                     nominal_takeoff_deg: float, status_counts: Mapping[str, int]) -> dict[str, Any]:
+    """The root attributes of a Sobol' file besides the indices: the configuration, the design (seed, sequence),
+    the engine path, the nominal take-off deflection (deg), the status counts, the wall time (s) and provenance."""
+    return {"config_toml": cfg.toml_text, "config_sha256": config_digest(cfg), "seed": seed, "sequence": sequence,
+            "mu": cfg.friction.mu, "wear": cfg.wear.delta, "steps": cfg.time.steps, "engine_path": engine_path,
+            "nominal_takeoff_deflection_deg": nominal_takeoff_deg, "status_counts": json.dumps(dict(status_counts)),
+            "command": command, "wall_time_s": wall, "git_commit": provenance.git_commit(),
+            "created": provenance.created(), **provenance.versions()}
+
+
+def reliability_attributes(source: Path, limit: str, samples: int, form_evaluations: int, scale: str,
+                           config_toml: str, command: str) -> dict[str, Any]:
+    """The root attributes of a reliability-sensitivity file: what it was computed from (the mc result, its
+    configuration, the limit state, the --scale what-if) and provenance."""
+    return {"source": str(source), "limit": limit, "samples": samples, "form_evaluations": form_evaluations,
+            "scale": scale, "config_toml": config_toml, "command": command, "git_commit": provenance.git_commit(),
+            "created": provenance.created(), **provenance.versions()}
 
 
 def check_out(path: Path, force: bool, option: str = "--out", outputs: tuple[str, ...] = ()) -> None:
