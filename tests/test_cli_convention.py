@@ -15,7 +15,6 @@ from flaptaichi.model.options import SAMPLES_MEANING, count
 KNOWN_GAPS = {
     ("compare", "--resume"), ("compare", "--quiet"),
     ("sweep wear", "--resume"), ("sweep friction", "--resume"),
-    ("sensitivity", "--limit both"),
 }
 # A valid value for each required parameter, so that a command reaches its configuration.
 REQUIRED = {"--limit": "seizure", "--values": "0.1", "--hinge": "0.001", "--track": "0.001",
