@@ -1,0 +1,155 @@
+"""`flaptaichi sensitivity` is a thin wrapper over flaptaichi.api.sensitivity: the same numbers, files, printed lines
+and refusals for the same arguments; `--limit both` gives each limit state's table as a single-limit run does."""
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+from test_api import _args, _same_file
+
+import flaptaichi as ft
+from flaptaichi.cli.app import click_command
+from flaptaichi.model.keys import with_sets
+from flaptaichi.model.options import OptionError
+from flaptaichi.run.montecarlo import RunSpec
+from flaptaichi.studies.mc_job import run_mc
+
+LIMITS = ("deflection_accuracy", "seizure")
+
+
+def _command(capsys, *args: str) -> tuple[int, list[str], list[str]]:
+    """The command line in this process: (exit code, stdout lines, stderr lines)."""
+    code = click_command().main(["sensitivity", *args], prog_name="flaptaichi", standalone_mode=False)
+    captured = capsys.readouterr()
+    return code or 0, captured.out.splitlines(), captured.err.strip().splitlines()
+
+
+def _untimed(lines: list[str]) -> list[str]:
+    """The lines without the run's wall time and the paths written."""
+    return [line for line in lines if "evaluations/s" not in line and not line.startswith("wrote")]
+
+
+@pytest.fixture(scope="module")
+def worn_mc(tmp_path_factory, taichi_cpu, small_config):
+    """Wear 0.012 m, mu = 0.19: both limit states fail often in 600 samples."""
+    path = tmp_path_factory.mktemp("api-sens") / "mc.h5"
+    run_mc(RunSpec(small_config.with_values(wear=0.012, mu=0.19), samples=600, seed=4, chunk=256, family=0,
+                   threads=2), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def one_sided_mc(tmp_path_factory, taichi_cpu, small_config):
+    """As worn_mc, with a deflection threshold of 20 deg: seizure fails often, deflection accuracy never."""
+    cfg = with_sets(small_config.with_values(wear=0.012, mu=0.19), ["limits.deflection_error_deg=20"])
+    path = tmp_path_factory.mktemp("api-sens") / "one-sided.h5"
+    run_mc(RunSpec(cfg, samples=600, seed=4, chunk=256, family=0, threads=2), path)
+    return path
+
+
+def test_sobol_files_and_lines_are_the_commands(tmp_path, capsys, taichi_cpu):
+    options = {"output": "seizure_torque", "samples": "16", "steps": "40", "bootstrap": "20", "threads": "2",
+               "seed": "3", "sequence": "sobol"}
+    code, out, err = _command(capsys, *_args(options), "--out", str(tmp_path / "cli.h5"), "--quiet")
+    assert code == 0, err
+    run = ft.sensitivity(**options, out=tmp_path / "api.h5", quiet=True)
+    _same_file(tmp_path / "cli.h5", run.path)
+    assert _untimed(run.summary().splitlines()) == _untimed(out)  # every line, the table and the convergence check
+    assert any(line.startswith("convergence check: ") for line in out)
+    assert run.stable == bool(run.sobol.stable[0])
+    assert not (tmp_path / "api.h5.partial").exists()  # the checkpoint of the finished blocks is gone
+
+
+def test_reliability_files_and_lines_are_the_commands(tmp_path, capsys, worn_mc):
+    args = ["--reliability", str(worn_mc), "--limit", "seizure", "--scale", "l2=0.5"]
+    code, out, err = _command(capsys, *args, "--out", str(tmp_path / "cli.h5"))
+    assert code == 0, err
+    run = ft.sensitivity(reliability=worn_mc, limit="seizure", scale="l2=0.5", out=tmp_path / "api.h5")
+    _same_file(tmp_path / "cli.h5", run.path)
+    assert _untimed(run.summary().splitlines()) == _untimed(out)
+    assert run.complete and set(run.studies) == {"seizure"} and run.to_xarray()["seizure"]["elasticity"].size == 22
+
+
+def test_limit_both_gives_each_limit_state_as_its_single_run(tmp_path, capsys, worn_mc):
+    """One table and one file (PATH-<limit>.h5, as reliability --limit both) per limit state, each the same
+    numbers, file and lines as `--limit <that one>`."""
+    both = ft.sensitivity(reliability=worn_mc, limit="both", out=tmp_path / "both.h5")
+    assert both.complete and list(both.studies) == list(LIMITS)
+    lines = []
+    for name in LIMITS:
+        single = ft.sensitivity(reliability=worn_mc, limit=name, out=tmp_path / f"{name}.h5")
+        assert both.files[name] == tmp_path / f"both-{name}.h5"
+        _same_file(single.path, both.files[name])
+        assert both.studies[name].score.elasticity.tolist() == single.study.score.elasticity.tolist()
+        assert (tmp_path / f"both-{name}.csv").read_text() == (tmp_path / f"{name}.csv").read_text()
+        assert (tmp_path / f"both-{name}.md").read_text() == (tmp_path / f"{name}.md").read_text()
+        lines += _untimed(single.summary().splitlines())
+    assert _untimed(both.summary().splitlines()) == lines
+    assert set(both.to_xarray().children) == set(LIMITS)
+    code, out, err = _command(capsys, "--reliability", str(worn_mc), "--limit", "both", "--out",
+                              str(tmp_path / "cli.h5"))
+    assert code == 0, err
+    assert _untimed(out) == lines
+    for name in LIMITS:
+        _same_file(both.files[name], tmp_path / f"cli-{name}.h5")
+    with h5py.File(both.files["seizure"]) as f:
+        assert f.attrs["limit"] == "seizure" and list(f) == ["input", "seizure"]
+
+
+def test_limit_both_with_too_few_failures_for_one_says_so_and_exits_1(tmp_path, capsys, one_sided_mc):
+    code, out, err = _command(capsys, "--reliability", str(one_sided_mc), "--limit", "both", "--out",
+                              str(tmp_path / "s.h5"))
+    assert code == 1, err
+    skipped = [line for line in out if line.startswith("deflection_accuracy: no table: ")]
+    assert len(skipped) == 1 and "0 failures in 600 samples" in skipped[0] and "nan" not in "".join(out)
+    assert (tmp_path / "s-seizure.h5").exists() and not (tmp_path / "s-deflection_accuracy.h5").exists()
+    run = ft.sensitivity(reliability=one_sided_mc, limit="both")
+    assert not run.complete and list(run.studies) == ["seizure"] and "deflection_accuracy" in run.skipped
+    single = ft.sensitivity(reliability=one_sided_mc, limit="seizure")
+    np.testing.assert_array_equal(run.studies["seizure"].score.d_sigma, single.study.score.d_sigma)
+    with pytest.raises(OptionError, match="--limit deflection_accuracy: 0 failures in 600 samples"):
+        ft.sensitivity(reliability=one_sided_mc, limit="deflection_accuracy")
+
+
+@pytest.fixture(scope="module")
+def outputs_only_mc(tmp_path_factory, taichi_cpu, small_config):
+    path = tmp_path_factory.mktemp("api-sens") / "outputs.h5"
+    run_mc(RunSpec(small_config, samples=40, chunk=40, only="limit-states", store="outputs", threads=2), path)
+    return path
+
+
+def test_the_api_refuses_what_the_command_refuses(tmp_path, capsys, outputs_only_mc, worn_mc):
+    """Each refusal is one line, exit 2 on the command line, and the same message raised by the API; nothing is
+    written (the refusals the command gained in issues 23 and 26 included)."""
+    still = [f"mechanism.{k}.tolerance=0" for k in ("l1", "l2", "l3", "l4", "l5", "w1", "w2", "w3", "alpha_deg",
+                                                      "aero_load")] + ["clearance.tolerance=0"]
+    out = str(tmp_path / "s.h5")
+    cases = [
+        (["--reliability", str(outputs_only_mc), "--limit", "seizure"],
+         dict(reliability=outputs_only_mc, limit="seizure"), "holds no per-sample inputs"),
+        (["--reliability", str(worn_mc), "--limit", "seizure", "--resume"],
+         dict(reliability=worn_mc, limit="seizure", resume=True), "--resume: not used with --reliability"),
+        (["--reliability", str(worn_mc), "--limit", "seizure", "--scheduler", "local:2"],
+         dict(reliability=worn_mc, limit="seizure", scheduler="local:2"), "--scheduler = 'local:2': not used"),
+        (["--reliability", str(worn_mc), "--limit", "seizure", "--scale", "l2=1e300"],
+         dict(reliability=worn_mc, limit="seizure", scale="l2=1e300"), "allowed factors"),
+        (["--reliability", str(worn_mc), "--limit", "series"], dict(reliability=worn_mc, limit="series"),
+         "--limit = 'series'"),
+        (["--output", "seizure_torque", "--samples", "0", "--out", out],
+         dict(output="seizure_torque", samples=0, out=out), "--samples = '0'"),
+        (["--output", "seizure_torque", "--bootstrap", "0", "--out", out],
+         dict(output="seizure_torque", bootstrap=0, out=out), "--bootstrap = '0'"),
+        (["--output", "seizure_torque", "--resume", "--force", "--out", out],
+         dict(output="seizure_torque", resume=True, force=True, out=out), "--resume and --force"),
+        (["--output", "seizure_torque", "--scheduler", "local:0", "--out", out],
+         dict(output="seizure_torque", scheduler="local:0", out=out), "--scheduler"),
+        ([a for s in still for a in ("--set", s)] + ["--output", "seizure_torque", "--out", out],
+         dict(output="seizure_torque", set=still, out=out), "no random input"),
+    ]
+    for args, kwargs, needle in cases:
+        code, _, err = _command(capsys, *args)
+        assert code == 2 and len(err) == 1 and needle in err[0], (args, code, err)
+        with pytest.raises(Exception) as caught:
+            ft.sensitivity(**kwargs)
+        assert err[0] == f"flaptaichi: error: {caught.value}", args
+    assert list(tmp_path.iterdir()) == []
