@@ -47,6 +47,16 @@ def one_sided_mc(tmp_path_factory, taichi_cpu, small_config):
     return path
 
 
+@pytest.fixture(scope="module")
+def overlapping_mc(tmp_path_factory, taichi_cpu, small_config):
+    """Wear 0.006 m, mu = 0.19, deflection threshold 1 deg: in 1000 samples (seed 4) 70 deflection failures, 35
+    seizures, 31 of them both: neither failure set holds the other."""
+    cfg = with_sets(small_config.with_values(wear=0.006, mu=0.19), ["limits.deflection_error_deg=1.0"])
+    path = tmp_path_factory.mktemp("api-sens") / "overlapping.h5"
+    run_mc(RunSpec(cfg, samples=1000, seed=4, chunk=256, family=0, threads=2), path)
+    return path
+
+
 def test_sobol_files_and_lines_are_the_commands(tmp_path, capsys, taichi_cpu):
     options = {"output": "seizure_torque", "samples": "16", "steps": "40", "bootstrap": "20", "threads": "2",
                "seed": "3", "sequence": "sobol"}
@@ -74,7 +84,7 @@ def test_limit_both_gives_each_limit_state_as_its_single_run(tmp_path, capsys, w
     """One table and one file (PATH-<limit>.h5, as reliability --limit both) per limit state, each the same
     numbers, file and lines as `--limit <that one>`."""
     both = ft.sensitivity(reliability=worn_mc, limit="both", out=tmp_path / "both.h5")
-    assert both.complete and list(both.studies) == list(LIMITS)
+    assert both.complete and list(both.studies) == [*LIMITS, "series"]
     lines = []
     for name in LIMITS:
         single = ft.sensitivity(reliability=worn_mc, limit=name, out=tmp_path / f"{name}.h5")
@@ -84,16 +94,55 @@ def test_limit_both_gives_each_limit_state_as_its_single_run(tmp_path, capsys, w
         assert (tmp_path / f"both-{name}.csv").read_text() == (tmp_path / f"{name}.csv").read_text()
         assert (tmp_path / f"both-{name}.md").read_text() == (tmp_path / f"{name}.md").read_text()
         lines += _untimed(single.summary().splitlines())
-    assert _untimed(both.summary().splitlines()) == lines
-    assert set(both.to_xarray().children) == set(LIMITS)
+    assert _untimed(both.summary().splitlines())[:len(lines)] == lines
+    assert set(both.to_xarray().children) == {*LIMITS, "series"}
     code, out, err = _command(capsys, "--reliability", str(worn_mc), "--limit", "both", "--out",
                               str(tmp_path / "cli.h5"))
     assert code == 0, err
-    assert _untimed(out) == lines
-    for name in LIMITS:
+    assert _untimed(out) == _untimed(both.summary().splitlines())
+    for name in (*LIMITS, "series"):
         _same_file(both.files[name], tmp_path / f"cli-{name}.h5")
     with h5py.File(both.files["seizure"]) as f:
         assert f.attrs["limit"] == "seizure" and list(f) == ["input", "seizure"]
+
+
+def test_the_series_table_is_the_union_of_the_same_samples(overlapping_mc):
+    """Score-function estimators are linear in the failure indicator, and I_series = I_d + I_s - I_d I_s on the
+    same samples: the series table is the two tables minus that of the joint failures, to rounding; its Pf is the
+    file's count of samples where either fails."""
+    from flaptaichi.model.limit_states import LIMIT_STATES
+    from flaptaichi.model.sampling import input_space
+    from flaptaichi.reliability import crude
+    from flaptaichi.sensitivity.score import score_sensitivities
+    from flaptaichi.storage import store
+
+    run = ft.sensitivity(reliability=overlapping_mc, limit="both", scale="l2=0.8")
+    result = store.read_mc(overlapping_mc)
+    cfg = result.config
+    flags = {name: crude.counted(LIMIT_STATES[name].failed(result.outputs, cfg), result.status, cfg.limits)
+             for name in LIMITS}
+    (d, valid), (s, _) = flags["deflection_accuracy"], flags["seizure"]
+    space = input_space(cfg)
+    u = space.to_u({name: result.inputs[name][valid] for name in space.names})
+    joint = score_sensitivities(u, (d & s)[valid], space.sigmas, space.names, "joint")
+    series, parts = run.studies["series"].score, [run.studies[name].score for name in LIMITS]
+    assert 0 < (d & s)[valid].sum() < min(d[valid].sum(), s[valid].sum())  # the union is not a sum of copies
+    assert series.failure_probability == pytest.approx(np.mean((d | s)[valid]), rel=1e-12)
+    for field in ("d_mean", "d_sigma"):
+        np.testing.assert_allclose(getattr(series, field), getattr(parts[0], field) + getattr(parts[1], field)
+                                   - getattr(joint, field), rtol=1e-9, atol=1e-12)
+    assert run.studies["series"].design_points == () and run.studies["series"].what_if is not None
+    assert any(line.startswith("(series system: ") for line in run.lines)
+    # widened beyond sqrt(2): a common-random-number rerun, both limit states from one launch per chunk; on the
+    # same samples the series system fails wherever either limit state does
+    from flaptaichi.sensitivity.from_result import RERUN
+
+    wide = ft.sensitivity(reliability=overlapping_mc, limit="both", scale="l2=2")
+    reruns = {name: study.what_if for name, study in wide.studies.items()}
+    assert {w.method for w in reruns.values()} == {RERUN}
+    failures = {name: w.result.diagnostics["failures"] for name, w in reruns.items()}
+    assert max(failures["deflection_accuracy"], failures["seizure"]) < failures["series"] < \
+        failures["deflection_accuracy"] + failures["seizure"]
 
 
 def test_limit_both_with_too_few_failures_for_one_says_so_and_exits_1(tmp_path, capsys, one_sided_mc):
@@ -104,9 +153,11 @@ def test_limit_both_with_too_few_failures_for_one_says_so_and_exits_1(tmp_path, 
     assert len(skipped) == 1 and "0 failures in 600 samples" in skipped[0] and "nan" not in "".join(out)
     assert (tmp_path / "s-seizure.h5").exists() and not (tmp_path / "s-deflection_accuracy.h5").exists()
     run = ft.sensitivity(reliability=one_sided_mc, limit="both")
-    assert not run.complete and list(run.studies) == ["seizure"] and "deflection_accuracy" in run.skipped
+    assert not run.complete and list(run.studies) == ["seizure", "series"] and "deflection_accuracy" in run.skipped
     single = ft.sensitivity(reliability=one_sided_mc, limit="seizure")
     np.testing.assert_array_equal(run.studies["seizure"].score.d_sigma, single.study.score.d_sigma)
+    # no deflection failure: the series system fails exactly where seizure does
+    np.testing.assert_array_equal(run.studies["series"].score.d_sigma, single.study.score.d_sigma)
     with pytest.raises(OptionError, match="--limit deflection_accuracy: 0 failures in 600 samples"):
         ft.sensitivity(reliability=one_sided_mc, limit="deflection_accuracy")
 

@@ -102,8 +102,8 @@ def test_sensitivity_inputs_it_cannot_use_are_one_line(tmp_path, mc_files):
         ("--output", "seizure_torque", "--config", str(wide), "--samples", "16", "--bootstrap", "10", "--out",
          str(tmp_path / "s.h5")): "no index can be estimated",
     }
-    from flaptaichi.sensitivity.options import parse_scale
     from flaptaichi.model.options import OptionError
+    from flaptaichi.sensitivity.options import parse_scale
 
     with pytest.raises(OptionError, match="allowed factors"):
         parse_scale("l2=1e-300", ("l2",))

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from cli_helpers import assert_user_error, cli
-from flaptaichi.report.text_sensitivity import reliability_lines
 from flaptaichi.reliability.result import ProbabilityResult
+from flaptaichi.report.text_sensitivity import reliability_lines
 from flaptaichi.run.montecarlo import RunSpec
 from flaptaichi.sensitivity.score import ScoreSensitivities, score_sensitivities
 from flaptaichi.studies.mc_job import run_mc

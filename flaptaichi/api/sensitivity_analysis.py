@@ -45,9 +45,10 @@ def sensitivity(*, output: str | None = None, reliability: str | Path | None = N
     - `reliability`: score-function sensitivities of the failures in that mc result (no new model run) for
       `limit` (deflection_accuracy, seizure, or both: one table per limit state the file holds), with FORM's
       alpha^2 and the what-if of `scale` ("l3=0.5,w3=0.8"); chunk: samples per launch of FORM and a what-if rerun
-      (default 4096). `out` (optional) writes PATH.h5, .csv and .md; with limit "both" PATH-<limit>.h5 each. The
-      series system gets no table (see docs/tutorials/tolerances.md). `.complete` is False where a limit state
-      of "both" had too few failures for a table (the command's exit code 1).
+      (default 4096). With "both" and a file holding both limit states, also the series system's table (either
+      fails, from the same samples; no FORM column: its design points are the limit states'). `out` (optional)
+      writes PATH.h5, .csv and .md; with "both" PATH-<limit>.h5 and PATH-series.h5. `.complete` is False where a
+      table of "both" could not be computed (too few failures; the command's exit code 1).
 
     KeyboardInterrupt and run.cluster.TaskFailed propagate (the finished blocks stay in the checkpoint)."""
     if (output is None) == (reliability is None):
@@ -125,16 +126,17 @@ def _sobol(output: str, cfg: Config, samples: Count | None, seed: Count | None, 
     return SensitivityRun(out, lines, sobol=res)
 
 
-def limit_paths(out: Path, limit: str) -> dict[str, Path]:
-    """limit state -> its file: `out` for one, PATH-<limit>.h5 for each with "both" (as `reliability`)."""
+def limit_paths(out: Path, names: tuple[str, ...], limit: str) -> dict[str, Path]:
+    """limit state -> its file: `out` for one, PATH-<name>.h5 for each of `names` with "both" (as `reliability`)."""
     if limit != "both":
         return {limit: out}
-    return {name: out.with_name(f"{out.stem}-{name}{out.suffix}") for name in LIMIT_STATES}
+    return {name: out.with_name(f"{out.stem}-{name}{out.suffix}") for name in names}
 
 
 def _reliability_sensitivity(path: Path, limit: str | None, scale: str | None, chunk: int, out: Path | None,
                              force: bool, threads: int | None, command: str) -> SensitivityRun:
     from flaptaichi.model.sampling import input_space
+    from flaptaichi.reliability.series import SERIES
     from flaptaichi.run import engine
     from flaptaichi.storage import sensitivity_file, store
     from flaptaichi.studies.convergence import result_config
@@ -147,14 +149,17 @@ def _reliability_sensitivity(path: Path, limit: str | None, scale: str | None, c
         raise OptionError(f"--reliability {str(path)!r}: holds no per-sample inputs (written with --store "
                           f"{result.attrs.get('store')}); the sensitivities need them: run mc with --store all")
     wanted = tuple(LIMIT_STATES) if limit == "both" else (limit,)
-    held = [name for name in wanted if LIMIT_STATES[name].output in result.outputs]
-    lines = [f"--limit both: {str(path)!r} holds no {LIMIT_STATES[name].output} samples (run with --limit "
-             f"{result.attrs.get('limit')}): no table for {name}" for name in wanted if name not in held]
+    held = tuple(name for name in wanted if LIMIT_STATES[name].output in result.outputs)
     if not held:
         raise OptionError(f"--limit {limit}: {str(path)!r} holds no {LIMIT_STATES[limit].output} samples (run with "
                           f"--limit {result.attrs.get('limit')}); give that limit state" if limit != "both" else
                           f"--limit both: {str(path)!r} holds the samples of no limit state")
-    files = {name: p for name, p in limit_paths(out, limit).items() if name in held} if out is not None else {}
+    lines = [f"--limit both: {str(path)!r} holds no {LIMIT_STATES[name].output} samples (run with --limit "
+             f"{result.attrs.get('limit')}): no table for {name} nor for the series system"
+             for name in wanted if name not in held]
+    if limit == "both" and held == wanted:
+        held = (*held, SERIES)  # either fails: from both outputs of the same samples
+    files = limit_paths(out, held, limit) if out is not None else {}
     for target in files.values():
         sensitivity_file.check_out(target, force)
     factors = so.parse_scale(scale, input_space(result_config(result)).names) if scale is not None else None

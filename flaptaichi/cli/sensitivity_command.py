@@ -2,8 +2,8 @@
 existing result (--reliability FILE.h5 --limit NAME|both [--scale NAME=FACTOR,...]); flaptaichi.api.sensitivity
 does the work.
 
-Exit codes: 0 done; 1 --limit both and a limit state had too few failures for its table (the others written), or a
-block failed on the cluster; 2 bad input (nothing written); 130 interrupted (finished blocks kept for --resume).
+Exit codes: 0 done; 1 --limit both and a table had too few failures (the others written), or a block failed on
+the cluster; 2 bad input (nothing written); 130 interrupted (finished blocks kept for --resume).
 """
 from __future__ import annotations
 
@@ -51,8 +51,8 @@ def sensitivity(
     reliability: Optional[Path] = typer.Option(None, "--reliability", help="Reliability sensitivities from the "
                                                "samples of this flaptaichi mc result (no new model run)."),
     limit: Optional[str] = typer.Option(None, "--limit", help="With --reliability: deflection_accuracy, seizure or "
-                                        "both (one table per limit state the file holds; with --out, "
-                                        "PATH-<limit>.h5 each). No table of the series system."),
+                                        "both (a table per limit state the file holds and, if it holds both, the "
+                                        "series system's; with --out PATH-<limit>.h5 and PATH-series.h5)."),
     scale: Optional[str] = typer.Option(None, "--scale", help="With --reliability: what-if of scaled tolerances, "
                                         "e.g. l3=0.5,w3=0.8 (sigma_i -> factor * sigma_i)."),
     samples: Optional[str] = typer.Option(None, "--samples", help=f"{SAMPLES_MEANING}: the base samples N of the "

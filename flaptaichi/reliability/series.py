@@ -6,15 +6,25 @@ minimum, negative exactly where one of the limit states fails. Both outputs come
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from flaptaichi.model.config import Config
-from flaptaichi.model.limit_states import DEFLECTION_ACCURACY, SEIZURE
+from flaptaichi.model.limit_states import DEFLECTION_ACCURACY, SEIZURE, limit_state
 from flaptaichi.model.sampling import parameter_table
 from flaptaichi.reliability.model import FlapLimitFunction
 from flaptaichi.run import engine
 
 SERIES = "series"  # the limit-state name of the series system in files and summaries
+
+
+def failed(limit: str, outputs: Mapping[str, np.ndarray], config: Config) -> np.ndarray:
+    """Per-sample failure flags of a limit state, or of the series system (either limit state fails) from both
+    limit states' outputs."""
+    if limit == SERIES:
+        return DEFLECTION_ACCURACY.failed(outputs, config) | SEIZURE.failed(outputs, config)
+    return limit_state(limit).failed(outputs, config)
 
 
 class SeriesLimitFunction(FlapLimitFunction):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from flaptaichi.reliability.series import SERIES
 from flaptaichi.sensitivity.score import ESS_THRESHOLD
 
 TABLE_ROWS = 12  # inputs shown in the score-function table (the file and CSV hold them all)
@@ -70,6 +71,9 @@ def reliability_lines(study: Any) -> list[str]:
                      f"{p.iterations} iterations, {state}")
     if study.design_points:
         lines.append(f"(FORM: {study.form_evaluations:,} model evaluations of the limit-state kernel)")
+    if study.limit == SERIES:
+        lines.append("(series system: a sample fails where either limit state fails; no FORM alpha^2 of its own: "
+                     "its design points are those of the limit states)")
     w = study.what_if
     if w is not None:
         scaled = ", ".join(f"{k} x {v:g}" for k, v in w.scale.items())

@@ -16,9 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from flaptaichi.model.config import Config
-from flaptaichi.model.limit_states import limit_state
 from flaptaichi.model.sampling import input_space
-from flaptaichi.reliability import crude
+from flaptaichi.reliability import crude, series
 from flaptaichi.reliability.form import DesignPoint, design_points
 from flaptaichi.reliability.model import FlapLimitFunction
 from flaptaichi.reliability.result import ProbabilityResult
@@ -99,13 +98,14 @@ def form_importance(config: Config, limit: str) -> tuple[tuple[DesignPoint, ...]
 def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, float] | None = None,
                             chunk: int = 4096, form: bool = True) -> ReliabilitySensitivity:
     """Score-function sensitivities of `limit` from the samples of `result`, the what-if of `scale`, and (form)
-    FORM's importance factors of the same configuration."""
-    ls = limit_state(limit)
+    FORM's importance factors of the same configuration. `limit` "series" (reliability.series.SERIES): the series
+    system, failed where either limit state fails in the file's outputs (FORM's design points are its limit
+    states': none here)."""
     config = result_config(result)
     space = input_space(config)
-    flags, valid = crude.counted(ls.failed(result.outputs, config), result.status, config.limits)
-    baseline = crude.as_result(limit, crude.estimate_of(ls.failed(result.outputs, config), result.status,
-                                                        config.limits))
+    raw = series.failed(limit, result.outputs, config)
+    flags, valid = crude.counted(raw, result.status, config.limits)
+    baseline = crude.as_result(limit, crude.estimate_of(raw, result.status, config.limits))
     failed = flags[valid]
     if np.count_nonzero(failed) < score.MIN_FAILURES:
         raise TooFewFailures(f"{np.count_nonzero(failed)} failures in {len(failed):,} samples: too few for "
@@ -113,6 +113,6 @@ def reliability_sensitivity(result: MCResult, limit: str, scale: Mapping[str, fl
     u = space.to_u({name: result.inputs[name][valid] for name in space.names})
     sens = score.score_sensitivities(u, failed, space.sigmas, space.names, limit)
     change = what_if(result, config, limit, scale, u, failed, valid, chunk) if scale else None
-    points, evaluations = form_importance(config, limit) if form else ((), 0)
+    points, evaluations = form_importance(config, limit) if form and limit != series.SERIES else ((), 0)
     return ReliabilitySensitivity(Path(result.path), limit, config, len(valid), int(np.count_nonzero(result.status)),
                                   baseline, sens, change, points, evaluations)

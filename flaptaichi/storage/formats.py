@@ -250,8 +250,8 @@ def check_reliability_sensitivity(f: h5py.File) -> None:
     if not groups:
         raise _Bad("holds no limit state group")
     for name in groups:
-        if name not in LIMIT_STATES:
-            raise _Bad(f"/{name}: not a limit state (expected {', '.join(LIMIT_STATES)})")
+        if name not in (*LIMIT_STATES, "series"):
+            raise _Bad(f"/{name}: not a limit state (expected {', '.join(LIMIT_STATES)} or series)")
         g = _group(f, name)
         need(g, "failure_probability", "probability")
         need(g, "samples", "count", low=1)
