@@ -204,3 +204,41 @@ def test_the_api_refuses_what_the_command_refuses(tmp_path, capsys, outputs_only
             ft.sensitivity(**kwargs)
         assert err[0] == f"flaptaichi: error: {caught.value}", args
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupted_sobol_run_is_one_line_and_resumes_to_the_same_file(tmp_path, capsys, monkeypatch,
+                                                                           taichi_cpu):
+    """Ctrl-C after two of four blocks of base rows: exit 130 and one line; the same command refuses to start
+    over it; with --resume it finishes the file an uninterrupted run writes."""
+    import contextlib
+
+    from flaptaichi import progress
+
+    options = {"output": "takeoff_deflection_error_deg", "samples": "32", "chunk": "8", "steps": "40",
+               "bootstrap": "20", "threads": "2"}
+    args = [*_args(options), "--out", str(tmp_path / "cli.h5"), "--quiet"]
+    real_bar = progress.bar
+
+    @contextlib.contextmanager
+    def interrupted_bar(total, quiet):
+        arrived = []
+
+        def advance(n):
+            arrived.append(n)
+            if len(arrived) == 2:
+                raise KeyboardInterrupt
+        yield advance
+
+    monkeypatch.setattr(progress, "bar", interrupted_bar)
+    code, _, err = _command(capsys, *args)
+    assert code == 130 and len(err) == 1 and err[0].startswith("flaptaichi: error: interrupted: finished blocks "
+                                                               "are kept in "), err
+    assert "--resume" in err[0] and not (tmp_path / "cli.h5").exists()
+    monkeypatch.setattr(progress, "bar", real_bar)
+    code, _, err = _command(capsys, *args)
+    assert code == 2 and "an interrupted run exists" in err[0], err
+    code, _, err = _command(capsys, *args, "--resume")
+    assert code == 0, err
+    run = ft.sensitivity(**options, out=tmp_path / "api.h5", quiet=True)
+    _same_file(run.path, tmp_path / "cli.h5")
+    assert not (tmp_path / "cli.h5.partial").exists()
