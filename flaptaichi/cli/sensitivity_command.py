@@ -91,7 +91,7 @@ def sensitivity(
                               worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler),
                               command=command_line())
     except KeyboardInterrupt:
-        if out is None or output is None:  # --reliability: no checkpoint, nothing to resume
+        if out is None or output is None or not partial_dir(out).exists():  # no checkpoint: nothing to resume
             raise
         fail(f"interrupted: finished blocks are kept in {partial_dir(out)}; "
              "run the same command with --resume to finish", code=130)
