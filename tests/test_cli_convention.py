@@ -14,9 +14,7 @@ from flaptaichi.run.cluster import TaskFailed
 
 # Gaps of the convention not closed yet: (command, what is missing). Each must still be a gap (the test below
 # fails once one is closed, so the list shrinks and never goes stale).
-KNOWN_GAPS = {
-    ("sensitivity", "--limit both"),
-}
+KNOWN_GAPS: set[tuple[str, str]] = set()  # none now
 # A valid value for each required parameter, so that a command reaches its configuration.
 REQUIRED = {"--limit": "seizure", "--values": "0.1", "--hinge": "0.001", "--track": "0.001",
             "--target": "paper_table2", "--vary": "friction.mu", "file": "missing.h5",
