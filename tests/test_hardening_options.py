@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from interrupted_runs import Interrupt, stop_after
 
-from cli_helpers import ENV, HERE, cli_many
+from cli_helpers import ENV, cli_many
 from flaptaichi.calibration.targets import TargetError, read_targets
 from flaptaichi.model.config import load_config
 from flaptaichi.reliability.result import ProbabilityResult
@@ -179,18 +179,42 @@ def test_life_studies_that_cannot_end_are_refused(small_config, flights, needle)
 
 
 # ------------------------------------------------------------------------------------------------ 6: Ctrl-C
-def test_ctrl_c_while_importing_is_one_line():
+def _mapped(pid: int, library: str) -> bool:
+    """Whether process `pid` has loaded a shared library whose path contains `library` (Linux)."""
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("library", ["_multiarray_umath", "taichi_python"])
+def test_ctrl_c_while_importing_is_one_line(tmp_path, library):
+    """Ctrl-C once NumPy's extension is loaded (inside the command line's imports, whatever the machine's speed):
+    one line, exit code 130, nothing written. Once Taichi's is loaded (the command's own import of Taichi, its
+    checkpoint already open; an interrupt inside the extension's initialisation used to fail it with
+    "ImportError: initialization failed" and a traceback): one line saying what is kept for --resume, exit 130,
+    no result file."""
+    if not Path("/proc/self/maps").exists():
+        pytest.skip("needs /proc to see the imports")
+    out = tmp_path / "x.h5"
     proc = subprocess.Popen([sys.executable, "-m", "flaptaichi", "reliability", "--limit", "seizure", "--out",
-                             "x.h5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=HERE)
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+                            cwd=tmp_path)
     import time
 
-    time.sleep(0.8)  # inside the imports (Taichi takes seconds)
+    deadline = time.time() + 60
+    while not _mapped(proc.pid, library) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.001)
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr[-1500:]
-    assert stderr.strip().splitlines() == [stderr.strip().splitlines()[-1]]
-    assert "interrupted (Ctrl-C)" in stderr
-    assert not (HERE / "x.h5").exists()
+    assert len(stderr.strip().splitlines()) == 1, stderr
+    assert not out.exists()
+    if library == "_multiarray_umath":
+        assert "interrupted (Ctrl-C) while starting" in stderr
+        assert not list(tmp_path.iterdir())
+    else:
+        assert "interrupted" in stderr and "--resume" in stderr
 
 
 # ------------------------------------------------------------------------------------------------ 10: mutation gaps

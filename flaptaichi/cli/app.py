@@ -23,7 +23,7 @@ from flaptaichi.cli import (
     sweep_command,
     wear_command,
 )
-from flaptaichi.cli.errors import INTERRUPTED, error_line, user_errors
+from flaptaichi.cli.errors import INTERRUPTED, error_line, exit_interrupted, user_errors
 from flaptaichi.cli.metavars import apply_metavars
 from flaptaichi.run.engine import quiet_taichi
 
@@ -82,8 +82,11 @@ def click_command() -> Any:
 
 def main() -> None:  # pragma: no cover - entry point
     """The `flaptaichi` command; a usage error (unknown command or option, missing argument) is one line, exit 2."""
-    quiet_taichi()
-    command = click_command()
+    try:
+        quiet_taichi()
+        command = click_command()
+    except KeyboardInterrupt:
+        exit_interrupted("interrupted (Ctrl-C) while starting; nothing was written")
     try:
         code = command.main(prog_name="flaptaichi", standalone_mode=False)
     except click_errors.NoArgsIsHelpError as exc:
@@ -94,6 +97,7 @@ def main() -> None:  # pragma: no cover - entry point
         typer.echo(f"{error_line(exc.format_message().rstrip('.'))}; see {where} --help", err=True)
         sys.exit(2 if isinstance(exc, click_errors.UsageError) else exc.exit_code)
     except (typer.Abort, KeyboardInterrupt):
-        typer.echo(error_line("interrupted (Ctrl-C)"), err=True)
-        sys.exit(INTERRUPTED)
+        exit_interrupted("interrupted (Ctrl-C)")
+    if code == INTERRUPTED:  # the command said what it kept (cli.errors.resumable)
+        exit_interrupted()
     sys.exit(code if isinstance(code, int) else 0)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import os
+import sys
 import warnings
 from collections.abc import Callable, Iterator
 
@@ -44,6 +46,18 @@ def refuse_unused(ctx: typer.Context, names: tuple[str, ...], why: str) -> None:
              if (source := ctx.get_parameter_source(name)) is not None and source.name != "DEFAULT"]
     if given:
         fail(f"{', '.join(given)}: {'does' if len(given) == 1 else 'do'} not apply {why}")
+
+
+def exit_interrupted(message: str | None = None) -> None:
+    """End the process with exit code 130 at once, after `message` (one line) and everything printed so far:
+    a half-imported extension (Taichi, when Ctrl-C lands in its import) may re-raise the interrupt while the
+    interpreter shuts down, which would end the process by SIGINT (-2) instead; nothing is left open by then
+    (every output's lock and checkpoint is released on the way out of the command)."""
+    if message is not None:
+        typer.echo(error_line(message), err=True)
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    os._exit(INTERRUPTED)
 
 
 @contextlib.contextmanager

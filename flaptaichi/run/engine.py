@@ -8,6 +8,9 @@ import contextlib
 import io
 import math
 import os
+import signal
+import sys
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,15 +50,34 @@ def use_threads_by_default(threads: int) -> None:
     _TAICHI["default_threads"] = threads
 
 
+def _import_taichi():
+    """`import taichi`, quietly (quiet_taichi), with Ctrl-C held until the import is done: an interrupt inside the
+    extension's initialisation would fail it ("ImportError: initialization failed", a traceback); held, it is a
+    KeyboardInterrupt after the import, which the commands turn into their one line (main thread only: signal
+    handlers can be set nowhere else)."""
+    quiet_taichi()
+    if "taichi" in sys.modules or threading.current_thread() is not threading.main_thread():
+        import taichi
+
+        return taichi
+    held: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    try:
+        import taichi
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if held:
+        raise KeyboardInterrupt
+    return taichi
+
+
 def init_taichi(arch: str = "cpu", threads: int | None = None) -> None:
     """Initialise Taichi once per process (f64; explicit CPU thread count). Re-init only if arch/threads change."""
     threads = threads or _TAICHI.get("default_threads")
     want = (arch, threads)
     if _TAICHI.get("key") == want:
         return
-    quiet_taichi()
-    import taichi as ti
-
+    ti = _import_taichi()
     kwargs = dict(arch=getattr(ti, arch), default_fp=ti.f64, offline_cache=True, log_level=ti.ERROR,
                   cache_loop_invariant_global_vars=False, fast_math=False,
                   advanced_optimization=os.environ.get("FLAPTAICHI_ADVANCED_OPT", "0") == "1")
