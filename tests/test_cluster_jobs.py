@@ -235,7 +235,8 @@ def test_life_client_killed_then_resumed_on_the_cluster(tmp_path, life_reference
     ("life",), ("sensitivity", "--output", "seizure_torque"), ("compare", "--target", "paper_table2"),
     ("calibrate", "--target", "paper_table2", "--vary", "friction.mu_cov=0:0.15"), ("sweep", "wear", "--values", "0",
                                                                          "--method", "is"),
-    ("reliability", "--limit", "seizure", "--method", "crude")])
+    ("reliability", "--limit", "seizure", "--method", "crude"),
+    ("design", "--require", "deflection_accuracy:pf<=1e-6")])
 def test_every_long_job_takes_the_shared_scheduler_options(tmp_path, command):
     """A bad --scheduler, and --worker-timeout without --scheduler, are one line and exit 2 before any work."""
     out = ["--out", str(tmp_path / ("o.toml" if command[0] == "calibrate" else "o.h5"))] \

@@ -12,6 +12,12 @@ from typing import Optional
 import typer
 
 from flaptaichi.api.arguments import threads_value
+from flaptaichi.cli.cluster_options import (
+    WORKER_TIMEOUT_DEFAULT,
+    SchedulerOption,
+    WorkerTimeoutOption,
+    worker_timeout_value,
+)
 from flaptaichi.cli.errors import fail, resumable
 from flaptaichi.cli.options import (
     ConfigOption,
@@ -53,6 +59,7 @@ def _summary(study, problem, verification_lines: list[str]) -> list[str]:
 
 
 def design(
+    ctx: typer.Context,
     require: list[str] = typer.Option(..., "--require", metavar="TEXT",
                                       help="A requirement, repeatable: LIMIT:pf<=P, optionally "
                                       "@mu=M,wear=W, or LIMIT:R>=R@flights=N."),
@@ -72,6 +79,8 @@ def design(
     resume: bool = typer.Option(False, "--resume", help="Finish an interrupted design (same command line)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing design or checkpoint."),
     quiet: QuietOption = False,
+    scheduler: SchedulerOption = None,
+    worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
     """The cheapest tolerances (the design section's cost laws and bounds) meeting every --require at
     design.confidence, checked by an independent verification, with the two baselines."""
@@ -84,6 +93,7 @@ def design(
     from flaptaichi.model.config import config_digest
     from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
+    from flaptaichi.run.cluster import check_scheduler, open_executor
     from flaptaichi.storage import design_file, reliability_file, store
     from flaptaichi.storage.files import atomic_write_text
     from flaptaichi.storage.lock import output_lock
@@ -96,6 +106,8 @@ def design(
         cfg = dataclasses.replace(cfg, design=dataclasses.replace(cfg.design, samples=count(
             "--samples", samples, 100, 10**8)))
     check_config(cfg)
+    check_scheduler(scheduler)
+    timeout_s = worker_timeout_value(ctx, worker_timeout, scheduler)
     beside = [out.with_suffix(s) for s in SUFFIXES]
     for path in beside:
         if path.exists() and not force and not resume:
@@ -105,8 +117,9 @@ def design(
     with output_lock(out):
         reliability_file.prepare(out, identity, resume, force)
         engine.init_taichi("cpu", threads_value(threads))
-        problem = flap_problem(cfg, requirements, n_seed)
-        with resumable(f"the finished outer iterations are kept in {store.partial_dir(out)}"):
+        with resumable(f"the finished outer iterations are kept in {store.partial_dir(out)}"), \
+                open_executor(scheduler, timeout_s) as units:  # the large model calls split into tasks
+            problem = flap_problem(cfg, requirements, n_seed, executor=units)
             study = run_study(problem, cfg.design, seed=n_seed, front_levels=levels,
                               confidence=cfg.limits.confidence,
                               checkpoint=lambda stage: design_file.StageCheckpoint(out, stage),
