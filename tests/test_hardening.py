@@ -240,8 +240,8 @@ def test_a_sweep_killed_before_its_tables_gets_them_back(tmp_path, taichi_cpu, s
     texts = csv.read_text(), md.read_text()
     csv.unlink()
     md.unlink()
-    again = sweeps.run_sweep(*args, chunk=40, threads=2, only="limit-states")
-    assert (csv.read_text(), md.read_text()) == texts
+    again = sweeps.run_sweep(*args, chunk=40, threads=2, only="limit-states", resume=True)  # (as the command's
+    assert (csv.read_text(), md.read_text()) == texts  # --resume: the finished points are read back)
     assert [p.reliability for p in again.points] == [p.reliability for p in table.points]
     with pytest.raises(RunError, match="already exists"):
         sweeps.run_sweep(*args, chunk=40, threads=2, only="limit-states")

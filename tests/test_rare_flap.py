@@ -139,8 +139,10 @@ def test_sweep_by_importance_sampling_gives_every_point_and_reuses_finished_ones
     stamp = point_file(out, "wear", 0.0).stat().st_mtime_ns
     with pytest.raises(RunError, match="already exists"):  # a complete sweep is not rewritten without --force
         run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
-    out.with_suffix(".md").unlink()  # killed before its tables: the same command finishes it from the points
-    again = run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
+    out.with_suffix(".md").unlink()  # killed before its tables: --resume finishes it from the points
+    with pytest.raises(RunError, match="--resume"):
+        run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out)
+    again = run_rare_sweep("wear", [0.0, 0.008], small_config, "is", seed=3, out=out, resume=True)
     assert point_file(out, "wear", 0.0).stat().st_mtime_ns == stamp
     assert [p.result.failure_probability for p in again.points] == [d.failure_probability for d in direct]
     lines = out.with_suffix(".csv").read_text().splitlines()

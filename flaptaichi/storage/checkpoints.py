@@ -27,7 +27,9 @@ SchemaOf = Callable[[int], Schema]               # chunk index -> the schema of 
 
 
 def partial_dir(path: Path) -> Path:
-    return path.with_name(path.name + ".partial")
+    """PATH.partial beside PATH (for a path with no name, such as '/', a name no output has: the output checks
+    refuse such a path, and a message that names its checkpoint must not fail first)."""
+    return path.parent / (path.name + ".partial")
 
 
 def _new_dir(path: Path) -> Path:
