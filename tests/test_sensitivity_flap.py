@@ -17,7 +17,7 @@ from flaptaichi.sensitivity import model as flap
 from flaptaichi.sensitivity import score
 from flaptaichi.sensitivity.from_result import RERUN, reliability_sensitivity
 from flaptaichi.sensitivity.sobol import SobolIndices
-from flaptaichi.storage import sensitivity_file, store
+from flaptaichi.storage import formats, sensitivity_file, store
 from flaptaichi.studies.mc_job import run_mc
 
 LIMIT_OUTPUTS = ["takeoff_deflection_error_deg", "seizure_torque"]
@@ -115,7 +115,7 @@ def test_cli_writes_the_indices_csv_and_figure(tmp_path, taichi_cpu):
     res = SobolIndices(**fields)
     with open(out.with_suffix(".csv")) as handle:
         rows = list(csv.DictReader(handle))
-    assert list(rows[0]) == ["input", *sensitivity_file.COLUMNS]
+    assert list(rows[0]) == ["input", *formats.SOBOL_COLUMNS]
     assert [r["input"] for r in rows] == list(input_space(store_config(attrs)).names)
     for i, row in enumerate(rows):
         assert float(row["total_order"]) == res.total[i, 0]
@@ -140,7 +140,7 @@ def test_cli_reliability_mode(tmp_path, worn_mc):
     assert "elasticity" in done.stdout and "what-if sigma l2 x 0.5" in done.stdout
     assert "method: re-weighted" in done.stdout or "method: common-random-number" in done.stdout
     rows = list(csv.DictReader(open(out.with_suffix(".csv"))))
-    assert list(rows[0]) == ["input", *sensitivity_file.SCORE_COLUMNS, "form_importance_1"] and len(rows) == 22
+    assert list(rows[0]) == ["input", *formats.SCORE_COLUMNS, "form_importance_1"] and len(rows) == 22
     assert "FORM design point 1: beta = " in done.stdout and ", converged" in done.stdout
     with h5py.File(out) as f:  # the file says what it was computed from: the stored run's config and the what-if
         assert store_config(f.attrs).toml_text == store.read_mc(worn_mc).config.toml_text

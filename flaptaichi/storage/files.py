@@ -66,11 +66,19 @@ def check_output_path(path: Path, option: str = "--out") -> None:
                          "give the name of a result file")
 
 
+def not_a_regular_file(path: Path) -> str | None:
+    """Why `path` cannot be read as an input file (missing, a directory, or a FIFO, device or socket, which would
+    block the reader), or None if it is an existing regular file."""
+    if not path.exists():
+        return "does not exist"
+    if path.is_dir():
+        return "is a directory, not a file"
+    if not path.is_file():
+        return "is not a regular file (a device, FIFO or socket)"
+    return None
+
+
 def check_input_file(path: Path, what: str = "file") -> None:
     """StoreError (one line) unless `path` is an existing regular file (a FIFO would block the reader)."""
-    if not path.exists():
-        raise StoreError(f"{what} {str(path)!r}: does not exist")
-    if path.is_dir():
-        raise StoreError(f"{what} {str(path)!r}: is a directory, not a file")
-    if not path.is_file():
-        raise StoreError(f"{what} {str(path)!r}: is not a regular file (a device, FIFO or socket)")
+    if problem := not_a_regular_file(path):
+        raise StoreError(f"{what} {str(path)!r}: {problem}")

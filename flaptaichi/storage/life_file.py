@@ -17,12 +17,11 @@ import h5py
 import numpy as np
 
 from flaptaichi.storage import provenance, store
+from flaptaichi.storage.formats import LIFE_RELIABILITY_UNITS
 from flaptaichi.storage.outputs import data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, open_h5
 
 FORMAT = "flaptaichi-life"
-RELIABILITY_UNITS = {"reliability": "1", "ci_low": "1", "ci_high": "1", "failures": "samples", "samples": "samples",
-                     "unsimulated": "samples"}
 
 
 def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
@@ -41,7 +40,7 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
                 group = f.create_group(f"reliability/{name}")
                 for column, values in columns.items():
                     ds = group.create_dataset(column, data=np.asarray(values))
-                    ds.attrs["units"] = RELIABILITY_UNITS[column]
+                    ds.attrs["units"] = LIFE_RELIABILITY_UNITS[column]
                     ds.dims[0].attach_scale(scale)
             for name, columns in (rare or {}).items():
                 group = f.create_group(f"rare/{name}")

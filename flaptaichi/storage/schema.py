@@ -1,14 +1,13 @@
 """What a `flaptaichi mc` result file must hold, checked when it is opened (store.open_h5), before any reader
-uses it: no links to other files or objects, no external or virtual storage, the attributes' types and ranges,
-and every dataset's name, dtype and shape against the file's own `samples`, `steps` and `family`. A file that
-fails gets one StoreError line naming the file, the attribute or dataset, and what was expected.
+uses it: no links to other files or objects, no external or virtual storage (checks.check_links), the attributes'
+types and ranges, and every dataset's name, dtype and shape against the file's own `samples`, `steps` and
+`family`. A file that fails gets one StoreError line naming the file, the attribute or dataset, and what was
+expected.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import h5py
 import numpy as np
@@ -17,6 +16,7 @@ from flaptaichi.display import shown, shown_path
 from flaptaichi.model.constraints import MAX_SAMPLES, MU, ONLY, STEPS, STORE, WEAR
 from flaptaichi.model.layout import CHANNELS
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.storage.checks import Bad, is_int, is_real, limit_state_groups, need_group
 from flaptaichi.storage.errors import StoreError
 
 STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
@@ -33,62 +33,22 @@ _CHOICES = {"only": ONLY, "store": STORE}
 _REQUIRED = ("samples", "seed", "steps", "config_toml")
 
 
-class _Bad(Exception):
-    """A check failed: where (attribute or dataset) and what was expected."""
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-
-
-def _is_real(value: Any) -> bool:
-    return (_is_int(value) or isinstance(value, (float, np.floating))) and math.isfinite(float(value))
-
-
 def _check_attrs(attrs: h5py.AttributeManager) -> None:
     for key in _REQUIRED:
         if key not in attrs:
-            raise _Bad(f"attribute {key!r}: missing")
+            raise Bad(f"attribute {key!r}: missing")
     for key, (low, high) in _INTEGERS.items():
-        if key in attrs and not (_is_int(attrs[key]) and low <= attrs[key] <= high):
-            raise _Bad(f"attribute {key!r} = {shown(attrs[key])}: expected a whole number in [{low}, {high}]")
+        if key in attrs and not (is_int(attrs[key]) and low <= attrs[key] <= high):
+            raise Bad(f"attribute {key!r} = {shown(attrs[key])}: expected a whole number in [{low}, {high}]")
     for key, (low, high) in _REALS.items():
-        if key in attrs and not (_is_real(attrs[key]) and low <= float(attrs[key]) <= high):
-            raise _Bad(f"attribute {key!r} = {shown(attrs[key])}: expected a finite number in [{low}, {high}]")
+        if key in attrs and not (is_real(attrs[key]) and low <= float(attrs[key]) <= high):
+            raise Bad(f"attribute {key!r} = {shown(attrs[key])}: expected a finite number in [{low}, {high}]")
     for key in _TEXTS:
         if key in attrs and not isinstance(attrs[key], str):
-            raise _Bad(f"attribute {key!r} = {shown(attrs[key])}: expected text")
+            raise Bad(f"attribute {key!r} = {shown(attrs[key])}: expected text")
     for key, allowed in _CHOICES.items():
         if key in attrs and attrs[key] not in allowed:
-            raise _Bad(f"attribute {key!r} = {shown(attrs[key])}: expected one of {', '.join(allowed)}")
-
-
-def _walk(group: h5py.Group, seen: set | None = None) -> Iterator[tuple[str, h5py.Group | h5py.Dataset]]:
-    """Every object below `group`, refusing soft and external links (which could lead anywhere) and a group
-    reached twice (a hard link back up the tree would make the walk endless)."""
-    seen = {group.id} if seen is None else seen
-    for name in group:
-        link = group.get(name, getlink=True)
-        path = f"{group.name.rstrip('/')}/{name}"
-        if isinstance(link, (h5py.ExternalLink, h5py.SoftLink)):
-            raise _Bad(f"{path}: is a {type(link).__name__}; a result file holds its data itself")
-        item = group[name]
-        if isinstance(item, h5py.Dataset) and (item.external or item.is_virtual):
-            raise _Bad(f"dataset {path}: stored outside the file (external or virtual); not accepted")
-        yield path, item
-        if isinstance(item, h5py.Group):
-            if item.id in seen:
-                raise _Bad(f"{path}: a hard link to a group already in the file (a cycle); not accepted")
-            seen.add(item.id)
-            yield from _walk(item, seen)
-
-
-def _group(f: h5py.File, path: str) -> h5py.Group:
-    if path not in f:
-        raise _Bad(f"/{path}: missing")
-    if not isinstance(f[path], h5py.Group):
-        raise _Bad(f"/{path}: is a dataset, expected a group")
-    return f[path]
+            raise Bad(f"attribute {key!r} = {shown(attrs[key])}: expected one of {', '.join(allowed)}")
 
 
 def _finite(ds: h5py.Dataset) -> None:
@@ -96,9 +56,9 @@ def _finite(ds: h5py.Dataset) -> None:
     try:
         values = ds[()]
     except OSError:
-        raise _Bad(f"dataset {ds.name}: its data cannot be read (corrupt)") from None
+        raise Bad(f"dataset {ds.name}: its data cannot be read (corrupt)") from None
     if not np.all(np.isfinite(values)):
-        raise _Bad(f"dataset {ds.name}: holds values that are not finite (NaN or infinite)")
+        raise Bad(f"dataset {ds.name}: holds values that are not finite (NaN or infinite)")
 
 
 def _datasets(group: h5py.Group, kind: str, shape: tuple[int, ...], names: tuple[str, ...] = (),
@@ -107,18 +67,18 @@ def _datasets(group: h5py.Group, kind: str, shape: tuple[int, ...], names: tuple
     integer) with the given shape."""
     for name in names:
         if name not in group:
-            raise _Bad(f"dataset {group.name}/{name}: missing")
+            raise Bad(f"dataset {group.name}/{name}: missing")
     for name in group:
         if name in skip:
             continue
         ds = group[name]
         where = f"dataset {group.name}/{name}"
         if not isinstance(ds, h5py.Dataset):
-            raise _Bad(f"{where}: is a group, expected a dataset")
+            raise Bad(f"{where}: is a group, expected a dataset")
         if ds.dtype.kind not in (kind, "u" if kind == "i" else kind):
-            raise _Bad(f"{where}: dtype {ds.dtype}, expected {'a float' if kind == 'f' else 'an integer'} type")
+            raise Bad(f"{where}: dtype {ds.dtype}, expected {'a float' if kind == 'f' else 'an integer'} type")
         if ds.shape != shape:
-            raise _Bad(f"{where}: shape {ds.shape}, expected {shape}")
+            raise Bad(f"{where}: shape {ds.shape}, expected {shape}")
 
 
 def _check_layout(f: h5py.File) -> None:
@@ -126,81 +86,63 @@ def _check_layout(f: h5py.File) -> None:
     samples, steps = int(a["samples"]), int(a["steps"])
     only, kept = a.get("only", "all"), a.get("store", "all")
     if kept != "none":
-        outputs = _group(f, "samples/outputs")
+        outputs = need_group(f, "samples/outputs")
         needed = tuple(LIMIT_STATES[n].output for n in LIMIT_STATES if "reliability" in f and n in f["reliability"])
         _datasets(outputs, "f", (samples,), needed, skip=("status",))
         _datasets(outputs, "i", (samples,), ("status",), skip=tuple(n for n in outputs if n != "status"))
     if kept == "all":
-        _datasets(_group(f, "samples/inputs"), "f", (samples,))
+        _datasets(need_group(f, "samples/inputs"), "f", (samples,))
     if only == "all":
         if "time" not in f or not isinstance(f["time"], h5py.Dataset):
-            raise _Bad("dataset /time: missing")
+            raise Bad("dataset /time: missing")
         _datasets(f, "f", (steps + 1,), ("time",), skip=tuple(n for n in f if n != "time"))
-        nominal = _group(f, "nominal")
+        nominal = need_group(f, "nominal")
         _datasets(nominal, "f", (steps + 1,), tuple(n for n, _ in CHANNELS))
-        stats = _group(f, "stats")
+        stats = need_group(f, "stats")
         for name in STAT_CHANNELS:
-            _datasets(_group(f, f"stats/{name}"), "f", (steps + 1,), STAT_KEYS)
+            _datasets(need_group(f, f"stats/{name}"), "f", (steps + 1,), STAT_KEYS)
         for ds in (f["time"], *(nominal[n] for n, _ in CHANNELS), *(stats[n]["mean"] for n in STAT_CHANNELS)):
             _finite(ds)
         for name in stats:
             if name not in STAT_CHANNELS:
-                raise _Bad(f"/stats/{name}: not a channel of a flaptaichi result")
+                raise Bad(f"/stats/{name}: not a channel of a flaptaichi result")
         members = min(int(a.get("family", 0)), samples)
-        family = _group(f, "family")
+        family = need_group(f, "family")
         _datasets(family, "f", (members, steps + 1), skip=DIMENSIONS)
-    reliability = _group(f, "reliability")
-    if not len(reliability):
-        raise _Bad("/reliability: holds no limit state")
-    for name in reliability:
-        if name not in LIMIT_STATES:
-            raise _Bad(f"/reliability/{name}: not a limit state (expected {', '.join(LIMIT_STATES)})")
-        r = _group(f, f"reliability/{name}").attrs
+    for name, group in limit_state_groups(f, "reliability"):
+        r = group.attrs
         where = f"/reliability/{name}"
         for key in ("failures", "samples"):
-            if key not in r or not _is_int(r[key]):
-                raise _Bad(f"{where} attribute {key!r}: expected a whole number")
+            if key not in r or not is_int(r[key]):
+                raise Bad(f"{where} attribute {key!r}: expected a whole number")
         if not 1 <= r["samples"] <= samples:
-            raise _Bad(f"{where} attribute 'samples' = {int(r['samples'])}: expected 1 to the file's {samples} "
+            raise Bad(f"{where} attribute 'samples' = {int(r['samples'])}: expected 1 to the file's {samples} "
                        "(no sample simulated?)")
         if not 0 <= r["failures"] <= r["samples"]:
-            raise _Bad(f"{where} attribute 'failures' = {int(r['failures'])}: expected 0 to its samples "
+            raise Bad(f"{where} attribute 'failures' = {int(r['failures'])}: expected 0 to its samples "
                        f"({int(r['samples'])})")
-        if "confidence" not in r or not (_is_real(r["confidence"]) and 0 < float(r["confidence"]) < 1):
-            raise _Bad(f"{where} attribute 'confidence' = {shown(r.get('confidence'))}: expected a number in (0, 1)")
+        if "confidence" not in r or not (is_real(r["confidence"]) and 0 < float(r["confidence"]) < 1):
+            raise Bad(f"{where} attribute 'confidence' = {shown(r.get('confidence'))}: expected a number in (0, 1)")
 
 
-def check_mc(path: Path, f: h5py.File) -> None:
-    """StoreError (one line) unless the open file `f` is a well-formed `flaptaichi mc` result."""
-    check_links(path, f)
-    try:
-        _check_attrs(f.attrs)
-        _check_layout(f)
-    except _Bad as bad:
-        raise StoreError(f"file {shown_path(path)}: {bad}") from None
-
-
-def check_links(path: Path, f: h5py.File) -> None:
-    """StoreError (one line) if the file links elsewhere (soft or external links, external or virtual storage)."""
-    try:
-        for _ in _walk(f):
-            pass
-    except _Bad as bad:
-        raise StoreError(f"file {shown_path(path)}: {bad}") from None
+def check_mc(f: h5py.File) -> None:
+    """Bad unless the open file `f` is a well-formed `flaptaichi mc` result (attributes, then layout)."""
+    _check_attrs(f.attrs)
+    _check_layout(f)
 
 
 def check_sweep_point(path: Path, group: h5py.Group) -> None:
     """StoreError unless the point `group` of a sweep file has 1-D per-sample outputs as long as its status."""
     try:
-        outputs = _group(group.file, f"{group.name}/samples/outputs".lstrip("/"))
+        outputs = need_group(group.file, f"{group.name}/samples/outputs".lstrip("/"))
         status = outputs.get("status")
         if not isinstance(status, h5py.Dataset) or status.ndim != 1:
-            raise _Bad(f"dataset {outputs.name}/status: missing or not 1-D")
+            raise Bad(f"dataset {outputs.name}/status: missing or not 1-D")
         _datasets(outputs, "i", status.shape, ("status",), skip=tuple(n for n in outputs if n != "status"))
         _datasets(outputs, "f", status.shape, skip=("status",))
         if "reliability" in group:
-            _group(group.file, f"{group.name}/reliability".lstrip("/"))
-    except _Bad as bad:
+            need_group(group.file, f"{group.name}/reliability".lstrip("/"))
+    except Bad as bad:
         raise StoreError(f"file {shown_path(path)}: {bad}") from None
 
 
@@ -214,6 +156,3 @@ def read_dataset(path: Path, ds: h5py.Dataset) -> np.ndarray:
                          f"{reason})") from None
 
 
-def nbytes(group: h5py.Group) -> int:
-    """Bytes that reading every dataset below `group` takes in memory."""
-    return sum(item.size * item.dtype.itemsize for _, item in _walk(group) if isinstance(item, h5py.Dataset))

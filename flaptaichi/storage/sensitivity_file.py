@@ -22,16 +22,13 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi.storage.formats import SCORE_COLUMNS, SOBOL_COLUMNS
 from flaptaichi.storage.outputs import check_outputs, data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, _dataset, open_h5, write_text
 
 FORMAT = "flaptaichi-sensitivity"
 RELIABILITY_FORMAT = "flaptaichi-reliability-sensitivity"
-COLUMNS = ("first_order", "first_order_low", "first_order_high", "total_order", "total_order_low",
-           "total_order_high")
-FIELDS = dict(zip(COLUMNS, ("first", "first_low", "first_high", "total", "total_low", "total_high"), strict=True))
-SCORE_COLUMNS = ("sigma", "d_pf_d_mean", "d_pf_d_mean_se", "d_pf_d_sigma", "d_pf_d_sigma_se", "elasticity",
-                 "elasticity_se")
+FIELDS = dict(zip(SOBOL_COLUMNS, ("first", "first_low", "first_high", "total", "total_low", "total_high"), strict=True))
 SCORE_FIELDS = dict(zip(SCORE_COLUMNS, ("sigmas", "d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity",
                                         "elasticity_se"), strict=True))
 
@@ -69,10 +66,10 @@ def sobol_csv(res: Any, output: int, groups: bool, members: dict[str, str] | Non
     for i, name in enumerate(res.factors):
         if res.groups[i] != groups:
             continue
-        values = [getattr(res, FIELDS[c])[i, output] for c in COLUMNS]
+        values = [getattr(res, FIELDS[c])[i, output] for c in SOBOL_COLUMNS]
         rows.append([name, *([(members or {}).get(name, "")] if groups else []), *values])
     header = ["group", "inputs"] if groups else ["input"]
-    return _csv([*header, *COLUMNS], rows)
+    return _csv([*header, *SOBOL_COLUMNS], rows)
 
 
 def _write_h5(path: Path, write, raw_bytes: int) -> None:
@@ -93,7 +90,7 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
         for k, output in enumerate(res.outputs):
             g = f.create_group(f"indices/{output}")
             g.attrs.update({"mean": res.mean[k], "variance": res.variance[k], "stable": bool(res.stable[k])})
-            for column in COLUMNS:
+            for column in SOBOL_COLUMNS:
                 _dataset(g, column, getattr(res, FIELDS[column])[:, k], "1").dims[0].attach_scale(factor)
         sizes = _dataset(f, "convergence/base_samples", res.convergence_samples)
         sizes.make_scale("base_samples")
@@ -107,7 +104,7 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
                         "dropped_rows": res.dropped_rows, "evaluations": res.evaluations,
                         "bootstrap": res.bootstrap, "confidence": res.confidence, **attrs})
 
-    _write_h5(path, write, data_bytes(*(getattr(res, FIELDS[c]) for c in COLUMNS), res.convergence_first,
+    _write_h5(path, write, data_bytes(*(getattr(res, FIELDS[c]) for c in SOBOL_COLUMNS), res.convergence_first,
                                       res.convergence_total))
     written = [path]
     for k, (inputs_csv, groups_csv) in enumerate(csv_paths(path, res.outputs).values()):
@@ -123,7 +120,7 @@ def read_sobol(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
         try:
             attrs = dict(f.attrs)
             outputs = tuple(str(attrs["outputs"]).split(","))
-            arrays = {FIELDS[c]: np.stack([f[f"indices/{o}/{c}"][()] for o in outputs], axis=1) for c in COLUMNS}
+            arrays = {FIELDS[c]: np.stack([f[f"indices/{o}/{c}"][()] for o in outputs], axis=1) for c in SOBOL_COLUMNS}
             conv = {key: np.stack([f[f"convergence/{o}/{c}"][()] for o in outputs], axis=2)
                     for key, c in (("convergence_first", "first_order"), ("convergence_total", "total_order"))}
             fields = dict(

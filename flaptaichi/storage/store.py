@@ -21,7 +21,6 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi import memory
 from flaptaichi.display import printable, shown, shown_path
 from flaptaichi.model.config import Config, ConfigError, config_from_toml
 from flaptaichi.model.layout import CHANNELS, STATE_UNITS, STATUS, UNKNOWN_UNITS
@@ -49,9 +48,7 @@ from flaptaichi.storage.files import (  # noqa: F401  (require_space re-exported
 )
 from flaptaichi.storage.schema import (
     STAT_CHANNELS,
-    check_mc,
     check_sweep_point,
-    nbytes,
     read_dataset,
 )
 
@@ -285,7 +282,7 @@ class MCResult:
 
 def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
     """Open a result file for reading, with a clear StoreError if it is missing, corrupt, foreign or (an `mc`
-    result) not of the expected layout (schema.check_mc)."""
+    result) not of the expected layout (formats.check_file)."""
     path = Path(path)
     check_input_file(path)
     try:
@@ -300,8 +297,6 @@ def open_h5(path: str | Path, kind: str = FORMAT) -> h5py.File:
         raise StoreError(f"file {shown_path(path)}: {what}; expected a {kind!r} file")
     try:
         formats.check_file(path, handle, kind)
-        if kind == FORMAT:
-            check_mc(path, handle)
     except BaseException:
         handle.close()
         raise
@@ -317,10 +312,6 @@ def read_mc(path: str | Path) -> MCResult:
     """Read a `flaptaichi mc` result (samples, curves, attributes) into NumPy arrays (StoreError if it would not
     fit in memory, or holds no sample that simulated)."""
     with open_h5(path) as f:
-        needed = nbytes(f)
-        if needed > memory.limit_bytes():
-            raise StoreError(f"file {shown_path(path)}: reading it needs {memory.gib(needed)} of memory, more than "
-                             f"the {memory.gib(memory.limit_bytes())} available")
         try:
             result = _read_mc_group(Path(path), f)
         except KeyError as exc:
@@ -442,10 +433,6 @@ class SweepPointData:
 def read_sweep_file(path: str | Path) -> tuple[dict[str, Any], list[SweepPointData]]:
     """Root attrs and the points (in stored order) of a sweep file written by write_sweep."""
     with open_h5(path, SWEEP_FORMAT) as f:
-        needed = nbytes(f)
-        if needed > memory.limit_bytes():
-            raise StoreError(f"file {shown_path(path)}: reading it needs {memory.gib(needed)} of memory, more than "
-                             f"the {memory.gib(memory.limit_bytes())} available")
         try:
             points = []
             for name in sorted(f["points"]):

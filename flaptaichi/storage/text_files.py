@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from flaptaichi.display import shown_path
+from flaptaichi.storage.files import MIB, not_a_regular_file
 
-MIB = 2**20
 MAX_TEXT_BYTES = 4 * MIB   # a target table or a configuration layer is a few kB; more is not one of ours
 
 
@@ -18,12 +18,8 @@ def read_small_text(path: Path, what: str, max_bytes: int = MAX_TEXT_BYTES) -> s
     """The UTF-8 text of the regular file `path` of at most `max_bytes` (TextFileError, one line, otherwise)."""
     path = Path(path)
     where = f"{what} {shown_path(path)}"
-    if not path.exists():
-        raise TextFileError(f"{where}: does not exist")
-    if path.is_dir():
-        raise TextFileError(f"{where}: is a directory, not a file")
-    if not path.is_file():
-        raise TextFileError(f"{where}: is not a regular file (a FIFO, device or socket)")
+    if problem := not_a_regular_file(path):
+        raise TextFileError(f"{where}: {problem}")
     size = path.stat().st_size
     if size > max_bytes:
         raise TextFileError(f"{where}: {size / MIB:.1f} MiB, more than the {max_bytes / MIB:.0f} MiB a {what} "
