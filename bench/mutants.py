@@ -146,7 +146,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "tail = 0.5 * (1.0 - _check_confidence(confidence))\n    return _cp_lower(",
            "tail = (1.0 - _check_confidence(confidence))\n    return _cp_lower(",
            ("tests/test_reliability.py", "-k", "clopper_pearson_reference_values")),
-    Mutant("sigma_tolerance_over_two", "flaptaichi/model/config.py",
+    Mutant("sigma_tolerance_over_two", "flaptaichi/model/config_sections.py",
            '`tolerance / 3` (paper, Table 1)."""\n\n    nominal: float\n    tolerance: float\n\n    @property\n'
            '    def sigma(self) -> float:\n        return self.tolerance / 3.0',
            '`tolerance / 3` (paper, Table 1)."""\n\n    nominal: float\n    tolerance: float\n\n    @property\n'

@@ -17,13 +17,8 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from flaptaichi.model.config import (
-    Config,
-    ConfigError,
-    default_config_path,
-    load_config,
-    parse_config,
-)
+from flaptaichi.model.config import Config, ConfigError, load_config, parse_config
+from flaptaichi.model.config_toml import default_config_path
 from flaptaichi.model.layout import HINGES
 
 

@@ -50,7 +50,7 @@ def test_cli_page_lists_every_command_and_option(generator):
 
 
 def test_config_page_lists_every_key_with_its_range(generator):
-    from flaptaichi.model.config import SCHEMA
+    from flaptaichi.model.config_schema import SCHEMA
 
     text = generator.config_page()
     keys = [key for key, _ in generator._schema_leaves(SCHEMA)]
@@ -63,7 +63,8 @@ def test_config_page_lists_every_key_with_its_range(generator):
 
 def test_allowed_text_is_the_loaders_own_refusal(generator):
     """The range shown for a key is the one load_config enforces: a value just outside it is refused."""
-    from flaptaichi.model.config import ConfigError, config_from_toml, default_config_path
+    from flaptaichi.model.config import ConfigError, config_from_toml
+    from flaptaichi.model.config_toml import default_config_path
 
     shipped = default_config_path().read_text(encoding="utf-8")
     with pytest.raises(ConfigError, match=r"friction.mu_cov = 0.3: must be in \[0.0, 0.2\]"):

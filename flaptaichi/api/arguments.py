@@ -40,7 +40,7 @@ def set_texts(sets: Sets) -> list[str]:
     if sets is None:
         return []
     if isinstance(sets, dict):
-        from flaptaichi.model.config import toml_value
+        from flaptaichi.model.config_toml import toml_value
 
         return [f"{key}={toml_value(value)}" for key, value in sets.items()]
     if isinstance(sets, str):

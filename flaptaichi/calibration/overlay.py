@@ -7,7 +7,7 @@ from typing import Any
 
 from flaptaichi.calibration.fit import FitResult
 from flaptaichi.calibration.predict import VARIABLES
-from flaptaichi.model.config import toml_value
+from flaptaichi.model.config_toml import toml_value
 
 
 def _sources(fit: FitResult) -> str:

@@ -8,7 +8,7 @@ import numpy as np
 
 from flaptaichi.design.optimiser import Allocation
 from flaptaichi.design.problem import Problem
-from flaptaichi.model.config import toml_value
+from flaptaichi.model.config_toml import toml_value
 from flaptaichi.model.cost_model import CLEARANCE
 from flaptaichi.model.sampling import INPUT_UNITS
 

@@ -12,19 +12,9 @@ from collections.abc import Iterable, Iterator
 from typing import Any
 
 from flaptaichi.display import shown
-from flaptaichi.model.config import (
-    SCHEMA,
-    Config,
-    ConfigError,
-    _merge,
-    _parse_toml,
-    _to_raw,
-    allowed_text,
-    check_sections,
-    parse_config,
-    to_toml,
-    toml_value,
-)
+from flaptaichi.model.config import Config, parse_config, to_raw, to_toml
+from flaptaichi.model.config_schema import SCHEMA, ConfigError, allowed_text, check_sections
+from flaptaichi.model.config_toml import merge_layer, parse_toml, toml_value
 
 # Units of the leaf keys (fnmatch patterns, first match wins); a key without a unit is dimensionless.
 UNITS: tuple[tuple[str, str], ...] = (
@@ -79,7 +69,7 @@ def leaves(config: Config) -> Iterator[tuple[str, Any]]:
                 yield from walk(f"{prefix}{key}.", value, schema[key])
             else:
                 yield prefix + key, value
-    yield from walk("", _to_raw(config), SCHEMA)
+    yield from walk("", to_raw(config), SCHEMA)
 
 
 def show_lines(config: Config) -> list[str]:
@@ -98,7 +88,7 @@ def parse_set(text: str) -> tuple[str, Any]:
         raise ConfigError(f"--set = {shown(text)}: must be KEY=VALUE with a dotted config key, e.g. friction.mu=0.1 "
                           f"(sections: {', '.join(SCHEMA)})")
     try:
-        parsed = _parse_toml(f"v = {value.strip()}", "--set")["v"]
+        parsed = parse_toml(f"v = {value.strip()}", "--set")["v"]
     except ConfigError:
         parsed = value.strip()  # a bare word: a string, as motion.stroke=retraction
     return key, parsed
@@ -123,7 +113,7 @@ def with_sets(config: Config, texts: Iterable[str]) -> Config:
         return config
     try:
         check_sections(layer)
-        new = parse_config(_merge(_to_raw(config), layer))
+        new = parse_config(merge_layer(to_raw(config), layer))
     except ConfigError as exc:
         raise ConfigError(str(exc).replace("config: ", "--set: ", 1)) from None
     return dataclasses.replace(new, toml_text=to_toml(new))
