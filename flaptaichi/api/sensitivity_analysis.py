@@ -57,7 +57,7 @@ def _sobol(cmd: Any, output: str, cfg: Config, samples: Count | None, seed: Coun
     import time
 
     from flaptaichi.progress import bar
-    from flaptaichi.report import figures, figures_sensitivity
+    from flaptaichi.report import figure_base, figures_sensitivity
     from flaptaichi.run import engine
     from flaptaichi.sensitivity import model as flap
     from flaptaichi.storage import sensitivity_file
@@ -81,7 +81,7 @@ def _sobol(cmd: Any, output: str, cfg: Config, samples: Count | None, seed: Coun
     wall = time.perf_counter() - t0
     attrs = {**cmd._sobol_attrs(cfg, model, seed_value, seq, wall), "command": command_text("sensitivity", command)}
     written = sensitivity_file.write_sobol(out, res, attrs, flap.group_members(cfg))
-    written.append(figures.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
+    written.append(figure_base.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
     lines = [*cmd.sobol_lines(res, model.status_counts, wall, model.limit_selection),
              "wrote " + ", ".join(str(p) for p in written)]
     return SensitivityRun(out, lines, sobol=res)

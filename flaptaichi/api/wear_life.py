@@ -46,7 +46,7 @@ def life(*, flights: str | Sequence[int] = "0:120000:10000", limit: str = "both"
     """`flaptaichi life`: reliability of the limit states versus flights (samples: model samples, the mechanisms
     followed over their life), into `out` with PATH.csv, PATH.md and PATH.png beside it."""
     from flaptaichi.progress import bar
-    from flaptaichi.report.figures import save
+    from flaptaichi.report.figure_base import save
     from flaptaichi.report.figures_life import fig_life
     from flaptaichi.run.engine import LIMIT_SELECTIONS
     from flaptaichi.studies import life as study

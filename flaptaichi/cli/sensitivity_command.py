@@ -126,7 +126,7 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
            quiet: bool, threads: Optional[int], units, resume: bool) -> None:
     from flaptaichi.cli import progress
     from flaptaichi.model.sampling import input_space
-    from flaptaichi.report import figures, figures_sensitivity
+    from flaptaichi.report import figure_base, figures_sensitivity
     from flaptaichi.run import engine
     from flaptaichi.sensitivity import model as flap
     from flaptaichi.storage import sensitivity_file
@@ -168,7 +168,7 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     written = sensitivity_file.write_sobol(out, res, _sobol_attrs(cfg, model, seed_value, seq, wall),
                                            flap.group_members(cfg))
     store.discard_checkpoint(out)
-    written.append(figures.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
+    written.append(figure_base.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
     for line in sobol_lines(res, model.status_counts, wall, model.limit_selection):
         typer.echo(line)
     typer.echo("wrote " + ", ".join(str(p) for p in written))

@@ -6,7 +6,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from flaptaichi.report.figures import new_figure
+from flaptaichi.report.figure_base import new_figure
 
 
 def tradeoff_figure(design: dict[str, Any]) -> Figure:

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import clopper_pearson
 from flaptaichi.report.conditions import conditions, one_line, stored_config, threshold_range_text, wrapped
-from flaptaichi.report.figures import new_figure
+from flaptaichi.report.figure_base import new_figure
 from flaptaichi.report.figures_rare import is_estimate
 from flaptaichi.report.markdown_rare import conditions_box
 from flaptaichi.report.text_format import table

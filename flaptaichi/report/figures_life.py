@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from flaptaichi.model.limit_states import LIMIT_STATES
-from flaptaichi.report.figures import HINGE_COLOURS, new_figure
+from flaptaichi.report.figure_base import HINGE_COLOURS, new_figure
 
 LIFE_COLOURS = {"deflection_accuracy": "tab:blue", "seizure": "tab:red"}
 LIFE_HINGE_COLOURS = {**HINGE_COLOURS, "O": "tab:gray", "A": "tab:orange", "E": "tab:olive"}

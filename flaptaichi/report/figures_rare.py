@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.report.conditions import wrapped
-from flaptaichi.report.figures import new_figure
+from flaptaichi.report.figure_base import new_figure
 
 TOP_FACTORS = 5  # importance factors listed per design point
 

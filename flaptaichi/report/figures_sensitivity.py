@@ -6,7 +6,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from flaptaichi.report.figures import new_figure
+from flaptaichi.report.figure_base import new_figure
 
 FIRST_COLOUR, TOTAL_COLOUR = "tab:blue", "tab:orange"
 BAR_HEIGHT = 0.38
