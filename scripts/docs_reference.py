@@ -174,7 +174,7 @@ def config_page() -> str:
 
     shipped = tomllib.loads(default_config_path().read_text(encoding="utf-8"))
     docs = _model_doc_rows()
-    lines = [GENERATED.format(what="the config schema (flaptaichi/model/config_schema.py) or docs/model.md's tables"), "",
+    lines = [GENERATED.format(what="the schema (flaptaichi/model/config_schema.py) or docs/model.md's tables"), "",
              "# Config reference", "",
              "Every key of the configuration, in the order of `configs/flap_mechanism.toml`: its unit, the shipped "
              "default, the values the loader accepts (anything else is one error line naming the key, exit code 2) "

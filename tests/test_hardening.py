@@ -417,9 +417,9 @@ def test_attribute_text_is_escaped_in_info_and_the_report(tmp_path, reference):
     result = cli("info", str(path))
     assert result.returncode == 0, result.stderr
     assert "\x1b" not in result.stdout and "x\\n\\x1b[2Jevil" in result.stdout
-    from flaptaichi.report.markdown import _attr
+    from flaptaichi.report.text_format import attr_text
 
-    assert _attr({"created": "x\n\x1b[2J`code`"}, "created") == "x\\n\\x1b[2J'code'"
+    assert attr_text({"created": "x\n\x1b[2J`code`"}, "created") == "x\\n\\x1b[2J'code'"
 
 
 # ------------------------------------------------------------------------------------------------ honest counts
