@@ -12,7 +12,7 @@ from flaptaichi.model.config import load_config
 from flaptaichi.model.layout import CHANNELS, HINGES, STATE_NAMES, UNKNOWNS
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.sensitivity.sobol import SobolIndices
-from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store
+from flaptaichi.storage import life_file, nominal_file, reliability_file, sensitivity_file
 from flaptaichi.studies.rare_sweep import COLUMNS as RARE_COLUMNS
 
 FACTORS = ("l1", "l2", "l3")
@@ -72,7 +72,7 @@ def life(path: Path) -> Path:
 def nominal(path: Path) -> Path:
     steps = 10
     curve = np.linspace(0, 1, steps + 1)
-    store.write_nominal(path, curve, {name: curve for name, _ in CHANNELS}, {q: curve for q in STATE_NAMES},
+    nominal_file.write_nominal(path, curve, {name: curve for name, _ in CHANNELS}, {q: curve for q in STATE_NAMES},
                         {x: curve for x in UNKNOWNS}, {"steps": steps, "config_toml": "", "created": "now"})
     return path
 

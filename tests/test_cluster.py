@@ -17,7 +17,7 @@ import pytest
 from flaptaichi.model.options import OptionError
 from flaptaichi.run import cluster
 from flaptaichi.run.montecarlo import RunSpec
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints, store
 from flaptaichi.studies.mc_job import run_mc
 
 SAMPLES, CHUNK, SEED = 1200, 100, 11
@@ -70,7 +70,7 @@ def test_local_cluster_is_bit_identical_to_one_process(tmp_path, reference_run, 
     run_mc(spec_of(small_config), path, source=cluster.dask_source(client), progress=arrived.append)
     assert sum(arrived) == SAMPLES and len([n for n in arrived if n]) == SAMPLES // CHUNK
     assert_same_result(reference_run, path)
-    assert not store.partial_dir(path).exists()
+    assert not checkpoints.partial_dir(path).exists()
 
 
 def test_a_worker_killed_during_the_run_is_retried(tmp_path, reference_run, small_config, client):
@@ -109,7 +109,7 @@ def test_a_task_that_fails_for_good_ends_the_run_and_keeps_finished_chunks(tmp_p
     message = str(info.value)
     assert "\n" not in message and "failed on the cluster after 4 tries" in message and "tpu" in message
     assert not path.exists()
-    done = store.done_chunks(path, SAMPLES // CHUNK)
+    done = checkpoints.done_chunks(path, SAMPLES // CHUNK)
     assert len(done) == len(saved) >= 4 and {0, 1, 2, 3} <= done
     run_mc(spec_of(small_config), path, resume=True, source=cluster.dask_source(client))
     assert_same_result(reference_run, path)
@@ -140,14 +140,14 @@ def test_client_killed_then_resumed_on_the_cluster(tmp_path, taichi_cpu, small_c
                             stderr=subprocess.PIPE, env=ENV, cwd=HERE, start_new_session=True)
     try:
         deadline = time.time() + 120
-        while time.time() < deadline and len(store.done_chunks(path, n_chunks)) < 3 and proc.poll() is None:
+        while time.time() < deadline and len(checkpoints.done_chunks(path, n_chunks)) < 3 and proc.poll() is None:
             time.sleep(0.01)
         proc.send_signal(signal.SIGKILL)  # the client
         proc.wait()
     finally:
         with __import__("contextlib").suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)  # its local workers, orphaned by the client's death
-    saved = len(store.done_chunks(path, n_chunks))  # (not a glob: chunk-*.npz also matches a temporary file)
+    saved = len(checkpoints.done_chunks(path, n_chunks))  # (not a glob: chunk-*.npz also matches a temporary file)
     assert 3 <= saved < n_chunks, f"the client should be killed part-way ({saved} of {n_chunks} chunks saved)"
     assert not path.exists()
     done = subprocess.run([sys.executable, "-m", "flaptaichi", *args, "--resume"], capture_output=True, text=True,

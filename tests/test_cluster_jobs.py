@@ -16,7 +16,7 @@ import pytest
 
 from cli_helpers import ENV, HERE, assert_user_error, cli
 from flaptaichi.run import cluster
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints
 from flaptaichi.studies import life, life_table
 
 FLIGHTS = (0, 60000, 120000)
@@ -75,14 +75,14 @@ def test_life_without_workers_ends_after_the_timeout_keeping_finished_chunks(tmp
 
     with pytest.raises(KeyboardInterrupt):
         life.run_life(spec, out, progress=stop_after_two)
-    assert store.done_chunks(out, spec.n_chunks) == {0, 1}
+    assert checkpoints.done_chunks(out, spec.n_chunks) == {0, 1}
     with distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=None, silence_logs=40) as empty, \
             distributed.Client(empty) as nobody:
         t0 = time.monotonic()
         with pytest.raises(cluster.NoWorkers, match="no Dask worker for 1 s"):
             life.run_life(spec, out, resume=True, executor=cluster.dask_source(nobody, worker_timeout=1.0))
         assert time.monotonic() - t0 < 30
-    assert store.done_chunks(out, spec.n_chunks) == {0, 1} and not out.exists()
+    assert checkpoints.done_chunks(out, spec.n_chunks) == {0, 1} and not out.exists()
     assert_same_life(life_reference, life.run_life(spec, out, resume=True, executor=on_cluster))
 
 
@@ -110,7 +110,7 @@ def test_sobol_blocks_on_the_cluster_are_bit_identical_and_resume(tmp_path, smal
     kwargs = dict(resamples=50, chunk=16)
     here, here_model = flap_sobol(small_config, ["takeoff_deflection_error_deg"], 64, SEED, **kwargs)
     out = tmp_path / "sobol.h5"
-    store.start_checkpoint(out, {"format": "test"})
+    checkpoints.start_checkpoint(out, {"format": "test"})
     arrived = []
 
     def stop_after_two(n: int) -> None:
@@ -121,7 +121,7 @@ def test_sobol_blocks_on_the_cluster_are_bit_identical_and_resume(tmp_path, smal
     with pytest.raises(KeyboardInterrupt):
         flap_sobol(small_config, ["takeoff_deflection_error_deg"], 64, SEED, checkpoint=out, progress=stop_after_two,
                    **kwargs)
-    assert store.done_chunks(out, 4) == {0, 1}
+    assert checkpoints.done_chunks(out, 4) == {0, 1}
     there, there_model = flap_sobol(small_config, ["takeoff_deflection_error_deg"], 64, SEED, executor=on_cluster,
                                     checkpoint=out, **kwargs)
     for field in ("first", "total", "first_low", "total_high", "variance", "convergence_total"):
@@ -155,7 +155,7 @@ def test_calibration_killed_after_three_evaluations_resumes_on_the_cluster(tmp_p
     args = (small_config, points, params, 2000, SEED, small_config.time.steps)
     whole = calibrate(*args, max_steps=4)
     out = tmp_path / "fit.toml"
-    store.start_checkpoint(out, {"format": "test"})
+    checkpoints.start_checkpoint(out, {"format": "test"})
 
     def stop_after_three(evaluation: int, chi2: float) -> None:
         if evaluation == 3:
@@ -217,14 +217,14 @@ def test_life_client_killed_then_resumed_on_the_cluster(tmp_path, life_reference
                             stderr=subprocess.PIPE, env=ENV, cwd=HERE, start_new_session=True)
     try:
         deadline = time.time() + 180
-        while time.time() < deadline and not store.done_chunks(out, spec.n_chunks) and proc.poll() is None:
+        while time.time() < deadline and not checkpoints.done_chunks(out, spec.n_chunks) and proc.poll() is None:
             time.sleep(0.01)
         proc.send_signal(signal.SIGKILL)  # the client
         proc.wait()
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)  # its local workers, orphaned by the client's death
-    saved = store.done_chunks(out, spec.n_chunks)
+    saved = checkpoints.done_chunks(out, spec.n_chunks)
     assert 1 <= len(saved) < spec.n_chunks, f"the client should be killed part-way ({len(saved)} chunks saved)"
     done = cli(*args, "--resume", timeout=300)
     assert done.returncode == 0, done.stderr

@@ -16,7 +16,7 @@ from flaptaichi.design.run import run_study
 from flaptaichi.design.verify import verify
 from flaptaichi.model.config import load_config
 from flaptaichi.reliability.estimate import estimate
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 
 def test_one_requirement_optimum_is_cheaper_and_passes_its_verification(small_config, taichi_cpu):

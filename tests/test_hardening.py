@@ -26,7 +26,7 @@ from flaptaichi.model.options import OptionError, value_range
 from flaptaichi.reliability import crude
 from flaptaichi.run import montecarlo
 from flaptaichi.run.montecarlo import RunError, RunSpec
-from flaptaichi.storage import checkpoints, files, lock, store
+from flaptaichi.storage import checkpoints, errors, files, lock, mc_writer, store
 from flaptaichi.studies import sweeps
 from flaptaichi.studies.mc_job import run_mc
 
@@ -71,7 +71,7 @@ def test_a_second_process_on_the_same_out_refuses_and_touches_nothing(tmp_path):
     """This process holds the lock of PATH as a running job does; `mc --resume` and `mc --force` started on
     PATH in other processes refuse in one line (exit 1) and leave the checkpoint as it was."""
     out = tmp_path / "busy.h5"
-    partial = store.partial_dir(out)
+    partial = checkpoints.partial_dir(out)
     partial.mkdir()
     (partial / "run.json").write_text("{}")
     before = sorted((p.name, p.read_bytes()) for p in partial.iterdir())
@@ -109,13 +109,13 @@ def test_disk_full_during_assembly_keeps_the_chunks_and_resumes_identically(tmp_
                                                                            monkeypatch):
     out = tmp_path / "full.h5"
     with monkeypatch.context() as m:
-        m.setattr(store.ResultWriter, "write_curves", enospc)
-        with pytest.raises(store.DiskFull) as info:
+        m.setattr(mc_writer.ResultWriter, "write_curves", enospc)
+        with pytest.raises(errors.DiskFull) as info:
             run_mc(spec_of(small_config), out)
     message = str(info.value)
     assert "no space left on the device of" in message and "--resume" in message and "\n" not in message
     assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
-    assert len(store.done_chunks(out, SAMPLES // CHUNK)) == SAMPLES // CHUNK
+    assert len(checkpoints.done_chunks(out, SAMPLES // CHUNK)) == SAMPLES // CHUNK
     assert run_mc(spec_of(small_config), out, resume=True).computed_samples == 0
     assert_same(out, reference)
 
@@ -128,7 +128,7 @@ def test_too_little_space_for_the_assembly_is_found_before_hdf5_writes(tmp_path,
     usage = shutil.disk_usage(tmp_path)
     with monkeypatch.context() as m:
         m.setattr(files.shutil, "disk_usage", lambda p: usage._replace(free=files.MIB))
-        with pytest.raises(store.DiskFull, match=r"writing it needs up to .* MiB, 1.0 MiB are free.*--resume"):
+        with pytest.raises(errors.DiskFull, match=r"writing it needs up to .* MiB, 1.0 MiB are free.*--resume"):
             run_mc(spec_of(small_config), out)
     assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
     assert run_mc(spec_of(small_config), out, resume=True).computed_samples == 0
@@ -140,15 +140,15 @@ def test_disk_full_while_saving_a_chunk_or_a_report_leaves_no_temporary_file(tmp
     out = tmp_path / "chunks.h5"
     with monkeypatch.context() as m:
         m.setattr(np, "savez", enospc)
-        with pytest.raises(store.DiskFull, match="--resume"):
+        with pytest.raises(errors.DiskFull, match="--resume"):
             run_mc(spec_of(small_config), out)
-    assert not list(store.partial_dir(out).glob("*.tmp*"))
+    assert not list(checkpoints.partial_dir(out).glob("*.tmp*"))
     from flaptaichi.report.markdown import write_report
 
     report_dir = tmp_path / "report"
     with monkeypatch.context() as m:
         m.setattr(Path, "write_text", enospc)
-        with pytest.raises(store.DiskFull, match="no space left"):
+        with pytest.raises(errors.DiskFull, match="no space left"):
             write_report(reference, [], report_dir)
     assert not (report_dir / "report.md").exists() and not list(report_dir.glob("*.tmp"))
 
@@ -194,8 +194,8 @@ def test_tampered_chunks_are_recomputed_and_the_result_is_identical(tmp_path, re
                          ids=["list", "null", "string", "nested"])
 def test_run_json_that_is_not_an_object_is_one_line(tmp_path, small_config, text):
     out = tmp_path / "meta.h5"
-    store.partial_dir(out).mkdir()
-    (store.partial_dir(out) / "run.json").write_text(text)
+    checkpoints.partial_dir(out).mkdir()
+    (checkpoints.partial_dir(out) / "run.json").write_text(text)
     with pytest.raises(store.StoreError) as info:
         run_mc(spec_of(small_config), out, resume=True)
     assert "run.json" in str(info.value) and "--force" in str(info.value) and len(str(info.value)) < 300
@@ -207,7 +207,7 @@ def test_a_checkpoint_appears_whole_or_not_at_all(tmp_path, small_config, monkey
         m.setattr(checkpoints, "atomic_write_text", lambda *a: (_ for _ in ()).throw(Interrupt()))
         with pytest.raises(Interrupt):  # killed between making the directory and writing run.json
             run_mc(spec_of(small_config), out)
-    assert not store.partial_dir(out).exists()
+    assert not checkpoints.partial_dir(out).exists()
     run_mc(spec_of(small_config, family=0), out)  # the leftover staging directory does not stand in the way
     assert out.exists() and not list(tmp_path.glob("*.partial*"))
 
@@ -226,7 +226,7 @@ def test_a_cluster_without_workers_ends_the_run_and_keeps_the_finished_chunks(tm
 
         with pytest.raises(cluster.NoWorkers, match="no Dask worker for 1 s"):
             run_mc(spec_of(small_config), out, source=two_here_then_cluster)
-    assert store.done_chunks(out, SAMPLES // CHUNK) == {0, 1}
+    assert checkpoints.done_chunks(out, SAMPLES // CHUNK) == {0, 1}
     run_mc(spec_of(small_config), out, resume=True)
     assert_same(out, reference)
 

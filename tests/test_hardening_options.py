@@ -21,7 +21,7 @@ from flaptaichi.calibration.targets import TargetError, read_targets
 from flaptaichi.model.config import load_config
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.run.montecarlo import RunError, RunSpec
-from flaptaichi.storage import reliability_file, store
+from flaptaichi.storage import checkpoints, reliability_file, store
 from flaptaichi.studies import life, rare_sweep, wear_model
 from flaptaichi.studies.mc_job import run_mc
 
@@ -210,7 +210,7 @@ def test_resume_with_another_configuration_is_refused_by_every_resumable_command
         run_mc(RunSpec(other, samples=40, chunk=20, only="limit-states", threads=2), out, resume=True)
 
     life_out = tmp_path / "life.h5"
-    store.start_checkpoint(life_out, life.LifeSpec(small_config, (0,), 10).identity())
+    checkpoints.start_checkpoint(life_out, life.LifeSpec(small_config, (0,), 10).identity())
     with pytest.raises(RunError, match="config_sha256"):
         life.check_output(life.LifeSpec(other, (0,), 10), life_out, resume=True, force=False)
 

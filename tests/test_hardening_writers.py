@@ -14,7 +14,7 @@ import pytest
 
 from cli_helpers import cli_many
 from flaptaichi.run.montecarlo import RunError
-from flaptaichi.storage import files, lock, store
+from flaptaichi.storage import checkpoints, errors, files, lock, store
 from flaptaichi.studies import life, life_table
 
 
@@ -94,15 +94,15 @@ def test_a_full_disk_is_found_before_any_hdf5_write(tmp_path, monkeypatch, kind)
     leaves neither the file nor PATH.tmp."""
     path = tmp_path / "full.h5"
     little_space(monkeypatch, tmp_path)
-    with pytest.raises(store.DiskFull) as info:
+    with pytest.raises(errors.DiskFull) as info:
         format_files.WRITERS[kind](path)
     assert f"no space left on the device of {str(path)!r}" in str(info.value)
     assert not path.exists() and not path.with_name("full.h5.tmp").exists()
 
 
 def full_text(path, text):
-    """store.write_text on a full disk (atomic_file turns ENOSPC into this)."""
-    raise store.DiskFull(f"no space left on the device of {str(path)!r}")
+    """files.atomic_write_text on a full disk (atomic_file turns ENOSPC into this)."""
+    raise errors.DiskFull(f"no space left on the device of {str(path)!r}")
 
 
 def test_life_tables_lost_to_a_full_disk_come_back_with_resume(tmp_path, taichi_cpu, small_config, monkeypatch):
@@ -110,9 +110,9 @@ def test_life_tables_lost_to_a_full_disk_come_back_with_resume(tmp_path, taichi_
     out = tmp_path / "life.h5"
     with monkeypatch.context() as m:
         m.setattr(life_table.store, "write_text", full_text)  # the tables, after the HDF5 file
-        with pytest.raises(store.DiskFull, match="--resume"):
+        with pytest.raises(errors.DiskFull, match="--resume"):
             life.run_life(spec, out)
-    assert out.exists() and not store.partial_dir(out).exists()
+    assert out.exists() and not checkpoints.partial_dir(out).exists()
     assert not out.with_suffix(".csv").exists() and not out.with_suffix(".md").exists()
     assert life.check_output(spec, out, resume=True, force=False) is False  # the command line lets it through
     table = life.run_life(spec, out, resume=True)

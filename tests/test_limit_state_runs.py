@@ -14,7 +14,7 @@ import xarray as xr
 from cli_helpers import cli, cli_background
 from flaptaichi.run import montecarlo
 from flaptaichi.run.montecarlo import RunError, RunSpec
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints, store
 from flaptaichi.studies import sweeps
 from flaptaichi.studies.mc_job import run_mc
 
@@ -99,11 +99,11 @@ def test_killed_limit_state_run_resumes_to_the_same_counts(tmp_path):
             "--chunk", "2000", "--steps", "40", "--wear", "0.012", "--threads", "1", "--quiet"]
     proc = cli_background(*args, "--out", str(path))
     deadline = time.time() + 240
-    while time.time() < deadline and len(store.done_chunks(path, 30)) < 2 and proc.poll() is None:
+    while time.time() < deadline and len(checkpoints.done_chunks(path, 30)) < 2 and proc.poll() is None:
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    saved = len(store.done_chunks(path, 30))
+    saved = len(checkpoints.done_chunks(path, 30))
     assert 2 <= saved < 30, "the run should be killed part-way"
     done = cli(*args, "--out", str(path), "--resume")
     assert done.returncode == 0, done.stderr

@@ -16,7 +16,7 @@ from flaptaichi.model.options import OptionError, count
 from flaptaichi.reference import numpy_model as reference
 from flaptaichi.run import montecarlo
 from flaptaichi.run.montecarlo import RunSpec
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints, nominal_file, store
 from flaptaichi.studies import mc_job
 from flaptaichi.studies.mc_job import run_mc
 
@@ -100,7 +100,7 @@ def test_file_layout_and_statistics(reference_run, small_config):
 def test_nominal_run_stores_a_trajectory_that_balances_power(tmp_path, taichi_cpu, small_config):
     path = mc_job.run_nominal(small_config, tmp_path / "nominal.h5")
     with h5py.File(path) as f:
-        assert f.attrs["format"] == store.NOMINAL_FORMAT
+        assert f.attrs["format"] == nominal_file.FORMAT
         state = np.stack([f["nominal/state"][n][()] for n in STATE_NAMES], axis=1)
         x = np.stack([f["nominal/unknowns"][n][()] for n in UNKNOWNS], axis=1)
         units = {n: f[f"nominal/{g}/{n}"].attrs["units"] for g, names in (("state", STATE_NAMES),
@@ -120,7 +120,7 @@ def test_refuses_to_overwrite_and_to_resume_a_different_run(tmp_path, reference_
     with pytest.raises(montecarlo.RunError, match="already exists"):
         run_mc(spec, reference_run)
     path = tmp_path / "x.h5"
-    store.start_checkpoint(path, mc_job.identity(spec))
+    checkpoints.start_checkpoint(path, mc_job.identity(spec))
     with pytest.raises(montecarlo.RunError, match="interrupted run exists"):
         run_mc(spec, path)
     with pytest.raises(montecarlo.RunError, match="seed"):
@@ -134,14 +134,14 @@ def test_killed_run_resumes_to_identical_file(tmp_path, reference_run):
     args = ["mc", "--samples", str(SMALL), "--seed", "5", "--chunk", str(chunk), "--family", str(SMALL),
             "--steps", "40", "--threads", "1", "--out", str(path), "--quiet"]
     proc = cli_background(*args)
-    partial = store.partial_dir(path)
+    partial = checkpoints.partial_dir(path)
     deadline = time.time() + 240
     n_chunks = SMALL // chunk
     while time.time() < deadline and len(list(partial.glob("chunk-???????.npz"))) < 2 and proc.poll() is None:
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    saved = len(store.done_chunks(path, n_chunks))
+    saved = len(checkpoints.done_chunks(path, n_chunks))
     assert 2 <= saved < n_chunks, "the run should be killed part-way"
     assert not path.exists()
     assert cli(*args).returncode == 2  # an interrupted run exists: refuses without --resume
@@ -202,7 +202,7 @@ def test_arch_cuda_without_a_gpu_is_one_line_and_leaves_nothing(tmp_path):
         return
     assert result.returncode == 2 and result.stderr.strip().splitlines() == [
         "flaptaichi: error: --arch cuda: no cuda device is available to Taichi on this machine"]
-    assert not out.exists() and not store.partial_dir(out).exists()
+    assert not out.exists() and not checkpoints.partial_dir(out).exists()
 
 
 def test_a_damaged_chunk_is_recomputed_on_resume(tmp_path, reference_run, small_config):
@@ -210,7 +210,7 @@ def test_a_damaged_chunk_is_recomputed_on_resume(tmp_path, reference_run, small_
     path = tmp_path / "damaged.h5"
     with pytest.raises(Interrupt):
         run_mc(spec, path, source=stop_after(2))
-    chunk0 = store.partial_dir(path) / "chunk-0000000.npz"
+    chunk0 = checkpoints.partial_dir(path) / "chunk-0000000.npz"
     chunk0.write_bytes(chunk0.read_bytes()[:500])  # truncated on disk
     summary = run_mc(spec, path, resume=True)
     assert summary.computed_samples == SMALL - 128  # chunk 0 again, and chunk 2

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cli_helpers import assert_user_error, cli, cli_background, cli_many
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 SMALL = ("--steps", "40", "--quiet")
 

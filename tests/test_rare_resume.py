@@ -10,7 +10,8 @@ import pytest
 from flaptaichi.reliability.estimate import run_method
 from flaptaichi.reliability.model import AnalyticLimitFunction
 from flaptaichi.storage import reliability_file
-from flaptaichi.storage.store import StoreError, partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
+from flaptaichi.storage.store import StoreError
 
 D = 10
 IDENTITY = {"format": reliability_file.FORMAT, "method": "x", "seed": 1}

@@ -14,7 +14,7 @@ from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import estimate_curve
 from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.montecarlo import RunSpec
-from flaptaichi.storage import store
+from flaptaichi.storage import store, sweep_file
 from flaptaichi.studies.convergence import convergence_study, cumulative_cv, sample_counts, stable_from
 from flaptaichi.studies.curves import error_curves, force_families
 from flaptaichi.studies.mc_job import run_mc
@@ -182,7 +182,7 @@ def test_force_families_relations(result):
 # ------------------------------------------------------------------------------------------------ CLI
 def test_cli_convergence_and_wear(small, tmp_path, result):
     sweep_like = tmp_path / "sweep.h5"
-    store.write_sweep(sweep_like, {"parameter": "wear", "limit_state": "deflection_accuracy"},
+    sweep_file.write_sweep(sweep_like, {"parameter": "wear", "limit_state": "deflection_accuracy"},
                       [("000", small, {"value": 0.012})], {"value": np.array([0.012])})
     calls = [("convergence", str(small), "--points", "12"),
              ("wear", "--hinge", "0.01", "--track", "0.002", str(small)),

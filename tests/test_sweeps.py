@@ -9,7 +9,7 @@ import pytest
 
 from cli_helpers import cli_many
 from flaptaichi.run.montecarlo import RunError
-from flaptaichi.storage import store
+from flaptaichi.storage import store, sweep_file
 from flaptaichi.studies import sweeps
 
 STEPS = 100
@@ -60,7 +60,7 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
     assert back.parameter == "wear" and back.limit_state == "deflection_accuracy"
     for a, b in zip(back.rows, wear_sweep.rows, strict=False):
         assert a.keys() == b.keys() and a == pytest.approx(b)
-    with store.open_h5(out, store.SWEEP_FORMAT) as f:
+    with store.open_h5(out, sweep_file.FORMAT) as f:
         assert f.attrs["parameter"] == "wear" and f.attrs["limit_state"] == "deflection_accuracy"
         assert len(f["points"]) == 3
         g = f["points/001"]

@@ -39,7 +39,7 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
     from flaptaichi.calibration.targets import check_expressible, read_targets
     from flaptaichi.model.config import read_layer
     from flaptaichi.run import engine
-    from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage import checkpoints, reliability_file
     from flaptaichi.storage.files import atomic_write_text
 
     cfg = load_config(config, set=set, steps=steps)
@@ -68,7 +68,7 @@ def calibrate(*, target: Sequence[str], vary: Sequence[str], out: str | Path = "
                           executor=units, saved=EvaluationStore(out))
     base = str(config) if config is not None else "the shipped configs/flap_mechanism.toml"
     atomic_write_text(out, overlay_text(fit, base, base_layer))  # first: the fit is kept whatever stdout
-    store.discard_checkpoint(out)
+    checkpoints.discard_checkpoint(out)
     lines = [*summary_lines(fit), *parameter_lines(fit), *(f"warning: {w}" for w in fit.warnings),
              *point_lines(fit), f"wrote {out}"]
     return CalibrationRun(out, lines, fit=fit)

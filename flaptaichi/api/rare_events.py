@@ -98,7 +98,7 @@ def _estimate_into(cfg: Config, limit: str, out: Path, run: dict[str, Any], resu
     from flaptaichi.reliability.estimate import estimate
     from flaptaichi.reliability.fixed_samples import fixed_count_result
     from flaptaichi.run.cluster import TaskFailed
-    from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage import checkpoints, reliability_file
     from flaptaichi.storage.lock import output_lock
 
     identity = reliability_file.identity(cfg, limit, run["method"], run["seed"], run["cov"], run["budget"],
@@ -117,7 +117,7 @@ def _estimate_into(cfg: Config, limit: str, out: Path, run: dict[str, Any], resu
         if run["fixed"]:
             result = fixed_count_result(result)
         if result.diagnostics.get("reason") == "no_failure":
-            store.discard_checkpoint(out)
+            checkpoints.discard_checkpoint(out)
             raise OptionError(f"--max-evaluations = {run['max_evaluations']!r}: the {limit} limit state never failed "
                               f"within {result.evaluations:,} evaluations ({run['method']}: {result.message}); raise "
                               "--max-evaluations or use --method form")

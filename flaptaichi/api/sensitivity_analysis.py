@@ -95,7 +95,7 @@ def _reliability_sensitivity(cmd: Any, path: Path, limit: str | None, scale: str
     from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.run import engine
     from flaptaichi.sensitivity.from_result import reliability_sensitivity
-    from flaptaichi.storage import provenance, sensitivity_file, store
+    from flaptaichi.storage import files, provenance, sensitivity_file, store
     from flaptaichi.studies.convergence import result_config
 
     if limit is None:
@@ -115,7 +115,7 @@ def _reliability_sensitivity(cmd: Any, path: Path, limit: str | None, scale: str
                                "config_toml": study.config.toml_text, "command": command_text("sensitivity", command),
                                "git_commit": provenance.git_commit(), "created": provenance.created(),
                                **provenance.versions()}, study.design_points)
-        written.append(store.write_text(out.with_suffix(".md"), score_table(study.score,
+        written.append(files.atomic_write_text(out.with_suffix(".md"), score_table(study.score,
                                                                             design_points=study.design_points)))
         lines.append("wrote " + ", ".join(str(p) for p in written))
     return SensitivityRun(out, lines, study=study)

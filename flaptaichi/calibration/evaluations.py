@@ -18,7 +18,7 @@ from flaptaichi.calibration.predict import PointValue, Prediction
 from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.model.config import Config
 from flaptaichi.reliability.intervals import ReliabilityEstimate
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints
 
 FORMAT = "flaptaichi-calibration-evaluations"
 
@@ -39,7 +39,7 @@ class EvaluationStore:
     def __init__(self, out: Path) -> None:
         self.out = Path(out)
         self.saved: dict[bytes, Prediction] = {}
-        while (arrays := store.load_chunk(self.out, len(self.saved))) is not None:
+        while (arrays := checkpoints.load_chunk(self.out, len(self.saved))) is not None:
             self.saved[arrays["z"].tobytes()] = _prediction(arrays)
 
     def get(self, z: np.ndarray) -> Prediction | None:
@@ -47,7 +47,7 @@ class EvaluationStore:
 
     def put(self, z: np.ndarray, prediction: Prediction) -> None:
         z = np.asarray(z, dtype=float)
-        store.save_chunk(self.out, len(self.saved), {"z": z, **_arrays(prediction)})
+        checkpoints.save_chunk(self.out, len(self.saved), {"z": z, **_arrays(prediction)})
         self.saved[z.tobytes()] = prediction
 
 

@@ -30,9 +30,10 @@ from flaptaichi.run.cluster import (
 )
 from flaptaichi.run.engine import EngineError, quiet_taichi
 from flaptaichi.run.montecarlo import RunError
+from flaptaichi.storage.checkpoints import partial_dir
 from flaptaichi.storage.errors import DiskFull, is_disk_full
 from flaptaichi.storage.lock import OutputBusy
-from flaptaichi.storage.store import StoreError, partial_dir
+from flaptaichi.storage.store import StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Monte Carlo reliability of an aircraft flap mechanism (Taichi kernel, HDF5 results).")

@@ -74,7 +74,7 @@ def calibrate(
 ) -> None:
     """Fit config keys so the model matches target reliabilities or output statistics (bounded least squares in
     probit space, the limit-state kernel, common random numbers); write the fitted values as a TOML overlay."""
-    from flaptaichi.storage import store
+    from flaptaichi.storage import checkpoints
 
     try:
         run = api.calibrate(target=target, vary=vary, out=out, samples=samples, seed=seed, config=config,
@@ -82,10 +82,10 @@ def calibrate(
                             quiet=quiet, scheduler=scheduler,
                             worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler))
     except KeyboardInterrupt:
-        fail(f"interrupted: finished objective evaluations are kept in {store.partial_dir(out)}; "
+        fail(f"interrupted: finished objective evaluations are kept in {checkpoints.partial_dir(out)}; "
              "run the same command with --resume to finish", code=130)
     except TaskFailed as exc:  # a block failed for good on the cluster, or no worker came
-        fail(f"{exc}; the finished objective evaluations are kept in {store.partial_dir(out)}; "
+        fail(f"{exc}; the finished objective evaluations are kept in {checkpoints.partial_dir(out)}; "
              "fix the cause and run the same command with --resume to finish", code=1)
     typer.echo(run.summary())
 
@@ -113,7 +113,7 @@ def compare(
     from flaptaichi.calibration.compare import comparison_lines
     from flaptaichi.calibration.targets import check_expressible
     from flaptaichi.run import engine
-    from flaptaichi.storage import store
+    from flaptaichi.storage import files
 
     models = {"shipped default": _config(None, None, None, steps, sets=set_)}
     stems = [path.stem for path in config or []]
@@ -129,6 +129,6 @@ def compare(
     steps_used = next(iter(models.values())).time.steps
     with executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
         lines = comparison_lines(points, models, n, n_seed, steps_used, units)
-    store.write_text(out, "\n".join(lines) + "\n")
+    files.atomic_write_text(out, "\n".join(lines) + "\n")
     for line in [*lines, f"wrote {out}"]:
         typer.echo(line)

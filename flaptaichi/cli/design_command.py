@@ -89,7 +89,7 @@ def design(
     from flaptaichi.model.config import config_digest
     from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
-    from flaptaichi.storage import design_file, reliability_file, store
+    from flaptaichi.storage import checkpoints, design_file, reliability_file
     from flaptaichi.storage.files import atomic_write_text
     from flaptaichi.storage.lock import output_lock
 
@@ -117,7 +117,7 @@ def design(
                               checkpoint=lambda stage: design_file.StageCheckpoint(out, stage),
                               progress=None if quiet else typer.echo)
         except KeyboardInterrupt:
-            fail(f"interrupted: the finished outer iterations are kept in {store.partial_dir(out)}; "
+            fail(f"interrupted: the finished outer iterations are kept in {checkpoints.partial_dir(out)}; "
                  "run the same command with --resume to finish", code=130)
         verification = [f"verification ({v.result.method}, fresh seed): {v.label}: {v.verdict}; pf "
                         + (f"{v.result.failure_probability:.3g} [{v.result.pf_lower:.3g}, {v.result.pf_upper:.3g}] "

@@ -37,7 +37,7 @@ from flaptaichi.cli.cluster_options import (
 from flaptaichi.model import constraints
 from flaptaichi.model.options import SAMPLES_MEANING, choice, count, number
 from flaptaichi.run.cluster import TaskFailed  # (no Dask import)
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 
 def with_method(argv: list[str], method: str) -> str:

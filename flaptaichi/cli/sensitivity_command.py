@@ -145,7 +145,7 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     if not input_space(cfg).names:
         fail("the configuration has no random input (every tolerance is 0): there is no Sobol' index to compute")
     from flaptaichi.model.config import config_digest
-    from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage import checkpoints, reliability_file
 
     identity = {"format": "flaptaichi-sensitivity", "config_sha256": config_digest(cfg), "output": output,
                 "samples": n, "seed": seed_value, "sequence": seq, "chunk": rows}
@@ -159,15 +159,15 @@ def _sobol(output: str, cfg, samples, seed, sequence, bootstrap, chunk, out: Opt
     except ValueError as exc:  # too few base rows simulated in every block
         fail(f"--output {output}: {exc}; no index can be estimated (check the configuration's tolerances)")
     except KeyboardInterrupt:
-        fail(f"interrupted: finished blocks are kept in {store.partial_dir(out)}; "
+        fail(f"interrupted: finished blocks are kept in {checkpoints.partial_dir(out)}; "
              "run the same command with --resume to finish", code=130)
     except TaskFailed as exc:  # a block failed for good on the cluster, or no worker came
-        fail(f"{exc}; the finished blocks are kept in {store.partial_dir(out)}; "
+        fail(f"{exc}; the finished blocks are kept in {checkpoints.partial_dir(out)}; "
              "fix the cause and run the same command with --resume to finish", code=1)
     wall = time.perf_counter() - t0
     written = sensitivity_file.write_sobol(out, res, _sobol_attrs(cfg, model, seed_value, seq, wall),
                                            flap.group_members(cfg))
-    store.discard_checkpoint(out)
+    checkpoints.discard_checkpoint(out)
     written.append(figure_base.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
     for line in sobol_lines(res, model.status_counts, wall, model.limit_selection):
         typer.echo(line)
@@ -225,7 +225,7 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
     from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.run import engine
     from flaptaichi.sensitivity.from_result import TooFewFailures, reliability_sensitivity
-    from flaptaichi.storage import provenance, sensitivity_file, store
+    from flaptaichi.storage import files, provenance, sensitivity_file, store
     from flaptaichi.studies.convergence import result_config
 
     if limit is None:
@@ -257,7 +257,7 @@ def _reliability(path: Path, limit: Optional[str], scale: Optional[str], chunk: 
                                "git_commit": provenance.git_commit(), "created": provenance.created(),
                                **provenance.versions()}, study.design_points)
         table = score_table(study.score, design_points=study.design_points)
-        written.append(store.write_text(out.with_suffix(".md"), table))
+        written.append(files.atomic_write_text(out.with_suffix(".md"), table))
         typer.echo("wrote " + ", ".join(str(p) for p in written))
 
 

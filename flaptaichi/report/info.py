@@ -12,7 +12,7 @@ from flaptaichi.display import printable
 from flaptaichi.report.conditions import conditions, one_line, threshold_range_text
 from flaptaichi.report.figures_rare import is_estimate, not_converged_text
 from flaptaichi.report.inputs import read_input
-from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store, thresholds_file
+from flaptaichi.storage import life_file, reliability_file, sensitivity_file, store, sweep_file, thresholds_file
 
 TOP = 5   # Sobol' inputs listed per output
 SWEPT = {"wear": "wear Δ", "friction": "μ"}   # a sweep's swept quantity: not one of its conditions
@@ -98,7 +98,7 @@ def _thresholds(item: Any) -> list[str]:
 
 
 VIEWS = {reliability_file.FORMAT: _reliability, reliability_file.SWEEP_FORMAT: _rare_sweep,
-         store.SWEEP_FORMAT: _sweep, sensitivity_file.FORMAT: _sobol, life_file.FORMAT: _life,
+         sweep_file.FORMAT: _sweep, sensitivity_file.FORMAT: _sobol, life_file.FORMAT: _life,
          thresholds_file.FORMAT: _thresholds}
 
 

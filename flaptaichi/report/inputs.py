@@ -12,9 +12,17 @@ from typing import Any
 import h5py
 
 from flaptaichi.display import printable
-from flaptaichi.storage import design_file, life_file, reliability_file, sensitivity_file, store, thresholds_file
+from flaptaichi.storage import (
+    design_file,
+    life_file,
+    reliability_file,
+    sensitivity_file,
+    store,
+    sweep_file,
+    thresholds_file,
+)
 
-FORMATS = (store.FORMAT, store.SWEEP_FORMAT, reliability_file.FORMAT, reliability_file.SWEEP_FORMAT,
+FORMATS = (store.FORMAT, sweep_file.FORMAT, reliability_file.FORMAT, reliability_file.SWEEP_FORMAT,
            sensitivity_file.FORMAT, life_file.FORMAT, thresholds_file.FORMAT, design_file.FORMAT)
 
 
@@ -32,7 +40,7 @@ def _content(path: Path, kind: str) -> Any:
 
     if kind == store.FORMAT:
         return store.read_mc(path)
-    if kind == store.SWEEP_FORMAT:
+    if kind == sweep_file.FORMAT:
         return sweeps.read_sweep(path)
     if kind == reliability_file.SWEEP_FORMAT:
         return reliability_file.read_sweep(path)

@@ -32,7 +32,16 @@ from flaptaichi.report.markdown_rare import (
 from flaptaichi.report.markdown_sensitivity import sobol_table
 from flaptaichi.report.markdown_sweep import sweep_sections
 from flaptaichi.report.text_format import table as _table
-from flaptaichi.storage import design_file, life_file, reliability_file, sensitivity_file, store, thresholds_file
+from flaptaichi.storage import (
+    design_file,
+    files,
+    life_file,
+    reliability_file,
+    sensitivity_file,
+    store,
+    sweep_file,
+    thresholds_file,
+)
 
 SENSITIVITY_TOP = 10  # inputs listed per output in the report's Sensitivity tables
 
@@ -102,7 +111,7 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
         lines += exceedance_sections(mcs, rare, emit, of(thresholds_file.FORMAT))
     overlay = [p for item in rare_sweeps for p in sweep_points(item)]
     overlay += [p for item in rare for p in result_points(item)]
-    lines += sweep_sections([item.content for item in of(store.SWEEP_FORMAT)], overlay, emit)
+    lines += sweep_sections([item.content for item in of(sweep_file.FORMAT)], overlay, emit)
     lines += _sobol_sections(of(sensitivity_file.FORMAT), emit)
     lines += _life_sections(of(life_file.FORMAT), emit)
     lines += rare_sections(rare, emit)
@@ -115,7 +124,7 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
     report = out / "report.md"
     # every line escaped: names and texts from the files (factor names, messages) carry no terminal control
     text = "\n".join(printable(line) for line in text.split("\n"))
-    store.write_text(report, text)  # atomic; DiskFull if the disk is full
-    store.write_text(out / "report.html", to_html(text, out))
+    files.atomic_write_text(report, text)  # atomic; DiskFull if the disk is full
+    files.atomic_write_text(out / "report.html", to_html(text, out))
     output_dir.finish(out, [f.path.name for f in emit.figures] + ["report.md", "report.html"], previous)
     return report

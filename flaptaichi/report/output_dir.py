@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from flaptaichi.storage import store
+from flaptaichi.storage import files, store
 
 MANIFEST = "manifest.json"
 
@@ -36,4 +36,4 @@ def finish(out: Path, written: list[str], previous: list[str]) -> None:
     for name in previous:
         if name not in written and name != MANIFEST:
             (out / name).unlink(missing_ok=True)
-    store.write_text(out / MANIFEST, json.dumps({"files": sorted(written)}, indent=1) + "\n")
+    files.atomic_write_text(out / MANIFEST, json.dumps({"files": sorted(written)}, indent=1) + "\n")

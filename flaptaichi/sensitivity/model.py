@@ -23,7 +23,7 @@ from flaptaichi.run import engine, montecarlo
 from flaptaichi.run.units import IN_PROCESS, Executor
 from flaptaichi.sensitivity.design import Factor, SaltelliDesign, saltelli_design, single_factors
 from flaptaichi.sensitivity.sobol import SobolIndices, analyse, evaluate
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints
 
 TAKEOFF_ERROR = "takeoff_deflection_error_deg"
 #: output -> the limit-state selection of `engine.limit_state_chunk` that computes it
@@ -143,14 +143,14 @@ def design_values(design: SaltelliDesign, model: FlapModel, chunk: int, executor
         if progress:
             progress(y.shape[0] * y.shape[1])
 
-    done = store.done_chunks(checkpoint, len(parts)) if checkpoint is not None else set()
+    done = checkpoints.done_chunks(checkpoint, len(parts)) if checkpoint is not None else set()
     for index in sorted(done):
-        arrays = store.load_chunk(checkpoint, index)
+        arrays = checkpoints.load_chunk(checkpoint, index)
         arrived(index, arrays["y"], dict(zip(STATUS, arrays["status_counts"].tolist(), strict=True)))
     todo = [i for i in range(len(parts)) if i not in done]
     for position, (y, counts) in executor.map(block_values, [parts[i] for i in todo], (model,), what="block"):
         if checkpoint is not None:
-            store.save_chunk(checkpoint, todo[position],
+            checkpoints.save_chunk(checkpoint, todo[position],
                              {"y": y, "status_counts": np.array([counts[name] for name in STATUS])})
         arrived(todo[position], y, counts)
     return np.concatenate(values, axis=1)

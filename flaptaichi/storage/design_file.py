@@ -17,7 +17,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi.storage import provenance, store
+from flaptaichi.storage import checkpoints, provenance, store
 from flaptaichi.storage.files import atomic_file
 from flaptaichi.storage.store import StoreError
 
@@ -33,10 +33,10 @@ class StageCheckpoint:
         self.path, self.stage = Path(path), stage
 
     def load(self) -> dict[str, np.ndarray] | None:
-        return store.load_chunk(self.path, self.stage)
+        return checkpoints.load_chunk(self.path, self.stage)
 
     def save(self, arrays: dict[str, np.ndarray]) -> None:
-        store.save_chunk(self.path, self.stage, arrays)
+        checkpoints.save_chunk(self.path, self.stage, arrays)
 
 
 def _allocation(group: h5py.Group, a: Any) -> None:
@@ -84,7 +84,7 @@ def write_design(path: Path, study: Any, shipped: np.ndarray, shipped_cost: floa
                 "pf_upper": math.nan if r.pf_upper is None else r.pf_upper,
                 "cov": math.nan if r.coefficient_of_variation is None else r.coefficient_of_variation,
                 "evaluations": r.evaluations, "confidence": r.confidence, "method": r.method, "message": r.message})
-    store.discard_checkpoint(path)
+    checkpoints.discard_checkpoint(path)
     return path
 
 

@@ -10,7 +10,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi.storage.store import _attach, _dimension
+from flaptaichi.storage.h5_datasets import attach, dimension
 
 HISTORY_COLUMNS = ("evaluations", "pf", "pf_lower", "pf_upper")
 POINT_AXES = ("design_point", "input")
@@ -55,7 +55,7 @@ def name_dimensions(group: h5py.Group, diagnostics: h5py.Group) -> None:
                     scale = group.create_dataset(key, data=np.array(values, dtype=h5py.string_dtype()))
                     scale.make_scale(key)
                 else:
-                    scale = _dimension(group, key, size)
+                    scale = dimension(group, key, size)
                 scales[(key, size)] = scale
             chosen.append(scales[(key, size)])
-        _attach(ds, *chosen)
+        attach(ds, *chosen)

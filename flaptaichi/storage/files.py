@@ -49,10 +49,13 @@ def atomic_file(file: Path) -> Iterator[Path]:
         raise
 
 
-def atomic_write_text(file: Path, text: str) -> None:
-    """Write `text` to `file` through `file.tmp` (removed again if the write fails; DiskFull if it is full)."""
+def atomic_write_text(file: str | Path, text: str) -> Path:
+    """Write `text` to `file` through `file.tmp` (removed again if the write fails; DiskFull if it is full); the
+    path written."""
+    file = Path(file)
     with atomic_file(file) as tmp:
         tmp.write_text(text, encoding="utf-8")
+    return file
 
 
 def check_output_path(path: Path, option: str = "--out") -> None:

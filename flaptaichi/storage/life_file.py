@@ -16,7 +16,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi.storage import provenance, store
+from flaptaichi.storage import checkpoints, provenance
 from flaptaichi.storage.formats import LIFE_RELIABILITY_UNITS
 from flaptaichi.storage.outputs import data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, open_h5
@@ -81,7 +81,7 @@ class EstimateCheckpoint:
         self.written, self.pending = -math.inf, None
 
     def load(self) -> dict[str, np.ndarray] | None:
-        return store.load_chunk(self.path, self.index)
+        return checkpoints.load_chunk(self.path, self.index)
 
     def save(self, arrays: dict[str, np.ndarray]) -> None:
         self.pending = arrays
@@ -90,12 +90,12 @@ class EstimateCheckpoint:
 
     def flush(self) -> None:
         if self.pending is not None:
-            store.save_chunk(self.path, self.index, self.pending)
+            checkpoints.save_chunk(self.path, self.index, self.pending)
             self.pending, self.written = None, time.monotonic()
 
     def finished(self) -> dict[str, np.ndarray] | None:
         """The finished estimate's numbers, if this run already has them."""
-        return store.load_chunk(self.path, self.index + 1)
+        return checkpoints.load_chunk(self.path, self.index + 1)
 
     def finish(self, arrays: dict[str, np.ndarray]) -> None:
-        store.save_chunk(self.path, self.index + 1, arrays)
+        checkpoints.save_chunk(self.path, self.index + 1, arrays)

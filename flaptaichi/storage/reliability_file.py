@@ -4,7 +4,7 @@ Layout (docs/reference/files.md): root attributes (format "flaptaichi-reliabilit
 provenance); group `/reliability/<limit state>` with the attributes of `ProbabilityResult.attributes()` plus
 `wall_time_s`; its subgroup `diagnostics` holds every array diagnostic as a dataset and every scalar or text one
 as an attribute (lists of names as JSON text). The file is written to PATH.tmp and renamed. While a run goes,
-the estimator's whole state is kept atomically in PATH.partial/state (store.py's checkpoint files), beside
+the estimator's whole state is kept atomically in PATH.partial/state (checkpoints.py), beside
 run.json with the run's identity, at most once every CHECKPOINT_INTERVAL_S seconds and on Ctrl-C; `--resume`
 continues from there (a kill -9 loses at most the last interval's work).
 """
@@ -21,7 +21,7 @@ import numpy as np
 
 from flaptaichi.model.config import Config
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.storage import provenance, store
+from flaptaichi.storage import checkpoints, provenance, store
 from flaptaichi.storage.diagnostic_dims import name_dimensions
 from flaptaichi.storage.files import check_output_path
 from flaptaichi.storage.outputs import data_bytes, h5_output
@@ -45,7 +45,7 @@ class FileCheckpoint:
         self.pending: dict[str, np.ndarray] | None = None
 
     def load(self) -> dict[str, np.ndarray] | None:
-        return store.load_chunk(self.path, STATE)
+        return checkpoints.load_chunk(self.path, STATE)
 
     def save(self, arrays: dict[str, np.ndarray]) -> None:
         self.pending = arrays
@@ -54,7 +54,7 @@ class FileCheckpoint:
 
     def flush(self) -> None:
         if self.pending is not None:
-            store.save_chunk(self.path, STATE, self.pending)
+            checkpoints.save_chunk(self.path, STATE, self.pending)
             self.pending, self.written = None, time.monotonic()
 
 
@@ -89,7 +89,7 @@ def matches(path: Path, run: dict[str, Any]) -> bool:
 def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> FileCheckpoint:
     """Check the output path before any work and open (or continue) the checkpoint."""
     check_output_path(out)
-    partial = store.partial_dir(out)
+    partial = checkpoints.partial_dir(out)
     if resume and force:
         raise StoreError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
                          "discards it and starts again)")
@@ -99,14 +99,14 @@ def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> F
         if not resume:
             raise StoreError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; "
                              "use --resume to finish it or --force to start again")
-        meta = store.read_checkpoint_meta(out)
+        meta = checkpoints.read_checkpoint_meta(out)
         for key, value in identity.items():
             if meta.get(key) != value:
                 raise StoreError(f"--resume: {key} = {value!r} differs from the interrupted run's "
                                  f"{meta.get(key)!r}; repeat its command line or use --force")
         return FileCheckpoint(out)
-    store.discard_checkpoint(out)
-    store.start_checkpoint(out, identity)
+    checkpoints.discard_checkpoint(out)
+    checkpoints.start_checkpoint(out, identity)
     return FileCheckpoint(out)
 
 
@@ -138,7 +138,7 @@ def write_result(path: Path, result: ProbabilityResult, attrs: dict[str, Any]) -
         for key, values in arrays.items():
             sub.create_dataset(key, data=values)
         name_dimensions(group, sub)
-    store.discard_checkpoint(path)
+    checkpoints.discard_checkpoint(path)
     return path
 
 

@@ -20,6 +20,7 @@ from flaptaichi.storage.checks import Bad, is_int, is_real, limit_state_groups, 
 from flaptaichi.storage.errors import StoreError
 
 STAT_CHANNELS = tuple(name for name, _ in CHANNELS) + ("deflection_error_deg",)
+STAT_UNITS = {**dict(CHANNELS), "deflection_error_deg": "deg"}  # unit of each curve of /nominal and /stats
 STAT_KEYS = ("mean", "std", "min", "max")
 DIMENSIONS = ("sample", "member")    # dimension-only datasets (netCDF), no values
 

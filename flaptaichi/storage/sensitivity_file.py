@@ -22,9 +22,12 @@ from typing import Any
 import h5py
 import numpy as np
 
+from flaptaichi.storage.errors import StoreError
+from flaptaichi.storage.files import atomic_write_text
 from flaptaichi.storage.formats import SCORE_COLUMNS, SOBOL_COLUMNS
+from flaptaichi.storage.h5_datasets import dataset
 from flaptaichi.storage.outputs import check_outputs, data_bytes, h5_output
-from flaptaichi.storage.store import FORMAT_VERSION, StoreError, _dataset, open_h5, write_text
+from flaptaichi.storage.store import FORMAT_VERSION, open_h5
 
 FORMAT = "flaptaichi-sensitivity"
 RELIABILITY_FORMAT = "flaptaichi-reliability-sensitivity"
@@ -91,12 +94,12 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
             g = f.create_group(f"indices/{output}")
             g.attrs.update({"mean": res.mean[k], "variance": res.variance[k], "stable": bool(res.stable[k])})
             for column in SOBOL_COLUMNS:
-                _dataset(g, column, getattr(res, FIELDS[column])[:, k], "1").dims[0].attach_scale(factor)
-        sizes = _dataset(f, "convergence/base_samples", res.convergence_samples)
+                dataset(g, column, getattr(res, FIELDS[column])[:, k], "1").dims[0].attach_scale(factor)
+        sizes = dataset(f, "convergence/base_samples", res.convergence_samples)
         sizes.make_scale("base_samples")
         for k, output in enumerate(res.outputs):
             for column, values in (("first_order", res.convergence_first), ("total_order", res.convergence_total)):
-                ds = _dataset(f, f"convergence/{output}/{column}", values[:, :, k], "1")
+                ds = dataset(f, f"convergence/{output}/{column}", values[:, :, k], "1")
                 ds.dims[0].attach_scale(sizes)
                 ds.dims[1].attach_scale(factor)
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "outputs": ",".join(res.outputs),
@@ -108,9 +111,9 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
                                       res.convergence_total))
     written = [path]
     for k, (inputs_csv, groups_csv) in enumerate(csv_paths(path, res.outputs).values()):
-        written.append(write_text(inputs_csv, sobol_csv(res, k, groups=False)))
+        written.append(atomic_write_text(inputs_csv, sobol_csv(res, k, groups=False)))
         if any(res.groups):
-            written.append(write_text(groups_csv, sobol_csv(res, k, groups=True, members=members)))
+            written.append(atomic_write_text(groups_csv, sobol_csv(res, k, groups=True, members=members)))
     return written
 
 
@@ -150,9 +153,9 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
         names.make_scale("input")
         g = f.create_group(sens.limit_state)
         for column in SCORE_COLUMNS:
-            _dataset(g, column, getattr(sens, SCORE_FIELDS[column])).dims[0].attach_scale(names)
+            dataset(g, column, getattr(sens, SCORE_FIELDS[column])).dims[0].attach_scale(names)
         for column, values in form.items():
-            _dataset(g, column, values).dims[0].attach_scale(names)
+            dataset(g, column, values).dims[0].attach_scale(names)
         g.attrs.update({"failure_probability": sens.failure_probability, "samples": sens.samples,
                         **{f"form_beta_{k + 1}": p.beta for k, p in enumerate(design_points)}})
         f.attrs.update({"format": RELIABILITY_FORMAT, "format_version": FORMAT_VERSION, **attrs})
@@ -160,4 +163,4 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
     _write_h5(path, write, data_bytes(*(getattr(sens, SCORE_FIELDS[c]) for c in SCORE_COLUMNS), form))
     rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS), *(v[i] for v in form.values())]
             for i, name in enumerate(sens.names)]
-    return [path, write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]
+    return [path, atomic_write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]

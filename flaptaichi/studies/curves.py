@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flaptaichi.storage.store import STAT_UNITS, MCResult
+from flaptaichi.storage.schema import STAT_UNITS
+from flaptaichi.storage.store import MCResult
 from flaptaichi.studies.convergence import StudyError
 
 #: Study variable -> channel.

@@ -41,7 +41,7 @@ from flaptaichi.reliability.split import split_calls
 from flaptaichi.run import engine
 from flaptaichi.run.montecarlo import RunError, nominal_run
 from flaptaichi.run.units import IN_PROCESS, Executor
-from flaptaichi.storage import life_file, store
+from flaptaichi.storage import checkpoints, errors, life_file
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.storage.outputs import check_outputs
 from flaptaichi.studies import mc_job
@@ -206,7 +206,7 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
     if resume and force:
         raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
                        "discards it and starts again)")
-    if resume and out.exists() and not store.partial_dir(out).exists() and not all(
+    if resume and out.exists() and not checkpoints.partial_dir(out).exists() and not all(
             p.exists() for p in beside_files(out)):
         return False  # a finished file whose tables are missing: run_life writes them again (finished_tables)
     return mc_job.check_output(spec.identity(), out, resume, force)
@@ -220,7 +220,7 @@ def beside_files(out: Path) -> tuple[Path, Path, Path]:
 def finished_tables(spec: LifeSpec, out: Path, resume: bool) -> LifeTable | None:
     """With --resume on a finished life file of this spec whose tables are missing (the disk filled after the
     HDF5 file): its table, read back from the file, for the tables to be written again; None otherwise."""
-    if not (resume and out.exists() and not store.partial_dir(out).exists()):
+    if not (resume and out.exists() and not checkpoints.partial_dir(out).exists()):
         return None
     if all(p.exists() for p in beside_files(out)):
         return None
@@ -257,10 +257,10 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
     t0 = time.perf_counter()
     done: set[int] = set()
     if check_output(spec, out, resume, force):
-        done = store.done_chunks(out, spec.n_chunks)
+        done = checkpoints.done_chunks(out, spec.n_chunks)
     else:
-        store.discard_checkpoint(out)
-        store.start_checkpoint(out, spec.identity())
+        checkpoints.discard_checkpoint(out)
+        checkpoints.start_checkpoint(out, spec.identity())
     engine.init_taichi("cpu", spec.threads)
     strokes = StrokeSettings.of(spec.config)
     nominal_takeoff = nominal_run(spec.config).takeoff_deflection_deg
@@ -268,10 +268,10 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
         progress(sum(spec.chunk_range(i)[1] for i in done))
     todo = [index for index in range(spec.n_chunks) if index not in done]
     for _, chunk in executor.map(life_chunk, todo, (spec, strokes, nominal_takeoff)):
-        store.save_chunk(out, chunk.index, chunk.to_arrays())
+        checkpoints.save_chunk(out, chunk.index, chunk.to_arrays())
         if progress:
             progress(spec.chunk_range(chunk.index)[1])
-    chunks = [LifeChunk.from_arrays(arrays) for _, arrays in store.iter_chunks(out, spec.n_chunks)]
+    chunks = [LifeChunk.from_arrays(arrays) for _, arrays in checkpoints.iter_chunks(out, spec.n_chunks)]
     table = merge(spec, chunks, spec.config.limits)
     if spec.method != "crude":
         table.rare = rare_estimates(spec, out, executor)
@@ -286,10 +286,10 @@ def _run_locked(spec: LifeSpec, out: Path, target: float, force: bool, resume: b
         "command": command, "target": target}
     try:
         write_table(out, table)
-        store.discard_checkpoint(out)
+        checkpoints.discard_checkpoint(out)
         write_tables(out, table)
-    except store.DiskFull as exc:
-        raise store.DiskFull(f"{exc}; what is finished is kept; free space and run the same command with "
+    except errors.DiskFull as exc:
+        raise errors.DiskFull(f"{exc}; what is finished is kept; free space and run the same command with "
                              "--resume") from None
     return table
 

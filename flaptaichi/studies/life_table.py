@@ -14,7 +14,7 @@ from flaptaichi.model.layout import HINGES
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.storage import life_file, store
+from flaptaichi.storage import files, life_file
 
 CSV_COLUMNS = ("flights", "limit_state", "reliability", "ci_low", "ci_high", "failures", "samples",
                "mean_projected_wear_m")
@@ -190,8 +190,8 @@ def write_table(out: Path, table: LifeTable) -> None:
 
 def write_tables(out: Path, table: LifeTable) -> None:
     """PATH.csv and PATH.md beside the life file (rebuilt from the file by `life --resume` if they are lost)."""
-    store.write_text(out.with_suffix(".csv"), table.csv_text())
-    store.write_text(out.with_suffix(".md"), table.markdown_text())
+    files.atomic_write_text(out.with_suffix(".csv"), table.csv_text())
+    files.atomic_write_text(out.with_suffix(".md"), table.markdown_text())
 
 
 def read_table(path: str | Path) -> LifeTable:

@@ -1,5 +1,5 @@
 """The Monte Carlo job: the chunks of a run (run.montecarlo) computed, checkpointed, merged in index order into
-one HDF5 file with the crude reliability of each limit state (see storage/store.py for the crash-safe protocol).
+one HDF5 file with the crude reliability of each limit state (see storage/mc_writer.py for the crash-safe protocol).
 """
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ from flaptaichi.run.montecarlo import (
     outputs_of,
 )
 from flaptaichi.run.reduce import RunningStats
-from flaptaichi.storage import provenance, store
+from flaptaichi.storage import checkpoints, errors, files, mc_writer, nominal_file, provenance, store
 from flaptaichi.storage.files import check_output_path
 from flaptaichi.storage.lock import output_lock
 
@@ -60,7 +60,7 @@ class MCSummary:
 def check_output(identity: dict[str, Any], out: Path, resume: bool, force: bool) -> bool:
     """Check the output path before any work; True if an interrupted run is to be resumed. `identity`: the dict
     the checkpoint records (the run's or a life study's), which a resumed run must match."""
-    partial = store.partial_dir(out)
+    partial = checkpoints.partial_dir(out)
     if out.exists() and not force:
         raise RunError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if not partial.exists() or force:
@@ -68,7 +68,7 @@ def check_output(identity: dict[str, Any], out: Path, resume: bool, force: bool)
     if not resume:
         raise RunError(f"--out {str(out)!r}: an interrupted run exists in {str(partial)!r}; "
                        "use --resume to finish it or --force to start again")
-    meta = store.read_checkpoint_meta(out)
+    meta = checkpoints.read_checkpoint_meta(out)
     for key, value in identity.items():
         if meta.get(key) != value:
             raise RunError(f"--resume: {key} = {value!r} differs from the interrupted run's "
@@ -97,17 +97,17 @@ def chunk_schema(spec: RunSpec, index: int) -> store.Schema:
 def open_checkpoint(spec: RunSpec, out: Path, resuming: bool, force: bool) -> set[int]:
     """The chunks already done (resuming), or a fresh checkpoint; the old result stays until replaced."""
     if resuming:
-        return store.done_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i))
+        return checkpoints.done_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i))
     if force:
-        store.discard_checkpoint(out)
-    store.start_checkpoint(out, identity(spec))
+        checkpoints.discard_checkpoint(out)
+    checkpoints.start_checkpoint(out, identity(spec))
     return set()
 
 
 def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool = False,
            source: ChunkSource = in_process, progress: Callable[[int], None] | None = None,
            command: str = "") -> MCSummary:
-    """Run the Monte Carlo of `spec` into the HDF5 file `out` (see store.py for the crash-safe protocol)."""
+    """Run the Monte Carlo of `spec` into the HDF5 file `out` (see storage/mc_writer.py for the crash-safe protocol)."""
     out = Path(out)
     check_output_path(out)
     spec.check_memory()
@@ -131,14 +131,14 @@ def _run_locked(spec: RunSpec, out: Path, resume: bool, force: bool, source: Chu
     computed = 0
     try:
         for chunk in source(spec, nominal, todo):
-            store.save_chunk(out, chunk.index, chunk.to_arrays())
+            checkpoints.save_chunk(out, chunk.index, chunk.to_arrays())
             computed += chunk.samples
             if progress:
                 progress(chunk.samples)
         summary = _assemble(spec, out, nominal, command, time.perf_counter() - t0)
-    except store.DiskFull as exc:
-        raise store.DiskFull(f"{exc}; the finished chunks are kept in {str(store.partial_dir(out))!r}; free space "
-                             "and run the same command with --resume") from None
+    except errors.DiskFull as exc:
+        raise errors.DiskFull(f"{exc}; the finished chunks are kept in {str(checkpoints.partial_dir(out))!r}; free "
+                              "space and run the same command with --resume") from None
     summary.computed_samples = computed
     return summary
 
@@ -151,11 +151,11 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
     counts = np.zeros(len(STATUS), dtype=np.int64)
     failures = np.zeros(len(spec.limit_states), dtype=np.int64)
     names = input_names(spec.config)
-    kept = store.KeptSamples(inputs={n: INPUT_UNITS[n] for n in names} if spec.store == "all" else {},
+    kept = mc_writer.KeptSamples(inputs={n: INPUT_UNITS[n] for n in names} if spec.store == "all" else {},
                              outputs=spec.output_units if spec.store != "none" else {})
-    store.require_space(out, store.checkpoint_bytes(out, spec.n_chunks))
-    with store.ResultWriter(out, spec.samples, kept) as writer:
-        for _, arrays in store.iter_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i)):
+    files.require_space(out, checkpoints.checkpoint_bytes(out, spec.n_chunks))
+    with mc_writer.ResultWriter(out, spec.samples, kept) as writer:
+        for _, arrays in checkpoints.iter_chunks(out, spec.n_chunks, lambda i: chunk_schema(spec, i)):
             chunk = Chunk.from_arrays(arrays)
             if spec.store != "none":
                 inputs = {n: chunk.inputs[:, j] for j, n in enumerate(names)} if spec.store == "all" else {}
@@ -192,7 +192,7 @@ def _assemble(spec: RunSpec, out: Path, nominal: NominalRun, command: str, wall:
             "status_counts": json.dumps(status_counts),
             **provenance.versions(),
         })
-    store.discard_checkpoint(out)
+    checkpoints.discard_checkpoint(out)
     return MCSummary(out, spec.samples, ok, spec.samples - ok, wall, 0, rel)
 
 
@@ -212,7 +212,7 @@ def _write_nominal(config: Config, out: Path, arch: str, threads: int | None) ->
 
     engine.init_taichi(arch, threads)
     run = nominal_run(config, wear=True)
-    store.write_nominal(
+    nominal_file.write_nominal(
         out, engine.time_grid(config),
         {name: run.channels[:, j] for j, (name, _) in enumerate(CHANNELS)},
         {name: run.trace_state[:, j] for j, name in enumerate(STATE_NAMES)},

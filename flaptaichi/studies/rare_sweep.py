@@ -25,7 +25,7 @@ from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.reliability.subset import SAMPLES_PER_LEVEL
 from flaptaichi.run.montecarlo import RunError
 from flaptaichi.run.units import IN_PROCESS, Executor
-from flaptaichi.storage import provenance, reliability_file, store
+from flaptaichi.storage import checkpoints, files, provenance, reliability_file
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.sweeps import PARAMETERS, paper_value, point_config, point_file, points_dir
 
@@ -108,7 +108,7 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     configs = [point_config(parameter, value, config) for value in values]
     with output_lock(out):  # one writer per sweep, as the crude sweeps
         if force:
-            store.discard(out)
+            checkpoints.discard(out)
         elif out.exists() and all(p.exists() for p in (out.with_suffix(".csv"), out.with_suffix(".md"))):
             raise RunError(f"--out {str(out)!r}: a sweep result already exists; use --force to overwrite it")
         points_dir(out).mkdir(parents=True, exist_ok=True)
@@ -128,8 +128,8 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
              "git_commit": provenance.git_commit()}
     table = RareSweepTable(parameter, limit, method, points, attrs)
     reliability_file.write_sweep(out, {key: [p.row()[key] for p in points] for key in COLUMNS}, attrs)
-    store.write_text(out.with_suffix(".csv"), table.csv_text())
-    store.write_text(out.with_suffix(".md"), table.markdown_text())
+    files.atomic_write_text(out.with_suffix(".csv"), table.csv_text())
+    files.atomic_write_text(out.with_suffix(".md"), table.markdown_text())
     return table
 
 
@@ -140,7 +140,7 @@ def _point(config: Config, limit: str, method: str, seed: int, target_cov: float
     run = reliability_file.identity(config, limit, method, seed, target_cov, max_evaluations, samples_per_level)
     if path.exists() and not force and reliability_file.matches(path, run):
         return reliability_file.read_result(path)
-    resume = store.partial_dir(path).exists() and not force
+    resume = checkpoints.partial_dir(path).exists() and not force
     checkpoint = reliability_file.prepare(path, run, resume=resume, force=force)
     result = estimate(config, limit, method, seed=seed, target_cov=target_cov, max_evaluations=max_evaluations,
                       samples_per_level=samples_per_level, checkpoint=checkpoint, progress=progress)
@@ -166,7 +166,8 @@ def _points_on(executor: Executor, parameter: str, values: list[float], configs:
         if path.exists() and not force and reliability_file.matches(path, run):
             results[i] = reliability_file.read_result(path)
         else:
-            reliability_file.prepare(path, run, resume=store.partial_dir(path).exists() and not force, force=force)
+            resume = checkpoints.partial_dir(path).exists() and not force
+            reliability_file.prepare(path, run, resume=resume, force=force)
             todo.append(i)
     for position, result in executor.map(point_estimate, [configs[i] for i in todo], settings, what="point"):
         i = todo[position]

@@ -5,7 +5,7 @@ clearances and load at every point, only the swept parameter differs), into its 
 `PATH.points/<parameter>-<value>.h5`. A point whose MC file is complete and was made with the same settings is
 not recomputed, and an interrupted point is resumed from its checkpoint, so a killed sweep is finished by running
 the same command again (also one killed after its .h5 but before its tables: they are written from the .h5).
-When every point is done the sweep file PATH (format `store.SWEEP_FORMAT`) is written with one group per point,
+When every point is done the sweep file PATH (format `sweep_file.FORMAT`) is written with one group per point,
 and beside it PATH.csv and PATH.md with the columns
 `value,reliability,ci_low,ci_high,failures,samples,paper`.
 
@@ -34,7 +34,7 @@ from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, in_process
-from flaptaichi.storage import provenance, store
+from flaptaichi.storage import checkpoints, files, provenance, store, sweep_file
 from flaptaichi.storage.files import check_output_path
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.convergence import result_config
@@ -230,11 +230,11 @@ def tables_of(out: Path) -> tuple[Path, Path]:
 
 
 def _discard_sweep(out: Path, parameter: str, values: list[float]) -> None:
-    store.discard(out)
+    checkpoints.discard(out)
     for p in tables_of(out):
         p.unlink(missing_ok=True)
     for value in values:
-        store.discard(point_file(out, parameter, value))
+        checkpoints.discard(point_file(out, parameter, value))
 
 
 def _existing(out: Path, values: list[float], samples: int, seed: int) -> SweepTable:
@@ -254,8 +254,8 @@ def _existing(out: Path, values: list[float], samples: int, seed: int) -> SweepT
 
 def _write_tables(out: Path, table: SweepTable) -> None:
     csv, md = tables_of(out)
-    store.write_text(csv, table.csv_text())
-    store.write_text(md, table.markdown_text())
+    files.atomic_write_text(csv, table.csv_text())
+    files.atomic_write_text(md, table.markdown_text())
 
 
 def _run_points(parameter: str, values: list[float], config: Config, samples: int, seed: int, out: Path, *,
@@ -274,9 +274,9 @@ def _run_points(parameter: str, values: list[float], config: Config, samples: in
             if progress:
                 progress(samples)
         else:
-            resume = store.partial_dir(path).exists()
+            resume = checkpoints.partial_dir(path).exists()
             if not resume:
-                store.discard(path)  # an unreadable leftover
+                checkpoints.discard(path)  # an unreadable leftover
             run_mc(spec, path, resume=resume, source=source, progress=progress,
                    command=command or " ".join(sys.argv))
         result = store.read_mc(path)
@@ -302,7 +302,7 @@ def _run_points(parameter: str, values: list[float], config: Config, samples: in
                "failures": np.array([p.estimate.failures for p in points]),
                "samples": np.array([p.estimate.samples for p in points]),
                "unsimulated": np.array([p.estimate.unsimulated for p in points])}
-    store.write_sweep(out, attrs, groups, columns)
+    sweep_file.write_sweep(out, attrs, groups, columns)
     table = SweepTable(parameter, limit_state, points, PARAMETERS[parameter]["variable"],
                        PARAMETERS[parameter]["unit"], attrs, out)
     _write_tables(out, table)
@@ -318,7 +318,7 @@ def point_estimate(result: store.MCResult, limit_state: str) -> ReliabilityEstim
 
 def read_sweep(path: str | Path) -> SweepTable:
     """A sweep file written by run_sweep, as a SweepTable (points in the order swept)."""
-    attrs, data = store.read_sweep_file(path)
+    attrs, data = sweep_file.read_sweep_file(path)
     try:
         parameter = str(attrs["parameter"])
         limit_state = str(attrs["limit_state"])

@@ -17,7 +17,7 @@ from flaptaichi.model.config import Config, to_toml
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.result import ProbabilityResult
-from flaptaichi.storage import reliability_file, store, thresholds_file
+from flaptaichi.storage import checkpoints, reliability_file, store, thresholds_file
 
 
 def with_threshold(config: Config, limit: str, value: float) -> Config:
@@ -29,7 +29,7 @@ def with_threshold(config: Config, limit: str, value: float) -> Config:
 
 
 def point_path(out: Path, k: int) -> Path:
-    return store.partial_dir(out) / f"threshold-{k}.h5"
+    return checkpoints.partial_dir(out) / f"threshold-{k}.h5"
 
 
 def run_thresholds(config: Config, limit: str, method: str, thresholds: np.ndarray, out: Path, *, seed: int,
@@ -40,8 +40,8 @@ def run_thresholds(config: Config, limit: str, method: str, thresholds: np.ndarr
     if out.exists() and not force:
         raise store.StoreError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if force:
-        store.discard_checkpoint(out)
-    store.partial_dir(out).mkdir(parents=True, exist_ok=True)
+        checkpoints.discard_checkpoint(out)
+    checkpoints.partial_dir(out).mkdir(parents=True, exist_ok=True)
     results = []
     for k, x in enumerate(thresholds):
         cfg = with_threshold(config, limit, x)
@@ -59,5 +59,5 @@ def run_thresholds(config: Config, limit: str, method: str, thresholds: np.ndarr
     run = reliability_file.identity(config, limit, method, seed, target_cov, max_evaluations, samples_per_level)
     attrs = {**reliability_file.run_attributes(config, run, command), "limit": limit}
     thresholds_file.write_thresholds(out, thresholds, results, attrs)
-    store.discard_checkpoint(out)
+    checkpoints.discard_checkpoint(out)
     return results
