@@ -109,7 +109,7 @@ def test_life_tables_lost_to_a_full_disk_come_back_with_resume(tmp_path, taichi_
     spec = life.LifeSpec(small_config, (0, 20000), 16, seed=1, chunk=8)
     out = tmp_path / "life.h5"
     with monkeypatch.context() as m:
-        m.setattr(life_table.store, "write_text", full_text)  # the tables, after the HDF5 file
+        m.setattr(life_table.files, "atomic_write_text", full_text)  # the tables, after the HDF5 file
         with pytest.raises(errors.DiskFull, match="--resume"):
             life.run_life(spec, out)
     assert out.exists() and not checkpoints.partial_dir(out).exists()
