@@ -1,4 +1,4 @@
-"""The nominal-trajectory file (`flaptaichi nominal`): one simulated stroke of the nominal mechanism."""
+"""The nominal-trajectory file (`flaptaichi mc --nominal`): one simulated stroke of the nominal mechanism."""
 from __future__ import annotations
 
 from pathlib import Path
