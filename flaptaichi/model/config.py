@@ -144,6 +144,7 @@ def _design(d: dict[str, Any]) -> Design:
 
 
 def to_raw(config: Config) -> dict[str, Any]:
+    """The configuration as the plain mapping a TOML file gives (lists, not tuples)."""
     raw = dataclasses.asdict(config)
     raw.pop("toml_text")
     raw["mechanism"]["masses"] = list(raw["mechanism"]["masses"])

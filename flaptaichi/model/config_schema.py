@@ -22,10 +22,12 @@ Check = Callable[[Any], str | None]
 
 
 def positive(v: float) -> str | None:
+    """A check: > 0."""
     return None if v > 0 else "must be > 0"
 
 
 def non_negative(v: float) -> str | None:
+    """A check: >= 0."""
     return None if v >= 0 else "must be >= 0"
 
 
@@ -145,6 +147,7 @@ SCHEMA: dict[str, Any] = {
 
 
 def fail(key: str, value: Any, allowed: str) -> ConfigError:
+    """The one-line error of `key = value`: what is allowed."""
     return ConfigError(f"config: {key} = {shown(value)}: {allowed}")
 
 
@@ -174,6 +177,7 @@ def _scalar(key: str, value: Any, kind: type, check: Check | None) -> Any:
 
 
 def validate(raw: Any, schema: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """`raw` checked against `schema` (every key known and present, each value of its type and range)."""
     if not isinstance(raw, dict):
         raise fail(prefix.rstrip("."), raw, "must be a table")
     for key in raw:
@@ -189,6 +193,7 @@ def validate(raw: Any, schema: dict[str, Any], prefix: str) -> dict[str, Any]:
 
 
 def numbers(key: str, values: list, count: int, check: Check) -> tuple[float, ...]:
+    """A list of exactly `count` numbers, each passing `check`."""
     if len(values) != count:
         raise fail(key, values, f"must hold {count} numbers")
     return tuple(_scalar(f"{key}[{i}]", v, float, check) for i, v in enumerate(values))

@@ -11,7 +11,6 @@ from flaptaichi.model import paper
 from flaptaichi.report.figure_base import FAMILY_GREY, HINGE_COLOURS, as_floats, band, new_figure
 
 
-# ------------------------------------------------------------------------------------------------ families
 def _family_x(families: Any, k: int) -> np.ndarray:
     return as_floats(families.nominal_deflection_deg)
 

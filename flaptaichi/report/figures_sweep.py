@@ -12,7 +12,6 @@ from matplotlib.figure import Figure
 from flaptaichi.report.figure_base import new_figure
 
 
-# ------------------------------------------------------------------------------------------------ sweeps
 def _rows(table: Any) -> list[Mapping[str, Any]]:
     return list(table.rows)
 

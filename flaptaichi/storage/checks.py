@@ -23,10 +23,12 @@ class Bad(Exception):
 
 
 def is_int(value: Any) -> bool:
+    """A whole number (not a boolean)."""
     return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 def is_real(value: Any) -> bool:
+    """A finite number (not a boolean)."""
     return (is_int(value) or isinstance(value, (float, np.floating))) and math.isfinite(float(value))
 
 

@@ -57,7 +57,6 @@ LIFE_RELIABILITY_UNITS = {"reliability": "1", "ci_low": "1", "ci_high": "1", "fa
                           "samples": "samples", "unsimulated": "samples"}
 
 
-# ------------------------------------------------------------------------------------------------ formats
 def _estimate_attrs(group: h5py.Group) -> None:
     """The attributes of one ProbabilityResult (`/reliability/<limit state>` of a reliability file)."""
     need(group, "method", "choice", choices=METHOD_LABELS)
