@@ -76,14 +76,14 @@ def test_a_fit_read_back_from_its_kept_evaluations_has_the_same_standard_errors(
     from flaptaichi.calibration.fit import calibrate
     from flaptaichi.calibration.parameters import apply, parse_vary
     from flaptaichi.model.config import load_config
-    from flaptaichi.storage import store
+    from flaptaichi.storage import checkpoints
 
     start = apply(load_config(), dict(zip(COVERAGE.CALIBRATION_KEYS, COVERAGE.CALIBRATION_START, strict=True)))
     params = [parse_vary(f"{k}={b}", start) for k, b in zip(COVERAGE.CALIBRATION_KEYS, COVERAGE.CALIBRATION_BOUNDS,
                                                             strict=True)]
     targets = COVERAGE.calibration_targets(0, 5)
     out = tmp_path / "fit.toml"
-    store.start_checkpoint(out, {"format": "test"})
+    checkpoints.start_checkpoint(out, {"format": "test"})
     model = COVERAGE.linear_gaussian_predictor(True)
     first = calibrate(start, targets, params, 1000, seed=9, steps=1, saved=EvaluationStore(out), predictor=model)
     calls = []

@@ -9,7 +9,7 @@ import pytest
 
 from cli_helpers import cli_many
 from flaptaichi.run.montecarlo import RunError
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints, store, sweep_file
 from flaptaichi.studies import sweeps
 
 STEPS = 100
@@ -60,7 +60,7 @@ def test_sweep_file_tables_and_resume(wear_sweep, tmp_path, config):
     assert back.parameter == "wear" and back.limit_state == "deflection_accuracy"
     for a, b in zip(back.rows, wear_sweep.rows, strict=False):
         assert a.keys() == b.keys() and a == pytest.approx(b)
-    with store.open_h5(out, store.SWEEP_FORMAT) as f:
+    with store.open_h5(out, sweep_file.FORMAT) as f:
         assert f.attrs["parameter"] == "wear" and f.attrs["limit_state"] == "deflection_accuracy"
         assert len(f["points"]) == 3
         g = f["points/001"]
@@ -116,7 +116,7 @@ def test_an_interrupted_sweep_is_finished_with_resume_to_the_uninterrupted_numbe
     out = tmp_path / "cut.h5"
     with pytest.raises(Interrupt):
         sweeps.run_sweep(*args, out, chunk=150, threads=2, source=stop_across_runs(3))
-    assert not out.exists() and store.partial_dir(sweeps.point_file(out, "friction", 0.2)).exists()
+    assert not out.exists() and checkpoints.partial_dir(sweeps.point_file(out, "friction", 0.2)).exists()
     with pytest.raises(RunError, match="interrupted sweep"):
         sweeps.run_sweep(*args, out, chunk=150, threads=2)
     with pytest.raises(RunError, match="--resume and --force"):

@@ -77,11 +77,11 @@ def _sobol(output: str, cfg: Config, samples: Count | None, seed: Count | None, 
     from flaptaichi.model.config import config_digest
     from flaptaichi.model.sampling import input_space
     from flaptaichi.progress import bar
-    from flaptaichi.report import figures, figures_sensitivity
+    from flaptaichi.report import figure_base, figures_sensitivity
     from flaptaichi.report.text_sensitivity import sobol_lines
     from flaptaichi.run import engine
     from flaptaichi.sensitivity import model as flap
-    from flaptaichi.storage import reliability_file, sensitivity_file, store
+    from flaptaichi.storage import checkpoints, reliability_file, sensitivity_file
 
     choice("--output", output, tuple(flap.OUTPUTS))
     if out is None:
@@ -111,7 +111,7 @@ def _sobol(output: str, cfg: Config, samples: Count | None, seed: Count | None, 
                 res, model = flap.flap_sobol(cfg, [output], n, seed_value, sequence=seq, resamples=resamples,
                                              chunk=rows, progress=advance, executor=units, checkpoint=out)
         except ValueError as exc:  # too few base rows simulated in every block: the same again on --resume
-            store.discard_checkpoint(out)
+            checkpoints.discard_checkpoint(out)
             raise OptionError(f"--output {output}: {exc}; no index can be estimated (check the configuration's "
                               "tolerances)") from None
     wall = time.perf_counter() - t0
@@ -119,8 +119,8 @@ def _sobol(output: str, cfg: Config, samples: Count | None, seed: Count | None, 
     attrs = sensitivity_file.sobol_attributes(cfg, seed_value, seq, wall, command, engine_path,
                                               model.nominal_takeoff_deg, model.status_counts)
     written = sensitivity_file.write_sobol(out, res, attrs, flap.group_members(cfg))
-    store.discard_checkpoint(out)
-    written.append(figures.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
+    checkpoints.discard_checkpoint(out)
+    written.append(figure_base.save(figures_sensitivity.fig_sobol_indices(res), out.with_suffix(".png")))
     lines = [*sobol_lines(res, model.status_counts, wall, model.limit_selection),
              "wrote " + ", ".join(str(p) for p in written)]
     return SensitivityRun(out, lines, sobol=res)
@@ -197,7 +197,7 @@ def _report_study(study, source: Path, out: Path | None, scale: str | None, comm
     """The printed lines of one limit state's study, and its files (PATH.h5, .csv, .md) where `out` is given."""
     from flaptaichi.report.markdown_sensitivity import score_table
     from flaptaichi.report.text_sensitivity import reliability_lines
-    from flaptaichi.storage import sensitivity_file, store
+    from flaptaichi.storage import files, sensitivity_file
 
     lines = reliability_lines(study)
     if out is None:
@@ -205,6 +205,6 @@ def _report_study(study, source: Path, out: Path | None, scale: str | None, comm
     attrs = sensitivity_file.reliability_attributes(source, study.limit, study.samples, study.form_evaluations,
                                                     scale or "", study.config.toml_text, command)
     written = sensitivity_file.write_reliability_sensitivity(out, study.score, attrs, study.design_points)
-    written.append(store.write_text(out.with_suffix(".md"), score_table(study.score,
+    written.append(files.atomic_write_text(out.with_suffix(".md"), score_table(study.score,
                                                                         design_points=study.design_points)))
     return [*lines, "wrote " + ", ".join(str(p) for p in written)]

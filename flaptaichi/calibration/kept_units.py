@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from flaptaichi.run.units import Executor
-from flaptaichi.storage import store
+from flaptaichi.storage import checkpoints
 
 
 class KeptUnits:
@@ -25,7 +25,7 @@ class KeptUnits:
     def __init__(self, executor: Executor, out: Path) -> None:
         self.executor, self.out, self.calls = executor, Path(out), 0
         self.kept: dict[tuple[int, int], list[tuple[np.ndarray, np.ndarray]]] = {}
-        while (arrays := store.load_chunk(self.out, len(self.kept))) is not None:
+        while (arrays := checkpoints.load_chunk(self.out, len(self.kept))) is not None:
             parts = [(arrays[f"values{i}"], arrays[f"ids{i}"]) for i in range(int(arrays["parts"]))]
             self.kept[int(arrays["call"]), int(arrays["position"])] = parts
 
@@ -46,7 +46,7 @@ class KeptUnits:
                 todo.append(position)
         for i, parts in self.executor.map(task, [units[p] for p in todo], shared, what):
             position = todo[i]
-            store.save_chunk(self.out, len(self.kept), {"call": np.array(call), "position": np.array(position),
+            checkpoints.save_chunk(self.out, len(self.kept), {"call": np.array(call), "position": np.array(position),
                                                        "parts": np.array(len(parts)),
                                                        **{f"values{j}": values for j, (values, _) in enumerate(parts)},
                                                        **{f"ids{j}": ids for j, (_, ids) in enumerate(parts)}})

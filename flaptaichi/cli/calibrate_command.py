@@ -68,9 +68,9 @@ def calibrate(
 ) -> None:
     """Fit config keys so the model matches target reliabilities or output statistics (bounded least squares in
     probit space, the limit-state kernel, common random numbers); write the fitted values as a TOML overlay."""
-    from flaptaichi.storage import store
+    from flaptaichi.storage import checkpoints
 
-    with resumable(f"the finished objective evaluations are kept in {store.partial_dir(out)}"):
+    with resumable(f"the finished objective evaluations are kept in {checkpoints.partial_dir(out)}"):
         run = api.calibrate(target=target, vary=vary, out=out, samples=samples, seed=seed, config=config,
                             set=set_, steps=steps, threads=threads, max_steps=max_steps, force=force, resume=resume,
                             quiet=quiet, scheduler=scheduler,
@@ -105,7 +105,7 @@ def compare(
     from flaptaichi.calibration.predict import planned_evaluations
     from flaptaichi.calibration.targets import check_expressible
     from flaptaichi.run import engine
-    from flaptaichi.storage import reliability_file, store
+    from flaptaichi.storage import checkpoints, files, reliability_file
     from flaptaichi.storage.lock import output_lock
 
     models = {"shipped default": layered_config(None, steps=steps, sets=set_)}
@@ -122,10 +122,10 @@ def compare(
     with output_lock(out), executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
         reliability_file.prepare(out, identity(points, models, n, n_seed, steps_used), resume, force)
         engine.init_taichi("cpu", threads_value(threads))
-        with (resumable(f"the finished sample blocks are kept in {store.partial_dir(out)}"),
+        with (resumable(f"the finished sample blocks are kept in {checkpoints.partial_dir(out)}"),
               progress.bar(len(models) * planned_evaluations(points, n), quiet) as advance):
             lines = comparison_lines(points, models, n, n_seed, steps_used, KeptUnits(units, out), advance)
-        store.write_text(out, "\n".join(lines) + "\n")
-        store.discard_checkpoint(out)
+        files.atomic_write_text(out, "\n".join(lines) + "\n")
+        checkpoints.discard_checkpoint(out)
     for line in [*lines, f"wrote {out}"]:
         typer.echo(line)

@@ -94,7 +94,7 @@ def design(
     from flaptaichi.reliability.model import check_config
     from flaptaichi.run import engine
     from flaptaichi.run.cluster import check_scheduler, open_executor
-    from flaptaichi.storage import design_file, reliability_file, store
+    from flaptaichi.storage import checkpoints, design_file, reliability_file
     from flaptaichi.storage.files import atomic_write_text
     from flaptaichi.storage.lock import output_lock
 
@@ -117,7 +117,7 @@ def design(
     with output_lock(out):
         reliability_file.prepare(out, identity, resume, force)
         engine.init_taichi("cpu", threads_value(threads))
-        with resumable(f"the finished outer iterations are kept in {store.partial_dir(out)}"), \
+        with resumable(f"the finished outer iterations are kept in {checkpoints.partial_dir(out)}"), \
                 open_executor(scheduler, timeout_s) as units:  # the large model calls split into tasks
             problem = flap_problem(cfg, requirements, n_seed, executor=units)
             study = run_study(problem, cfg.design, seed=n_seed, front_levels=levels,

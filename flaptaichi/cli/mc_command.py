@@ -21,7 +21,7 @@ from flaptaichi.cli.options import (
     ThreadsOption,
     command_line,
 )
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 
 def mc(

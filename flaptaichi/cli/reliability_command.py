@@ -33,7 +33,7 @@ from flaptaichi.cli.options import (
 )
 from flaptaichi.model import constraints
 from flaptaichi.model.options import SAMPLES_MEANING, choice, count, number
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 
 def with_method(argv: list[str], method: str) -> str:

@@ -37,7 +37,7 @@ from flaptaichi.sensitivity.options import (
     RELIABILITY_CHUNK,
     SOBOL_CHUNK,
 )
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 
 def sensitivity(

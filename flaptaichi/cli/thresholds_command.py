@@ -10,7 +10,7 @@ from flaptaichi.cli.errors import resumable
 from flaptaichi.cli.options import command_line
 from flaptaichi.display import shown
 from flaptaichi.model.options import OptionError
-from flaptaichi.storage.store import partial_dir
+from flaptaichi.storage.checkpoints import partial_dir
 
 MAX_THRESHOLDS = 50
 METHODS = ("is", "subset")

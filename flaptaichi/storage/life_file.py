@@ -16,13 +16,12 @@ from typing import Any
 import h5py
 import numpy as np
 
-from flaptaichi.storage import provenance, store
+from flaptaichi.storage import checkpoints, provenance
+from flaptaichi.storage.formats import LIFE_RELIABILITY_UNITS
 from flaptaichi.storage.outputs import data_bytes, h5_output
 from flaptaichi.storage.store import FORMAT_VERSION, StoreError, open_h5
 
 FORMAT = "flaptaichi-life"
-RELIABILITY_UNITS = {"reliability": "1", "ci_low": "1", "ci_high": "1", "failures": "samples", "samples": "samples",
-                     "unsimulated": "samples"}
 
 
 def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
@@ -41,7 +40,7 @@ def write_life(path: str | Path, attrs: dict[str, Any], flights: np.ndarray,
                 group = f.create_group(f"reliability/{name}")
                 for column, values in columns.items():
                     ds = group.create_dataset(column, data=np.asarray(values))
-                    ds.attrs["units"] = RELIABILITY_UNITS[column]
+                    ds.attrs["units"] = LIFE_RELIABILITY_UNITS[column]
                     ds.dims[0].attach_scale(scale)
             for name, columns in (rare or {}).items():
                 group = f.create_group(f"rare/{name}")
@@ -82,7 +81,7 @@ class EstimateCheckpoint:
         self.written, self.pending = -math.inf, None
 
     def load(self) -> dict[str, np.ndarray] | None:
-        return store.load_chunk(self.path, self.index)
+        return checkpoints.load_chunk(self.path, self.index)
 
     def save(self, arrays: dict[str, np.ndarray]) -> None:
         self.pending = arrays
@@ -91,12 +90,12 @@ class EstimateCheckpoint:
 
     def flush(self) -> None:
         if self.pending is not None:
-            store.save_chunk(self.path, self.index, self.pending)
+            checkpoints.save_chunk(self.path, self.index, self.pending)
             self.pending, self.written = None, time.monotonic()
 
     def finished(self) -> dict[str, np.ndarray] | None:
         """The finished estimate's numbers, if this run already has them."""
-        return store.load_chunk(self.path, self.index + 1)
+        return checkpoints.load_chunk(self.path, self.index + 1)
 
     def finish(self, arrays: dict[str, np.ndarray]) -> None:
-        store.save_chunk(self.path, self.index + 1, arrays)
+        checkpoints.save_chunk(self.path, self.index + 1, arrays)

@@ -25,16 +25,16 @@ import numpy as np
 
 from flaptaichi.model.config import Config, config_digest
 from flaptaichi.storage import provenance
+from flaptaichi.storage.errors import StoreError
+from flaptaichi.storage.files import atomic_write_text
+from flaptaichi.storage.formats import SCORE_COLUMNS, SOBOL_COLUMNS
+from flaptaichi.storage.h5_datasets import dataset
 from flaptaichi.storage.outputs import check_outputs, data_bytes, h5_output
-from flaptaichi.storage.store import FORMAT_VERSION, StoreError, _dataset, open_h5, write_text
+from flaptaichi.storage.store import FORMAT_VERSION, open_h5
 
 FORMAT = "flaptaichi-sensitivity"
 RELIABILITY_FORMAT = "flaptaichi-reliability-sensitivity"
-COLUMNS = ("first_order", "first_order_low", "first_order_high", "total_order", "total_order_low",
-           "total_order_high")
-FIELDS = dict(zip(COLUMNS, ("first", "first_low", "first_high", "total", "total_low", "total_high"), strict=True))
-SCORE_COLUMNS = ("sigma", "d_pf_d_mean", "d_pf_d_mean_se", "d_pf_d_sigma", "d_pf_d_sigma_se", "elasticity",
-                 "elasticity_se")
+FIELDS = dict(zip(SOBOL_COLUMNS, ("first", "first_low", "first_high", "total", "total_low", "total_high"), strict=True))
 SCORE_FIELDS = dict(zip(SCORE_COLUMNS, ("sigmas", "d_mean", "d_mean_se", "d_sigma", "d_sigma_se", "elasticity",
                                         "elasticity_se"), strict=True))
 
@@ -92,10 +92,10 @@ def sobol_csv(res: Any, output: int, groups: bool, members: dict[str, str] | Non
     for i, name in enumerate(res.factors):
         if res.groups[i] != groups:
             continue
-        values = [getattr(res, FIELDS[c])[i, output] for c in COLUMNS]
+        values = [getattr(res, FIELDS[c])[i, output] for c in SOBOL_COLUMNS]
         rows.append([name, *([(members or {}).get(name, "")] if groups else []), *values])
     header = ["group", "inputs"] if groups else ["input"]
-    return _csv([*header, *COLUMNS], rows)
+    return _csv([*header, *SOBOL_COLUMNS], rows)
 
 
 def _write_h5(path: Path, write, raw_bytes: int) -> None:
@@ -116,13 +116,13 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
         for k, output in enumerate(res.outputs):
             g = f.create_group(f"indices/{output}")
             g.attrs.update({"mean": res.mean[k], "variance": res.variance[k], "stable": bool(res.stable[k])})
-            for column in COLUMNS:
-                _dataset(g, column, getattr(res, FIELDS[column])[:, k], "1").dims[0].attach_scale(factor)
-        sizes = _dataset(f, "convergence/base_samples", res.convergence_samples)
+            for column in SOBOL_COLUMNS:
+                dataset(g, column, getattr(res, FIELDS[column])[:, k], "1").dims[0].attach_scale(factor)
+        sizes = dataset(f, "convergence/base_samples", res.convergence_samples)
         sizes.make_scale("base_samples")
         for k, output in enumerate(res.outputs):
             for column, values in (("first_order", res.convergence_first), ("total_order", res.convergence_total)):
-                ds = _dataset(f, f"convergence/{output}/{column}", values[:, :, k], "1")
+                ds = dataset(f, f"convergence/{output}/{column}", values[:, :, k], "1")
                 ds.dims[0].attach_scale(sizes)
                 ds.dims[1].attach_scale(factor)
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "outputs": ",".join(res.outputs),
@@ -130,13 +130,13 @@ def write_sobol(path: str | Path, res: Any, attrs: dict[str, Any],
                         "dropped_rows": res.dropped_rows, "evaluations": res.evaluations,
                         "bootstrap": res.bootstrap, "confidence": res.confidence, **attrs})
 
-    _write_h5(path, write, data_bytes(*(getattr(res, FIELDS[c]) for c in COLUMNS), res.convergence_first,
+    _write_h5(path, write, data_bytes(*(getattr(res, FIELDS[c]) for c in SOBOL_COLUMNS), res.convergence_first,
                                       res.convergence_total))
     written = [path]
     for k, (inputs_csv, groups_csv) in enumerate(csv_paths(path, res.outputs).values()):
-        written.append(write_text(inputs_csv, sobol_csv(res, k, groups=False)))
+        written.append(atomic_write_text(inputs_csv, sobol_csv(res, k, groups=False)))
         if any(res.groups):
-            written.append(write_text(groups_csv, sobol_csv(res, k, groups=True, members=members)))
+            written.append(atomic_write_text(groups_csv, sobol_csv(res, k, groups=True, members=members)))
     return written
 
 
@@ -146,7 +146,7 @@ def read_sobol(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
         try:
             attrs = dict(f.attrs)
             outputs = tuple(str(attrs["outputs"]).split(","))
-            arrays = {FIELDS[c]: np.stack([f[f"indices/{o}/{c}"][()] for o in outputs], axis=1) for c in COLUMNS}
+            arrays = {FIELDS[c]: np.stack([f[f"indices/{o}/{c}"][()] for o in outputs], axis=1) for c in SOBOL_COLUMNS}
             conv = {key: np.stack([f[f"convergence/{o}/{c}"][()] for o in outputs], axis=2)
                     for key, c in (("convergence_first", "first_order"), ("convergence_total", "total_order"))}
             fields = dict(
@@ -176,9 +176,9 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
         names.make_scale("input")
         g = f.create_group(sens.limit_state)
         for column in SCORE_COLUMNS:
-            _dataset(g, column, getattr(sens, SCORE_FIELDS[column])).dims[0].attach_scale(names)
+            dataset(g, column, getattr(sens, SCORE_FIELDS[column])).dims[0].attach_scale(names)
         for column, values in form.items():
-            _dataset(g, column, values).dims[0].attach_scale(names)
+            dataset(g, column, values).dims[0].attach_scale(names)
         g.attrs.update({"failure_probability": sens.failure_probability, "samples": sens.samples,
                         **{f"form_beta_{k + 1}": p.beta for k, p in enumerate(design_points)}})
         f.attrs.update({"format": RELIABILITY_FORMAT, "format_version": FORMAT_VERSION, **attrs})
@@ -186,4 +186,4 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
     _write_h5(path, write, data_bytes(*(getattr(sens, SCORE_FIELDS[c]) for c in SCORE_COLUMNS), form))
     rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS), *(v[i] for v in form.values())]
             for i, name in enumerate(sens.names)]
-    return [path, write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]
+    return [path, atomic_write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]
