@@ -131,3 +131,37 @@ def test_info_summarises_a_reliability_file(tmp_path, rare_only):
     assert "μ 0.16" in lines[2] and "T ≤ 9 N·m" in lines[2] and "wear Δ 12 mm" in lines[2]
     assert lines[3] == "seizure (subset simulation): not converged (c.o.v. 35 % at 4,000 evaluations)"
     assert lines[4].startswith("provenance: flaptaichi ") and lines[4].endswith("command: flaptaichi test")
+
+
+def test_a_reliability_sensitivity_file_gets_its_table_with_conditions_significance_and_interval(tmp_path):
+    """`flaptaichi sensitivity --reliability` files are report inputs: one section per limit state with its
+    conditions, the inputs ranked by |elasticity| (the one within 2 s.e. of 0 marked and last), FORM's alpha^2
+    beside them, and the crude Pf of the samples with its Clopper-Pearson interval (scipy's beta quantiles)."""
+    from scipy.stats import beta as beta_distribution
+
+    from flaptaichi.report.inputs import FormPoint
+    from flaptaichi.sensitivity.score import ScoreSensitivities
+    from flaptaichi.storage import sensitivity_file
+
+    cfg = load_config().with_values(wear=0.012, mu=0.18)
+    sens = ScoreSensitivities("seizure", ("l2", "w3", "l5"), np.array([0.0033, 0.00067, 0.0023]), 0.0745, 4000,
+                              d_mean=np.array([30.0, -50.0, 20.0]), d_mean_se=np.array([2.0, 7.0, 2.0]),
+                              d_sigma=np.array([35.0, 5.0, 10.0]), d_sigma_se=np.array([3.6, 11.0, 3.1]),
+                              elasticity=np.array([1.6, 0.05, 0.32]), elasticity_se=np.array([0.14, 0.1, 0.1]))
+    path = tmp_path / "sens-seizure.h5"
+    sensitivity_file.write_reliability_sensitivity(
+        path, sens, {"source": "worn.h5", "limit": "seizure", "samples": 4000, "config_toml": cfg.toml_text,
+                     "command": "flaptaichi sensitivity --reliability worn.h5 --limit seizure"},
+        [FormPoint(1.439, np.array([0.53, 0.07, 0.15]))])
+    text = report.write_report(path, out_dir=tmp_path / "report").read_text()
+    section = text[text.index("### What drives the failures: seizure"):text.index("## Provenance")]
+    assert "limit state seizure (T ≤ 9 N·m)" in section and "wear Δ 12 mm" in section and "μ 0.18" in section
+    rows = [line for line in section.splitlines() if line.startswith("| ") and "σ_i" not in line]
+    assert [row.split(" | ")[0] for row in rows] == ["| l2", "| l5", "| w3"]
+    assert [row.count("not distinguishable from 0") for row in rows] == [0, 0, 1]
+    assert rows[0].endswith("+1.600 ± 0.140 | 0.5300 |") and "FORM α_i² (1, β = 1.439)" in section
+    low, high = beta_distribution.ppf(0.025, 298, 4000 - 298 + 1), beta_distribution.ppf(0.975, 299, 4000 - 298)
+    assert f"Pf = 0.0745 [{low:.4g}, {high:.4g}] (95 % Clopper–Pearson)" in section
+    assert "298 failures in 4,000 samples" in section
+    html = (tmp_path / "report" / "report.html").read_text()
+    assert "What drives the failures: seizure" in html and "not distinguishable from 0" in html

@@ -23,7 +23,8 @@ from flaptaichi.storage import (
 )
 
 FORMATS = (store.FORMAT, sweep_file.FORMAT, reliability_file.FORMAT, reliability_file.SWEEP_FORMAT,
-           sensitivity_file.FORMAT, life_file.FORMAT, thresholds_file.FORMAT, design_file.FORMAT)
+           sensitivity_file.FORMAT, sensitivity_file.RELIABILITY_FORMAT, life_file.FORMAT, thresholds_file.FORMAT,
+           design_file.FORMAT)
 
 
 @dataclass
@@ -31,7 +32,16 @@ class Input:
     path: Path
     kind: str                 # the file's format attribute
     attrs: dict[str, Any]     # its root attributes
-    content: Any  # MCResult, SweepTable, (attrs, columns), SobolIndices, ProbabilityResult, LifeTable, design dict
+    content: Any  # MCResult, SweepTable, (attrs, columns), SobolIndices, [(ScoreSensitivities, [FormPoint])],
+    #              ProbabilityResult, LifeTable, design dict
+
+
+@dataclass(frozen=True)
+class FormPoint:
+    """A FORM design point as a reliability-sensitivity file stores it: beta and the importance factors."""
+
+    beta: float
+    importance_factors: Any
 
 
 def _content(path: Path, kind: str) -> Any:
@@ -46,6 +56,12 @@ def _content(path: Path, kind: str) -> Any:
         return reliability_file.read_sweep(path)
     if kind == sensitivity_file.FORMAT:
         return SobolIndices(**sensitivity_file.read_sobol(path)[0])
+    if kind == sensitivity_file.RELIABILITY_FORMAT:
+        from flaptaichi.sensitivity.score import ScoreSensitivities
+
+        return [(ScoreSensitivities(**{k: v for k, v in r.items() if k != "form"}),
+                 [FormPoint(beta, alpha2) for beta, alpha2 in r["form"]])
+                for r in sensitivity_file.read_reliability_sensitivity(path)[1]]
     if kind == reliability_file.FORMAT:
         return reliability_file.read_result(path)
     if kind == thresholds_file.FORMAT:

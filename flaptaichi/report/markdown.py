@@ -3,8 +3,9 @@
 `write_report(first, more, out_dir)` reads every input (report.inputs: each recognised by its `format` attribute)
 before writing anything, and gives each kind its sections: the first mc file its summary, Figs. 4-9
 (markdown_mc.py) and the exceedance curves; sweeps Table 2/3 with rare-event estimates overlaid (markdown_sweep.py);
-Sobol' and life files theirs (here); reliability, rare-event sweep and design files theirs (markdown_rare.py,
-markdown_design.py); then the provenance of every input. Each section names its conditions (report.conditions).
+Sobol', reliability-sensitivity and life files theirs (here); reliability, rare-event sweep and design files
+theirs (markdown_rare.py, markdown_design.py); then the provenance of every input. Each section names its
+conditions (report.conditions).
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from flaptaichi.report.markdown_rare import (
     result_points,
     sweep_points,
 )
-from flaptaichi.report.markdown_sensitivity import sobol_table
+from flaptaichi.report.markdown_sensitivity import score_table, sobol_table
 from flaptaichi.report.markdown_sweep import sweep_sections
 from flaptaichi.report.text_format import table as _table
 from flaptaichi.storage import (
@@ -60,6 +61,25 @@ def _sobol_sections(inputs: Sequence[Input], emit: Emitter) -> list[str]:
             lines += [f"### {output}", "", conditions_box(cond), "", sobol_table(res, k, top=SENSITIVITY_TOP), ""]
             lines += emit(f"sensitivity_{j + 1}_{output}", f"Sensitivity — Sobol' indices of {output}",
                           fig_sobol_indices(res, k), one_line(cond))
+    return lines
+
+
+def _score_sections(inputs: Sequence[Input]) -> list[str]:
+    """The score-function sensitivities of reliability-sensitivity files, one table per limit state."""
+    if not inputs:
+        return []
+    lines = ["## Reliability sensitivities", "",
+             "Which inputs drive the failures (`flaptaichi sensitivity --reliability`): score-function estimates "
+             "from an mc result's own samples (no new model evaluation) of how Pf moves with each input's mean and "
+             "standard deviation, ± 1 s.e., ranked by |elasticity| with the inputs not distinguishable from 0 "
+             "last, and FORM's importance factors α_i² of each design point beside them.", ""]
+    for item in inputs:
+        source = item.attrs.get("source", "")
+        for sens, points in item.content:
+            cond = conditions(item.attrs, limit=sens.limit_state, samples=sens.samples)
+            lines += [f"### What drives the failures: {sens.limit_state}", "", conditions_box(cond), "",
+                      f"From `{item.path}` (the samples of `{printable(str(source))}`).", "",
+                      score_table(sens, top=SENSITIVITY_TOP, design_points=points), ""]
     return lines
 
 
@@ -113,6 +133,7 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
     overlay += [p for item in rare for p in result_points(item)]
     lines += sweep_sections([item.content for item in of(sweep_file.FORMAT)], overlay, emit)
     lines += _sobol_sections(of(sensitivity_file.FORMAT), emit)
+    lines += _score_sections(of(sensitivity_file.RELIABILITY_FORMAT))
     lines += _life_sections(of(life_file.FORMAT), emit)
     lines += rare_sections(rare, emit)
     for item in rare_sweeps:

@@ -35,6 +35,18 @@ def sobol_table(res: Any, output: int = 0, top: int | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _crude_text(pf: float, samples: int) -> str:
+    """Pf of the samples the sensitivities come from, with its exact interval, c.o.v. and model evaluations."""
+    from flaptaichi.reliability.intervals import ReliabilityEstimate
+
+    est = ReliabilityEstimate(int(round(pf * samples)), samples)
+    low, high = est.pf_interval
+    cov = est.coefficient_of_variation
+    return (f"Pf = {pf:.4g} [{low:.4g}, {high:.4g}] (95 % Clopper–Pearson), c.o.v. "
+            f"{'n/a' if cov is None else f'{100 * cov:.1f} %'}, {est.failures:,} failures in {samples:,} samples "
+            "(crude Monte Carlo, the mc file's model evaluations)")
+
+
 def score_table(sens: Any, top: int | None = None, design_points: Sequence[Any] = ()) -> str:
     """Score-function dPf/dmu_i, dPf/dsigma_i and elasticities (with standard errors) of a
     `sensitivity.score.ScoreSensitivities`, ranked by |elasticity|, with FORM's importance factors alpha_i^2 of each
@@ -42,13 +54,15 @@ def score_table(sens: Any, top: int | None = None, design_points: Sequence[Any] 
     form = "".join(f" FORM α_i² ({k + 1}, β = {p.beta:.3f}) |" for k, p in enumerate(design_points))
     lines = ["| input | σ_i | σ_i ∂Pf/∂μ_i ± s.e. | ∂Pf/∂σ_i ± s.e. | elasticity (σ_i/Pf) ∂Pf/∂σ_i ± s.e. |" + form,
              "|---|---|---|---|---|" + "---|" * len(design_points)]
+    significant = sens.significant()
     for i in sens.ranking()[:top]:
         s = sens.sigmas[i]
+        noise = "" if significant[i] else ", not distinguishable from 0"
         lines.append(f"| {_name(sens.names[i])} | {s:.4g} | {s * sens.d_mean[i]:+.4f} ± {s * sens.d_mean_se[i]:.4f} "
                      f"| {sens.d_sigma[i]:+.4g} ± {sens.d_sigma_se[i]:.2g} "
-                     f"| {sens.elasticity[i]:+.3f} ± {sens.elasticity_se[i]:.3f} |"
+                     f"| {sens.elasticity[i]:+.3f} ± {sens.elasticity_se[i]:.3f}{noise} |"
                      + "".join(f" {p.importance_factors[i]:.4f} |" for p in design_points))
     lines.append("")
-    lines.append(f"{sens.limit_state}: Pf = {sens.failure_probability:.4g} from {sens.samples:,} samples "
-                 "(score-function estimator, no extra model evaluation).")
+    lines.append(f"{sens.limit_state}: {_crude_text(sens.failure_probability, sens.samples)}; the sensitivities by "
+                 "the score-function estimator on the same samples, no extra model evaluation.")
     return "\n".join(lines) + "\n"

@@ -187,3 +187,27 @@ def write_reliability_sensitivity(path: str | Path, sens: Any, attrs: dict[str, 
     rows = [[name, *(getattr(sens, SCORE_FIELDS[c])[i] for c in SCORE_COLUMNS), *(v[i] for v in form.values())]
             for i, name in enumerate(sens.names)]
     return [path, atomic_write_text(path.with_suffix(".csv"), _csv(["input", *SCORE_COLUMNS, *form], rows))]
+
+
+def read_reliability_sensitivity(path: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """A reliability-sensitivity file back: its root attributes and, per limit-state group, the fields of a
+    `sensitivity.score.ScoreSensitivities` (by their names) with `form`, the (beta, alpha_i^2) of each FORM design
+    point stored beside them."""
+    with open_h5(path, RELIABILITY_FORMAT) as f:
+        try:
+            attrs = dict(f.attrs)
+            names = tuple(s.decode() if isinstance(s, bytes) else str(s) for s in f["input"][()])
+            records = []
+            for limit in (name for name in f if name != "input"):
+                g = f[limit]
+                form, k = [], 1
+                while f"form_importance_{k}" in g:
+                    form.append((float(g.attrs[f"form_beta_{k}"]), g[f"form_importance_{k}"][()]))
+                    k += 1
+                records.append({"limit_state": limit, "names": names,
+                                "failure_probability": float(g.attrs["failure_probability"]),
+                                "samples": int(g.attrs["samples"]), "form": form,
+                                **{SCORE_FIELDS[c]: g[c][()] for c in SCORE_COLUMNS}})
+        except KeyError as exc:
+            raise StoreError(f"file {str(path)!r}: incomplete reliability-sensitivity file ({exc})") from None
+    return attrs, records
