@@ -126,3 +126,29 @@ def test_cli_report_bad_input(tmp_path, mc_file, case):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("flaptaichi: error: "), result.stderr
     assert not out.exists()   # nothing is written before every input has been read
+
+
+@pytest.mark.parametrize("limit,store", [("both", "outputs"), ("seizure", "outputs"), ("both", "none")])
+def test_a_limit_state_run_gets_its_summary_and_reliability_with_the_run_s_counts(tmp_path, taichi_cpu,
+                                                                                  small_config, limit, store):
+    """`mc --only limit-states` (any --limit, any --store): the report has its summary and reliability table with
+    the run's own failure counts (from the per-sample outputs where kept, else as the run recorded them), says
+    why there are no Figs. 4-9, and no exceedance curves without both limit states' per-sample outputs."""
+    from flaptaichi.run.montecarlo import RunSpec
+    from flaptaichi.studies.mc_job import run_mc
+
+    worn = small_config.with_values(wear=0.012, mu=0.18)
+    path = tmp_path / "ls.h5"
+    summary = run_mc(RunSpec(worn, samples=400, seed=5, chunk=200, threads=2, only="limit-states", limit=limit,
+                             store=store), path)
+    text = report.write_report(path, out_dir=tmp_path / "report").read_text()
+    assert "no Figs. 4–9" in text and "fig4" not in text
+    table = text[text.index("## Reliability"):text.index("## Exceedance curves")]
+    for name, est in summary.reliability.items():
+        row = next(line for line in table.splitlines() if line.startswith(f"| {name} |"))
+        assert f"| {est.failures} | 400 |" in row, row
+        assert est.failures > 0
+    rows = [line for line in table.splitlines() if line.startswith(("| deflection_accuracy |", "| seizure |"))]
+    assert len(rows) == len(summary.reliability)  # the limit states the run evaluated, no other
+    curves = text[text.index("## Exceedance curves"):]
+    assert ("keeps no per-sample" in curves) == (limit != "both" or store == "none")

@@ -113,6 +113,11 @@ def exceedance_sections(mcs: Sequence[Any], rare: Sequence[Any], emit: Callable[
     their conditions differ."""
     item = mcs[0]
     result = item.content
+    missing = [ls.output for ls in LIMIT_STATES.values() if ls.output not in result.outputs]
+    if missing:  # a run that kept fewer per-sample outputs (mc --limit NAME, --store none)
+        return ["## Exceedance curves", "",
+                f"`{item.path}` keeps no per-sample {', '.join(missing)} (`mc --only limit-states --limit NAME` or "
+                "`--store none`): the exceedance curves need both limit states' per-sample outputs.", ""]
     config = result.config
     valid = result.status == 0
     mine = conditions(item.attrs, samples=int(valid.sum()))

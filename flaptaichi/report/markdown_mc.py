@@ -10,6 +10,7 @@ import numpy as np
 
 from flaptaichi.model import paper
 from flaptaichi.model.config import Limits
+from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.report.conditions import conditions, one_line
@@ -18,6 +19,7 @@ from flaptaichi.report.figure_files import Emitter
 from flaptaichi.report.figures import fig4_convergence, fig5_error_curves, fig9_wear_projection
 from flaptaichi.report.figures_family import fig6_hinge_forces, fig7_track_force, fig8_drive_torque
 from flaptaichi.report.markdown_rare import conditions_box
+from flaptaichi.report.text import stored_reliabilities
 from flaptaichi.report.text_format import attr_text, digits
 from flaptaichi.report.text_format import fmt as _f
 from flaptaichi.report.text_format import table as _table
@@ -33,8 +35,11 @@ def _limits(result: store.MCResult) -> Limits:
 
 
 def reliabilities(result: store.MCResult) -> dict[str, ReliabilityEstimate]:
-    """Both limit states over the samples that simulated (status 0)."""
-    return crude.reliabilities(result.outputs, result.status, convergence.result_config(result))
+    """Both limit states over the samples that simulated (status 0), from the per-sample outputs; a run that kept
+    fewer (`mc --only limit-states --limit NAME` or `--store none`): the estimates it recorded."""
+    if all(ls.output in result.outputs for ls in LIMIT_STATES.values()):
+        return crude.reliabilities(result.outputs, result.status, convergence.result_config(result))
+    return stored_reliabilities(result.path)
 
 
 def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]) -> list[str]:
@@ -77,11 +82,14 @@ def _summary_section(result: store.MCResult, rel: dict[str, ReliabilityEstimate]
     rows = []
     for name, label, unit in (("takeoff_deflection_error_deg", "take-off deflection error", "deg"),
                               ("seizure_torque", "seizure torque T (largest M in the 8–12° window)", "N·m")):
+        if name not in result.outputs:  # a run that kept fewer outputs (--limit NAME, --store none)
+            continue
         v = np.asarray(result.outputs[name], dtype=float)[ok]
         rows.append((label, unit, _f(v.mean(), ".4f"), _f(v.std(ddof=1) if v.size > 1 else math.nan, ".4f"),
                      _f(v.min(), ".4f"), _f(v.max(), ".4f")))
-    out += ["Per-sample outputs of the limit states:", "",
-            _table(("output", "unit", "mean", "std", "min", "max"), rows), ""]
+    if rows:
+        out += ["Per-sample outputs of the limit states:", "",
+                _table(("output", "unit", "mean", "std", "min", "max"), rows), ""]
     return out
 
 
@@ -185,8 +193,16 @@ def wear_projection(result: store.MCResult, hinge_wear: float | None = None, tra
 
 def mc_sections(result: store.MCResult, emit: Emitter, hinge_wear: float | None,
                  track_wear: float | None) -> list[str]:
-    """The Monte Carlo result's sections: summary, reliability, Figs. 4-9 with their tables."""
+    """The Monte Carlo result's sections: summary, reliability, Figs. 4-9 with their tables (a run of the
+    limit-state outputs alone, `mc --only limit-states`, has no curves: its summary and reliability, and a line
+    saying where Figs. 4-9 come from)."""
     rel = reliabilities(result)
+    if str(result.attrs.get("only", "all")) != "all":
+        cond = conditions(result.attrs, samples=len(result.status))
+        summary = _summary_section(result, rel)
+        return [*summary[:2], conditions_box(cond), "", *summary[2:],
+                "A run of the limit-state outputs alone (`flaptaichi mc --only limit-states`): no curves, no "
+                "forces, so no Figs. 4–9; they come from a full-stroke run (`--only all`).", ""]
     study = convergence.convergence_study(result)
     errors = curves.error_curves(result)
     families = curves.force_families(result)
