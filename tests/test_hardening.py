@@ -84,6 +84,23 @@ def test_a_second_process_on_the_same_out_refuses_and_touches_nothing(tmp_path):
     assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
 
 
+def test_resume_with_force_is_an_option_error_even_while_another_run_holds_the_lock(tmp_path):
+    """--resume --force is refused as the option conflict it is (exit 2), before any writer looks at the lock:
+    a busy output does not turn it into 'another run is writing' (a race the sweep command once lost)."""
+    out = tmp_path / "busy.h5"
+    tail = ("--out", str(out), "--resume", "--force", "--quiet")
+    calls = [("mc", "--samples", "40", *tail),
+             ("sweep", "wear", "--values", "0.004,0.008", "--samples", "40", *tail),
+             ("sweep", "wear", "--values", "0.004,0.008", "--method", "is", *tail),
+             ("reliability", "--limit", "seizure", "--thresholds", "1:2:3", *tail),
+             ("design", "--require", "seizure:pf<=1e-3", *tail)]
+    with lock.output_lock(out):
+        results = cli_many(calls)
+    for result in results:
+        one_line(result, 2, "--resume and --force: use one of them")
+    assert not out.exists() and not checkpoints.partial_dir(out).exists()
+
+
 def test_the_lock_of_a_killed_process_does_not_block(tmp_path):
     out = tmp_path / "killed.h5"
     holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from flaptaichi.storage.lock import "

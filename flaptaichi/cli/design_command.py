@@ -11,7 +11,7 @@ from typing import Optional
 
 import typer
 
-from flaptaichi.api.arguments import threads_value
+from flaptaichi.api.arguments import refuse_resume_force, threads_value
 from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
@@ -114,6 +114,7 @@ def design(
             fail(f"--out {str(out)!r}: {str(path)!r} already exists; use --force to overwrite it")
     identity = {"format": design_file.FORMAT, "config_sha256": config_digest(cfg), "seed": n_seed,
                 "requirements": [r.text for r in requirements], "front": levels, "steps": cfg.time.steps}
+    refuse_resume_force(resume, force)  # an option conflict: refused before the lock
     with output_lock(out):
         reliability_file.prepare(out, identity, resume, force)
         engine.init_taichi("cpu", threads_value(threads))

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from flaptaichi.api.arguments import refuse_resume_force
 from flaptaichi.cli.errors import resumable
 from flaptaichi.cli.options import command_line
 from flaptaichi.display import shown
@@ -39,6 +40,7 @@ def run_thresholds_command(cfg, limit: str, method: str, text: str, out: Path, s
     if method not in METHODS:
         raise OptionError(f"--method = {shown(method)}: with --thresholds must be one of {', '.join(METHODS)}")
     values = threshold_values(text)
+    refuse_resume_force(resume, force)  # an option conflict: refused before the lock
     with output_lock(out):
         engine.init_taichi("cpu", threads)
         with resumable(f"the finished thresholds are kept in {partial_dir(out)}"):

@@ -30,6 +30,7 @@ from flaptaichi.storage import checkpoints, files, provenance, reliability_file
 from flaptaichi.storage.lock import output_lock
 from flaptaichi.studies.sweeps import (
     PARAMETERS,
+    check_sweep_options,
     check_sweep_output,
     paper_value,
     point_config,
@@ -114,6 +115,7 @@ def run_rare_sweep(parameter: str, values: list[float], config: Config, method: 
     limit = PARAMETERS[parameter]["limit_state"]
     settings = (limit, method, seed, target_cov, max_evaluations, samples_per_level)
     configs = [point_config(parameter, value, config) for value in values]
+    check_sweep_options(resume, force)
     with output_lock(out):  # one writer per sweep, as the crude sweeps
         check_sweep_output(out, resume, force)
         if force:

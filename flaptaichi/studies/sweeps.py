@@ -85,12 +85,18 @@ def point_file(out: Path, parameter: str, value: float) -> Path:
     return points_dir(out) / f"{parameter}-{value:.6g}.h5"
 
 
-def check_sweep_output(out: Path, resume: bool, force: bool) -> None:
-    """Before any work: --resume with --force, and an interrupted sweep (its points directory holds something,
-    the sweep's tables are not all written) without --resume or --force, are refused (RunError)."""
+def check_sweep_options(resume: bool, force: bool) -> None:
+    """Before the sweep's lock is taken: --resume with --force is refused (RunError)."""
     if resume and force:
         raise RunError("--resume and --force: use one of them (--resume finishes the interrupted sweep, --force "
                        "recomputes every point)")
+
+
+def check_sweep_output(out: Path, resume: bool, force: bool) -> None:
+    """Before any work, under the sweep's lock: --resume with --force, and an interrupted sweep (its points
+    directory holds something, the sweep's tables are not all written) without --resume or --force, are
+    refused (RunError)."""
+    check_sweep_options(resume, force)
     points = points_dir(out)
     finished = out.exists() and all(p.exists() for p in tables_of(out))
     if not (resume or force or finished) and points.is_dir() and any(points.iterdir()):
@@ -229,6 +235,7 @@ def run_sweep(parameter: str, values: list[float], config: Config, samples: int,
         raise ValueError("values must hold at least one value")
     out = Path(out) if out is not None else default_out(parameter)
     check_output_path(out)
+    check_sweep_options(resume, force)
     RunSpec(config, samples=samples, seed=seed, chunk=chunk, family=family if only == "all" else 0,
             only=only).check_memory()  # before any point's file or directory exists
     with output_lock(out):
