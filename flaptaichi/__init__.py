@@ -8,7 +8,7 @@ from typing import Any
 
 from flaptaichi.version import __version__
 
-API = ("load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "open_result")
+API = ("load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "compare", "design", "open_result")
 __all__ = ["__version__", *API]
 
 
@@ -24,9 +24,9 @@ class CallablePackage(types.ModuleType):
 
 # The sub-packages named like API functions: their __init__ is a docstring, so importing them here costs nothing,
 # and every later `import flaptaichi.reliability.x` finds them already callable.
-from flaptaichi import reliability, sensitivity  # noqa: E402
+from flaptaichi import design, reliability, sensitivity  # noqa: E402
 
-for _package in (reliability, sensitivity):
+for _package in (design, reliability, sensitivity):
     _package.__class__ = CallablePackage
 
 

@@ -148,3 +148,25 @@ class CalibrationRun(Result):
         return xarray.Dataset({"value": ("key", list(self.fit.values)),
                                "standard_error": ("key", list(self.fit.standard_errors))},
                               coords={"key": keys}, attrs={"overlay": str(self.path)})
+
+
+@dataclasses.dataclass
+class DesignRun(Result):
+    """`design`: the DesignStudy (optimum, verification, baselines, front) and the overlay's path (None unless
+    the design is verified)."""
+
+    study: Any = None
+    overlay: Path | None = None
+
+    @property
+    def verified(self) -> bool:
+        """The optimum converged and its independent verification confirmed every requirement."""
+        return bool(self.study.verified)
+
+
+@dataclasses.dataclass
+class ComparisonRun(Result):
+    """`compare`: the Markdown tables (`path`), the same lines printed."""
+
+    def to_xarray(self) -> Any:
+        raise StoreError(f"{self.path}: a comparison is Markdown tables, not an HDF5 file; read .summary()")

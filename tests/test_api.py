@@ -10,8 +10,10 @@ import pytest
 
 import flaptaichi as ft
 from cli_helpers import ENV, cli
+from flaptaichi.calibration.targets import TargetError
 from flaptaichi.model.config import ConfigError
 from flaptaichi.model.constraints import OptionError
+from flaptaichi.storage.errors import StoreError
 
 SMALL = {"samples": "300", "steps": "40", "chunk": "100", "threads": "2", "seed": "7"}
 RUN_ATTRS = ("command", "created", "wall_time_s", "samples_per_second", "git_commit", "computed_samples")
@@ -118,6 +120,10 @@ def test_sensitivity_and_life_match_the_command(tmp_path, taichi_cpu):
     ("reliability", ["--limit", "nope"], lambda: ft.reliability(limit="nope")),
     ("life", ["--flights", "10,5"], lambda: ft.life(flights="10,5")),
     ("sensitivity", ["--output", "nope", "--out", "x.h5"], lambda: ft.sensitivity(output="nope", out="x.h5")),
+    ("design", ["--require", "seizure:pf<=2"], lambda: ft.design(require="seizure:pf<=2")),
+    ("design", ["--require", "seizure:pf<=1e-6", "--front", "1e-5,x"],
+     lambda: ft.design(require=["seizure:pf<=1e-6"], front="1e-5,x")),
+    ("compare", ["--target", "no-such-table.csv"], lambda: ft.compare(target=["no-such-table.csv"])),
 ])
 def test_same_errors_as_the_command(command, options, call):
     """The API raises the error whose message is the command's one line (after 'flaptaichi: error: ')."""
@@ -127,7 +133,7 @@ def test_same_errors_as_the_command(command, options, call):
         return
     done = cli(command, *options)
     assert done.returncode == 2, done.stderr
-    with pytest.raises((OptionError, ConfigError)) as caught:
+    with pytest.raises((OptionError, ConfigError, StoreError, TargetError)) as caught:
         call()
     assert done.stderr.strip() == f"flaptaichi: error: {caught.value}"
 

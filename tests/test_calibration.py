@@ -13,6 +13,7 @@ import pytest
 from interrupted_runs import Interrupt
 from typer.testing import CliRunner
 
+import flaptaichi as ft
 from cli_helpers import assert_user_error
 from flaptaichi.calibration import predict as predict_module
 from flaptaichi.calibration.compare import comparison_lines, identity
@@ -157,6 +158,9 @@ def test_cli_compare_resume_force_and_quiet(tmp_path, monkeypatch, taichi_cpu):
     assert whole.exit_code == 0, whole.output
     tables = (tmp_path / "whole.md").read_text()
     assert whole.stdout == tables + f"wrote {tmp_path / 'whole.md'}\n"  # --quiet: no progress output
+    api_run = ft.compare(target=str(targets), samples=1500, steps=40, threads=1, quiet=True, out=tmp_path / "api.md")
+    assert (tmp_path / "api.md").read_text() == tables and api_run.summary() + "\n" == whole.stdout.replace(
+        str(tmp_path / "whole.md"), str(tmp_path / "api.md"))
     out = ["--out", str(tmp_path / "c.md")]
 
     def ctrl_c(*args):

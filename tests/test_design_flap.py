@@ -8,6 +8,7 @@ import time
 import h5py
 import numpy as np
 
+import flaptaichi as ft
 from cli_helpers import cli, cli_background
 from flaptaichi.design.flap import flap_problem, shipped_tolerances
 from flaptaichi.design.optimiser import optimise
@@ -54,11 +55,14 @@ def test_two_requirements_by_the_command_line_give_a_verified_design_and_an_over
     checks = verify(problem, designed, seed=99, target_cov=0.05, max_evaluations=100_000, confidence=0.95)
     assert all(c.passed for c in checks), [c.verdict for c in checks]
     assert "| total |" in out.with_suffix(".md").read_text()
-    # same seed, same design (determinism through the command line); no overwrite without --force
+    # no overwrite without --force; same seed, same design and same summary from the Python API (ft.design, the
+    # function the command wraps)
     again = cli(*args)
     assert again.returncode == 2 and "--force" in again.stderr
-    rerun = cli(*args, "--force")
-    assert rerun.returncode == 0, rerun.stderr
+    rerun = ft.design(require=["deflection_accuracy:pf<=1e-6", "seizure:pf<=1e-7@mu=0.16,wear=0.012"], steps=40,
+                      samples=3000, out=out, quiet=True, force=True)
+    assert rerun.verified and rerun.overlay == overlay
+    assert rerun.summary() == run.stdout.strip()
     with h5py.File(out) as f:
         np.testing.assert_array_equal(f["optimum/tolerances"][()], designed)
 

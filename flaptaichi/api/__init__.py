@@ -2,8 +2,8 @@
 
 Every function takes the option's name (``--max-evaluations`` -> ``max_evaluations``, ``--set`` -> ``set``), its
 default and its validation: a bad value raises the error the command line prints (`ConfigError`, `OptionError`,
-`RunError`, `StoreError`; one line naming the option, the value and what is allowed). Counts accept what the
-command line accepts (``100000``, ``1e5``, ``"1e5"``, ``"100_000"``). Each returns a result object with
+`RunError`, `StoreError`, `TargetError`; one line naming the option, the value and what is allowed). Counts
+accept what the command line accepts (``100000``, ``1e5``, ``"1e5"``, ``"100_000"``). Each returns a result object with
 ``.summary()`` (the text the command prints) and ``.to_xarray()``::
 
     import flaptaichi as ft
@@ -14,14 +14,15 @@ command line accepts (``100000``, ``1e5``, ``"1e5"``, ``"100_000"``). Each retur
 Taichi is imported when a function runs a model, not when `flaptaichi` is imported.
 """
 from flaptaichi.api.arguments import load_config
-from flaptaichi.api.calibration import calibrate
+from flaptaichi.api.calibration import calibrate, compare
 from flaptaichi.api.monte_carlo import mc
 from flaptaichi.api.rare_events import reliability
 from flaptaichi.api.result_files import open_result
 from flaptaichi.api.sensitivity_analysis import sensitivity
+from flaptaichi.api.tolerance_design import design
 from flaptaichi.api.wear_life import life
 from flaptaichi.model.config import ConfigError
 from flaptaichi.model.options import OptionError
 
-__all__ = ["load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "open_result",
+__all__ = ["load_config", "mc", "reliability", "sensitivity", "life", "calibrate", "compare", "design", "open_result",
            "ConfigError", "OptionError"]

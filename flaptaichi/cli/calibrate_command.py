@@ -7,13 +7,10 @@ from typing import Annotated, Optional
 import typer
 
 from flaptaichi import api
-from flaptaichi.api.arguments import check_writable, threads_value
-from flaptaichi.calibration.targets import TargetPoint
 from flaptaichi.cli.cluster_options import (
     WORKER_TIMEOUT_DEFAULT,
     SchedulerOption,
     WorkerTimeoutOption,
-    executor,
     worker_timeout_value,
 )
 from flaptaichi.cli.errors import resumable
@@ -24,24 +21,12 @@ from flaptaichi.cli.options import (
     SetOption,
     StepsOption,
     ThreadsOption,
-    layered_config,
 )
-from flaptaichi.model.config import Config
-from flaptaichi.model.constraints import MAX_SAMPLES
-from flaptaichi.model.options import SAMPLES_MEANING, count
+from flaptaichi.model.options import SAMPLES_MEANING
 
 TargetOption = Annotated[list[str], typer.Option("--target", help="Target table (CSV: limit_state, wear, mu, "
                                                  "threshold, statistic, value, samples), or a shipped one: "
                                                  "paper_table2, paper_table3. Repeat for several.")]
-
-
-def _targets(files: list[str], cfg: Config) -> list[TargetPoint]:
-    """The points of every --target file, each condition checked against the configuration."""
-    from flaptaichi.calibration.targets import check_expressible, read_targets
-
-    points = [point for name in files for point in read_targets(name)]
-    check_expressible(points, cfg)
-    return points
 
 
 def calibrate(
@@ -99,33 +84,10 @@ def compare(
 ) -> None:
     """Targets beside the model (the shipped config and each --config, each with every --set): crude Monte Carlo
     reliabilities with their Clopper-Pearson intervals and c.o.v., or the output statistics, as Markdown tables."""
-    from flaptaichi import progress
-    from flaptaichi.calibration.compare import comparison_lines, identity
-    from flaptaichi.calibration.kept_units import KeptUnits
-    from flaptaichi.calibration.predict import planned_evaluations
-    from flaptaichi.calibration.targets import check_expressible
-    from flaptaichi.run import engine
-    from flaptaichi.storage import checkpoints, files, reliability_file
-    from flaptaichi.storage.lock import output_lock
+    from flaptaichi.storage import checkpoints
 
-    models = {"shipped default": layered_config(None, steps=steps, sets=set_)}
-    stems = [path.stem for path in config or []]
-    for path in config or []:  # a config is named by its file's stem, by its path where two stems are equal
-        models[path.stem if stems.count(path.stem) == 1 else str(path)] = layered_config(path, steps=steps, sets=set_)
-    points = _targets(target, models["shipped default"])
-    for cfg in models.values():
-        check_expressible(points, cfg)
-    n = count("--samples", samples, 1, MAX_SAMPLES)
-    n_seed = count("--seed", seed, 0, 2**63 - 1)
-    check_writable(out, force)
-    steps_used = next(iter(models.values())).time.steps
-    with output_lock(out), executor(ctx, scheduler, worker_timeout) as units:  # the sample blocks: one task each
-        reliability_file.prepare(out, identity(points, models, n, n_seed, steps_used), resume, force)
-        engine.init_taichi("cpu", threads_value(threads))
-        with (resumable(f"the finished sample blocks are kept in {checkpoints.partial_dir(out)}"),
-              progress.bar(len(models) * planned_evaluations(points, n), quiet) as advance):
-            lines = comparison_lines(points, models, n, n_seed, steps_used, KeptUnits(units, out), advance)
-        files.atomic_write_text(out, "\n".join(lines) + "\n")
-        checkpoints.discard_checkpoint(out)
-    for line in [*lines, f"wrote {out}"]:
-        typer.echo(line)
+    with resumable(f"the finished sample blocks are kept in {checkpoints.partial_dir(out)}"):
+        run = api.compare(target=target, config=config, set=set_, samples=samples, seed=seed, steps=steps,
+                          threads=threads, out=out, force=force, resume=resume, quiet=quiet, scheduler=scheduler,
+                          worker_timeout=worker_timeout_value(ctx, worker_timeout, scheduler))
+    typer.echo(run.summary())
