@@ -14,7 +14,7 @@ from flaptaichi.cli.cluster_options import (
     worker_timeout_value,
 )
 from flaptaichi.cli.errors import refuse_unused, resumable
-from flaptaichi.cli.options import command_line
+from flaptaichi.cli.options import ChunkOption, ConfigOption, QuietOption, SetOption, ThreadsOption, command_line
 from flaptaichi.model.options import SAMPLES_MEANING
 
 
@@ -37,16 +37,15 @@ def life(
     block: Optional[str] = typer.Option(None, "--block", help="Flights between wear-rate updates "
                                         "(default: wear_life.block_flights)."),
     mu: Optional[str] = typer.Option(None, "--mu", help="Track friction coefficient (default: config)."),
-    config: Optional[Path] = typer.Option(None, "--config", help="TOML file layered over the shipped config."),
-    set_: Optional[list[str]] = typer.Option(None, "--set", help="Set one config key, validated like the TOML, "
-                                             "e.g. --set wear_life.block_flights=10000 (repeatable)."),
-    chunk: str = typer.Option("4096", "--chunk", help="Samples per chunk and checkpoint."),
-    threads: Optional[str] = typer.Option(None, "--threads", help="CPU threads (default: all cores)."),
+    config: ConfigOption = None,
+    set_: SetOption = None,
+    chunk: ChunkOption = "4096",
+    threads: ThreadsOption = None,
     out: Path = typer.Option(Path("results/life.h5"), "--out", help="Life file (HDF5); PATH.csv, PATH.md and "
                              "PATH.png beside it."),
     resume: bool = typer.Option(False, "--resume", help="Finish an interrupted run (same command line)."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing result or checkpoint."),
-    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    quiet: QuietOption = False,
     scheduler: SchedulerOption = None,
     worker_timeout: WorkerTimeoutOption = WORKER_TIMEOUT_DEFAULT,
 ) -> None:
