@@ -42,3 +42,19 @@ def test_reliability_file_opens_in_xarray_with_named_dimensions(tmp_path):
     assert float(factors.sel(input="w3")[0]) == 0.319
     back = reliability_file.read_result(path).diagnostics
     assert set(back) == set(result.diagnostics)
+
+
+def test_a_series_system_result_names_both_limit_states_with_their_thresholds():
+    """The conditions of a series-system result (reliability or sensitivity --limit both) state what fails:
+    either limit state, each at its threshold, as the single limit states' conditions do."""
+    from flaptaichi.model.config import load_config
+    from flaptaichi.model.limit_states import LIMIT_STATES
+    from flaptaichi.report.conditions import conditions
+
+    config = load_config().with_values(mu=0.16)
+    attrs = {"config_toml": config.toml_text, "limit": "series", "seed": 3}
+    text = conditions(attrs)["limit state"]
+    assert text.startswith("series system of ")
+    for state in LIMIT_STATES.values():
+        assert state.title(config.limits) in text
+        assert conditions({**attrs, "limit": state.name})["limit state"] == state.title(config.limits)

@@ -15,6 +15,7 @@ from typing import Any
 
 from flaptaichi.model.config import Config, ConfigError, config_from_toml, load_config
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.reliability.series import SERIES
 
 COUNT_KEYS = ("samples", "evaluations")   # counts differ run to run: drawn on the axis, not in a legend
 SHOWN_DIFFERENCES = 4                      # config keys listed when the config is not the shipped one
@@ -56,9 +57,12 @@ def config_differences(config: Config) -> list[str]:
 
 
 def threshold_text(limit: str, config: Config) -> str:
-    """A limit state with its threshold, e.g. 'deflection accuracy (|err| ≤ 1.5°)'; 'both': each of them."""
+    """A limit state with its threshold, e.g. 'deflection accuracy (|err| ≤ 1.5°)'; 'both': each of them;
+    'series': the series system of both (a sample fails where either fails), each with its threshold."""
     if limit == "both":
         return "; ".join(ls.title(config.limits) for ls in LIMIT_STATES.values())
+    if limit == SERIES:
+        return "series system of " + " or ".join(ls.title(config.limits) for ls in LIMIT_STATES.values())
     return LIMIT_STATES[limit].title(config.limits) if limit in LIMIT_STATES else limit
 
 
