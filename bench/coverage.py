@@ -54,6 +54,7 @@ RATIO_TARGET = (0.8, 1.25)
 LOWER_BOUND_RATIO_TARGET = (0.7, 1.05)
 BIAS_SIGMAS, BIAS_RELATIVE = 2.0, 0.02
 TARGET_COV = 0.2          # of every sampling estimator's run (subset: 10 replicas, the fewest it trusts, at 1e-9)
+COMMAND_TARGET_COV = 0.1  # `flaptaichi reliability --target-cov`'s default (subset_rows checks it too)
 MAX_EVALUATIONS = 2_000_000
 
 
@@ -198,8 +199,15 @@ def analytic_rows(replications: int) -> list[Row]:
 
 
 def subset_rows(replications: int) -> list[Row]:
-    """Subset simulation on the analytic limit states."""
-    return [row for case in analytic_cases() for row in sampling_rows("subset", *case, replications)]
+    """Subset simulation on the analytic limit states at TARGET_COV (10 replicas mostly: the fewest it trusts),
+    and on the skewed linear 1e-6 and 1e-9 at the command line's target c.o.v., where it plans 20-50 replicas
+    from its first ones' spread and stops when the spread meets the target."""
+    cases = analytic_cases()
+    rows = [row for case in cases for row in sampling_rows("subset", *case, replications)]
+    for name, g_factory, exact in cases[1:3]:
+        rows += sampling_rows("subset", f"{name}, target {COMMAND_TARGET_COV:g}", g_factory, exact, replications,
+                              target_cov=COMMAND_TARGET_COV)
+    return rows
 
 
 # ------------------------------------------------------------------------------------------ Sobol' and score

@@ -17,9 +17,11 @@ c.o.v.). On the 20-D linear limit states (bench/coverage.py) the spread of one r
 and 0.45-0.6 x the second; on the flap (deflection, wear 0) 1.16 x the first (200 replicas; the issue measured
 1.38 x over 502 at N = 2000): neither is reliably within the harness's [0.8, 1.25], the replicas' spread is
 (it needs no model of the correlation). Both formulas are
-kept per replica as diagnostics (`replica_bounds`). The number of replicas is planned once from the first
-MIN_REPLICAS (Stein's two-stage rule: R = ceil(R0 (c.o.v._R0 / target)^2)) and re-planned only if the planned
-R falls short, so the stopping point depends little on the later replicas' own spread. No bias is
+kept per replica as diagnostics (`replica_bounds`). The number of replicas is planned from the first
+MIN_REPLICAS (Stein's two-stage rule: R = ceil(R0 (c.o.v._R0 / target)^2)) and re-planned if the planned R falls
+short; the run stops on its own replicas' spread, which makes that spread slightly optimistic where a replica's Pf
+is right-skewed: at a 10 % target the claimed c.o.v. is 0.86-0.96 x the observed spread and 95 % intervals cover
+0.91-0.93 (bench/subset_stopping.py, bench/coverage.py; docs/reference/coverage.md). No bias is
 detectable on the linear cases and the flap (bench/coverage.py); Au & Beck's O(1/N) bias shows on the curved
 parabolic case: -5 % at N = 1000, -0.9 +- 1.3 % at N = 4000.
 """
