@@ -152,3 +152,32 @@ def test_a_limit_state_run_gets_its_summary_and_reliability_with_the_run_s_count
     assert len(rows) == len(summary.reliability)  # the limit states the run evaluated, no other
     curves = text[text.index("## Exceedance curves"):]
     assert ("keeps no per-sample" in curves) == (limit != "both" or store == "none")
+
+
+def test_several_mc_files_are_compared_run_by_run_with_their_conditions(tmp_path, taichi_cpu, small_config):
+    """Two mc runs that differ in mu: the report compares them, a row per run and limit state with that run's own
+    failures, samples and Clopper-Pearson interval, each run named by the condition that differs (mu) and given
+    its conditions box."""
+    from flaptaichi.report.text_format import digits
+    from flaptaichi.run.montecarlo import RunSpec
+    from flaptaichi.studies.mc_job import run_mc
+
+    runs = {}
+    for mu in (0.18, 0.14):
+        path = tmp_path / f"mu{mu}.h5"
+        runs[mu] = path, run_mc(RunSpec(small_config.with_values(wear=0.012, mu=mu), samples=300, seed=5,
+                                        chunk=300, threads=2, only="limit-states"), path)
+    (first, _), (second, _) = runs.values()
+    text = report.write_report(first, [second], out_dir=tmp_path / "report").read_text()
+    section = text[text.index("## Monte Carlo runs compared"):]
+    section = section[:section.index("\n## ")] if "\n## " in section else section
+    assert section.count("> **Conditions:** file") == 2
+    for mu, (path, summary) in runs.items():
+        mine = [line for line in section.splitlines() if f"`{path.name}`" in line and line.startswith("| run")]
+        assert len(mine) == len(summary.reliability) == 2, section
+        for line, est in zip(mine, summary.reliability.values(), strict=True):
+            assert f"μ {mu:g}" in line.split("|")[1], line  # the label names the differing condition
+            assert f"| {est.samples:,} | {est.failures:,} |" in line, line
+            lo, hi, d = *est.reliability_interval, digits(est.samples)
+            assert f"| {est.reliability:.{d}f} | [{lo:.{d}f}, {hi:.{d}f}] |" in line, line
+    assert sum(est.failures for _, s in runs.values() for est in s.reliability.values()) > 0

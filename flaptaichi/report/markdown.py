@@ -22,7 +22,7 @@ from flaptaichi.report.figures_sensitivity import fig_sobol_indices
 from flaptaichi.report.html import to_html
 from flaptaichi.report.inputs import Input, provenance_rows, read_input
 from flaptaichi.report.markdown_design import design_section
-from flaptaichi.report.markdown_mc import mc_sections
+from flaptaichi.report.markdown_mc import mc_comparison_section, mc_sections
 from flaptaichi.report.markdown_rare import (
     conditions_box,
     rare_sections,
@@ -128,6 +128,7 @@ def write_report(first: str | Path, extra_files: Sequence[str | Path] = (), out_
              "names the conditions its numbers were obtained under.", ""]
     if mcs:
         lines += mc_sections(mcs[0].content, emit, hinge_wear, track_wear)
+        lines += mc_comparison_section([item.content for item in mcs])
         lines += exceedance_sections(mcs, rare, emit, of(thresholds_file.FORMAT))
     overlay = [p for item in rare_sweeps for p in sweep_points(item)]
     overlay += [p for item in rare for p in result_points(item)]

@@ -13,7 +13,7 @@ from flaptaichi.model.config import Limits
 from flaptaichi.model.limit_states import LIMIT_STATES
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
-from flaptaichi.report.conditions import conditions, one_line
+from flaptaichi.report.conditions import conditions, distinct_labels, one_line
 from flaptaichi.report.figure_base import KIN, KIN_LABEL, KIN_UNIT, unit_label
 from flaptaichi.report.figure_files import Emitter
 from flaptaichi.report.figures import fig4_convergence, fig5_error_curves, fig9_wear_projection
@@ -228,4 +228,32 @@ def mc_sections(result: store.MCResult, emit: Emitter, hinge_wear: float | None,
     lines += _wear_section(projection)
     lines += emit("fig9_wear_projection", "Fig. 9 — wear projection", fig9_wear_projection(
         projection, note=WEAR_NOTE if hinge_wear is None or track_wear is None else None), line)
+    return lines
+
+
+def mc_comparison_section(results: list[store.MCResult]) -> list[str]:
+    """"Monte Carlo runs compared": with more than one mc file, each run's conditions (those that differ between
+    the runs named in its label) and its reliability per limit state with its interval, failures and samples.
+    The figures are of the first run."""
+    if len(results) < 2:
+        return []
+    items = [conditions(r.attrs, samples=len(r.status)) for r in results]
+    labels = distinct_labels(["run"] * len(results), items, [r.path.name for r in results])
+    confidence = _limits(results[0]).confidence
+    rows = []
+    for result, label in zip(results, labels, strict=True):
+        for name, est in reliabilities(result).items():
+            d = digits(est.samples)
+            lo, hi = est.reliability_interval
+            rows.append((label, f"`{result.path.name}`", LIMIT_STATES[name].title(_limits(result)),
+                         f"{est.samples:,}", f"{est.failures:,}", f"{est.reliability:.{d}f}",
+                         f"[{lo:.{d}f}, {hi:.{d}f}]", _f(est.coefficient_of_variation, ".3g")))
+    lines = ["## Monte Carlo runs compared", "",
+             f"{len(results)} Monte Carlo files; the figures (Figs. 4–9, the exceedance curves) are of the first, "
+             f"`{results[0].path.name}`. Crude Monte Carlo, {100 * confidence:g} % Clopper–Pearson intervals for "
+             "R, each run at its own thresholds.", ""]
+    lines += [conditions_box({"file": f"`{r.path.name}`", **{k: v for k, v in cond.items() if k != "limit state"}})
+              + "\n" for r, cond in zip(results, items, strict=True)]
+    lines += ["", _table(("run", "file", "limit state", "samples", "failures", "R", "interval for R", "c.o.v. of Pf"),
+                         rows), ""]
     return lines
