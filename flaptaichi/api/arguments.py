@@ -12,7 +12,7 @@ from flaptaichi.model.config import Config
 from flaptaichi.model.config import load_config as _load_file
 from flaptaichi.model.keys import with_sets
 from flaptaichi.model.layout import STROKES
-from flaptaichi.model.options import OptionError, choice, count, number
+from flaptaichi.model.options import OptionError, choice, count, number, refuse_resume_with_force
 
 MAX_SEED = 2**63 - 1
 MAX_SAMPLES = constraints.MAX_SAMPLES
@@ -90,9 +90,8 @@ def command_text(name: str, command: str | None) -> str:
 
 
 def refuse_resume_force(resume: bool, force: bool) -> None:
-    if resume and force:
-        raise OptionError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
-                          "discards it and starts again)")
+    """--resume with --force: OptionError (before any lock or file is touched)."""
+    refuse_resume_with_force(resume, force)
 
 
 def refuse_given(mode: str, given: dict[str, Any]) -> None:

@@ -76,3 +76,11 @@ def value_range(option: str, text: str, allowed: Range) -> list[float]:
 
 
 SAMPLES_MEANING = "Model samples (random mechanisms)"  # what --samples counts, in every command's help
+
+
+def refuse_resume_with_force(resume: bool, force: bool, error: type[Exception] = OptionError,
+                             what: str = "run", instead: str = "discards it and starts again") -> None:
+    """--resume with --force: one line naming both (raised as `error`, the caller's kind of input error)."""
+    if resume and force:
+        raise error(f"--resume and --force: use one of them (--resume finishes the interrupted {what}, --force "
+                    f"{instead})")

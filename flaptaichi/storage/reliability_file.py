@@ -20,6 +20,7 @@ import h5py
 import numpy as np
 
 from flaptaichi.model.config import Config
+from flaptaichi.model.options import refuse_resume_with_force
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import checkpoints, provenance, store
 from flaptaichi.storage.diagnostic_dims import name_dimensions
@@ -90,9 +91,7 @@ def prepare(out: Path, identity: dict[str, Any], resume: bool, force: bool) -> F
     """Check the output path before any work and open (or continue) the checkpoint."""
     check_output_path(out)
     partial = checkpoints.partial_dir(out)
-    if resume and force:
-        raise StoreError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
-                         "discards it and starts again)")
+    refuse_resume_with_force(resume, force, StoreError)
     if out.exists() and not force:
         raise StoreError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if partial.exists() and not force:

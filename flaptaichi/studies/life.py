@@ -32,6 +32,7 @@ import numpy as np
 from flaptaichi.model.config import Config, Limits, config_digest
 from flaptaichi.model.layout import STROKES
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.options import refuse_resume_with_force
 from flaptaichi.model.sampling import parameter_table, sample_inputs, wear_coefficients
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.estimate import run_method
@@ -203,9 +204,7 @@ def check_output(spec: LifeSpec, out: Path, resume: bool, force: bool) -> bool:
     out = Path(out)
     check_outputs(out)  # first: "/" has no name to put a suffix on
     check_outputs(out, beside_files(out))
-    if resume and force:
-        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
-                       "discards it and starts again)")
+    refuse_resume_with_force(resume, force, RunError)
     if resume and out.exists() and not checkpoints.partial_dir(out).exists() and not all(
             p.exists() for p in beside_files(out)):
         return False  # a finished file whose tables are missing: run_life writes them again (finished_tables)

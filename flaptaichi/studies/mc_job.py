@@ -16,6 +16,7 @@ import numpy as np
 
 from flaptaichi.model.config import Config, config_digest
 from flaptaichi.model.layout import CHANNELS, N_CHANNELS, STATUS
+from flaptaichi.model.options import refuse_resume_with_force
 from flaptaichi.model.sampling import INPUT_UNITS, input_names
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
@@ -111,9 +112,7 @@ def run_mc(spec: RunSpec, out: str | Path, *, resume: bool = False, force: bool 
     out = Path(out)
     check_output_path(out)
     spec.check_memory()
-    if resume and force:
-        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted run, --force "
-                       "discards it and starts again)")
+    refuse_resume_with_force(resume, force, RunError)
     with output_lock(out):
         return _run_locked(spec, out, resume, force, source, progress, command)
 

@@ -32,6 +32,7 @@ import numpy as np
 from flaptaichi.model import paper
 from flaptaichi.model.config import Config, config_digest, load_config
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.options import refuse_resume_with_force
 from flaptaichi.reliability import crude
 from flaptaichi.reliability.intervals import ReliabilityEstimate
 from flaptaichi.run.montecarlo import ChunkSource, RunError, RunSpec, in_process
@@ -87,9 +88,7 @@ def point_file(out: Path, parameter: str, value: float) -> Path:
 
 def check_sweep_options(resume: bool, force: bool) -> None:
     """Before the sweep's lock is taken: --resume with --force is refused (RunError)."""
-    if resume and force:
-        raise RunError("--resume and --force: use one of them (--resume finishes the interrupted sweep, --force "
-                       "recomputes every point)")
+    refuse_resume_with_force(resume, force, RunError, "sweep", "recomputes every point")
 
 
 def check_sweep_output(out: Path, resume: bool, force: bool) -> None:

@@ -15,6 +15,7 @@ import numpy as np
 
 from flaptaichi.model.config import Config, to_toml
 from flaptaichi.model.limit_states import LIMIT_STATES
+from flaptaichi.model.options import refuse_resume_with_force
 from flaptaichi.reliability.estimate import estimate
 from flaptaichi.reliability.result import ProbabilityResult
 from flaptaichi.storage import checkpoints, reliability_file, store, thresholds_file
@@ -39,9 +40,7 @@ def run_thresholds(config: Config, limit: str, method: str, thresholds: np.ndarr
     An interrupted run (its finished thresholds in PATH.partial/) is finished with `resume`, which reuses them, or
     started again with `force`; without either it is refused (StoreError), as is `resume` with `force`."""
     partial = checkpoints.partial_dir(out)
-    if resume and force:
-        raise store.StoreError("--resume and --force: use one of them (--resume finishes the interrupted run, "
-                               "--force discards it and starts again)")
+    refuse_resume_with_force(resume, force, store.StoreError)
     if out.exists() and not force:
         raise store.StoreError(f"--out {str(out)!r}: a result already exists; use --force to overwrite it")
     if not (resume or force) and partial.is_dir() and any(partial.iterdir()):
