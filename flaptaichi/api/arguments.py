@@ -12,7 +12,7 @@ from flaptaichi.model.config import Config
 from flaptaichi.model.config import load_config as _load_file
 from flaptaichi.model.keys import with_sets
 from flaptaichi.model.layout import STROKES
-from flaptaichi.model.options import OptionError, choice, count, number, refuse_resume_with_force
+from flaptaichi.model.options import OptionError, choice, count, number
 
 MAX_SEED = 2**63 - 1
 MAX_SAMPLES = constraints.MAX_SAMPLES
@@ -87,11 +87,6 @@ def chunk_source(scheduler: str | None, worker_timeout: Number) -> Iterator[dict
 def command_text(name: str, command: str | None) -> str:
     """What the file records as its command: the command line that called the API, or this API call."""
     return command if command is not None else f"flaptaichi.api.{name}(...)"
-
-
-def refuse_resume_force(resume: bool, force: bool) -> None:
-    """--resume with --force: OptionError (before any lock or file is touched)."""
-    refuse_resume_with_force(resume, force)
 
 
 def refuse_given(mode: str, given: dict[str, Any]) -> None:

@@ -15,12 +15,11 @@ from flaptaichi.api.arguments import (
     count_value,
     load_config,
     number_value,
-    refuse_resume_force,
     threads_value,
 )
 from flaptaichi.model import constraints
 from flaptaichi.model.layout import STROKES
-from flaptaichi.model.options import OptionError, choice
+from flaptaichi.model.options import OptionError, choice, refuse_resume_with_force
 from flaptaichi.results import (
     MCRun,
 )
@@ -41,7 +40,7 @@ def mc(*, config: str | Path | None = None, set: Sets = None, samples: Count = "
     from flaptaichi.storage.lock import output_lock
     from flaptaichi.studies import mc_job
 
-    refuse_resume_force(resume, force)
+    refuse_resume_with_force(resume, force)
     cfg = load_config(config, set=set, mu=mu, wear=wear, steps=steps, stroke=stroke)
     arch = choice("--arch", arch, ("cpu", "cuda"))
     n_threads = threads_value(threads)

@@ -15,13 +15,12 @@ from flaptaichi.api.arguments import (
     executor,
     load_config,
     number_value,
-    refuse_resume_force,
     text_value,
     threads_value,
 )
 from flaptaichi.model import constraints
 from flaptaichi.model.config import Config
-from flaptaichi.model.options import OptionError, choice
+from flaptaichi.model.options import OptionError, choice, refuse_resume_with_force
 from flaptaichi.results import (
     ReliabilityRun,
 )
@@ -78,7 +77,7 @@ def reliability(*, limit: str, method: str = "subset", out: str | Path = "result
     if limit != "both":
         targets = {limit: out}
     else:
-        refuse_resume_force(resume, force)
+        refuse_resume_with_force(resume, force)
         targets = {name: out.with_name(f"{out.stem}-{name}{out.suffix}") for name in (*LIMIT_STATES, SERIES)}
     check_scheduler(scheduler)
     engine.init_taichi("cpu", n_threads)

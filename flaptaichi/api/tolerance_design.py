@@ -19,11 +19,10 @@ from flaptaichi.api.arguments import (
     count_value,
     executor,
     load_config,
-    refuse_resume_force,
     threads_value,
 )
 from flaptaichi.model import constraints
-from flaptaichi.model.options import OptionError, value_range
+from flaptaichi.model.options import OptionError, refuse_resume_with_force, value_range
 from flaptaichi.results import DesignRun
 from flaptaichi.run.cluster import check_scheduler
 from flaptaichi.storage.errors import StoreError
@@ -75,7 +74,7 @@ def design(*, require: str | Sequence[str], out: str | Path = "results/design.h5
             cfg.design, samples=count_value("--samples", samples, *DESIGN_SAMPLES)))
     check_config(cfg)
     check_scheduler(scheduler)
-    refuse_resume_force(resume, force)  # an option conflict: refused before the lock
+    refuse_resume_with_force(resume, force)  # an option conflict: refused before the lock
     out = Path(out)
     beside = [out.with_suffix(s) for s in SUFFIXES]
     for path in beside:

@@ -6,11 +6,10 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from flaptaichi.api.arguments import refuse_resume_force
 from flaptaichi.cli.errors import resumable
 from flaptaichi.cli.options import command_line
 from flaptaichi.display import shown
-from flaptaichi.model.options import OptionError
+from flaptaichi.model.options import OptionError, refuse_resume_with_force
 from flaptaichi.storage.checkpoints import partial_dir
 
 MAX_THRESHOLDS = 50
@@ -40,7 +39,7 @@ def run_thresholds_command(cfg, limit: str, method: str, text: str, out: Path, s
     if method not in METHODS:
         raise OptionError(f"--method = {shown(method)}: with --thresholds must be one of {', '.join(METHODS)}")
     values = threshold_values(text)
-    refuse_resume_force(resume, force)  # an option conflict: refused before the lock
+    refuse_resume_with_force(resume, force)  # an option conflict: refused before the lock
     with output_lock(out):
         engine.init_taichi("cpu", threads)
         with resumable(f"the finished thresholds are kept in {partial_dir(out)}"):

@@ -242,10 +242,11 @@ def mc_comparison_section(results: list[store.MCResult]) -> list[str]:
     confidence = _limits(results[0]).confidence
     rows = []
     for result, label in zip(results, labels, strict=True):
+        limits = _limits(result)
         for name, est in reliabilities(result).items():
             d = digits(est.samples)
             lo, hi = est.reliability_interval
-            rows.append((label, f"`{result.path.name}`", LIMIT_STATES[name].title(_limits(result)),
+            rows.append((label, f"`{result.path.name}`", LIMIT_STATES[name].title(limits),
                          f"{est.samples:,}", f"{est.failures:,}", f"{est.reliability:.{d}f}",
                          f"[{lo:.{d}f}, {hi:.{d}f}]", _f(est.coefficient_of_variation, ".3g")))
     lines = ["## Monte Carlo runs compared", "",

@@ -92,10 +92,9 @@ def check_sweep_options(resume: bool, force: bool) -> None:
 
 
 def check_sweep_output(out: Path, resume: bool, force: bool) -> None:
-    """Before any work, under the sweep's lock: --resume with --force, and an interrupted sweep (its points
-    directory holds something, the sweep's tables are not all written) without --resume or --force, are
+    """Before any work, under the sweep's lock (check_sweep_options came before it): an interrupted sweep (its
+    points directory holds something, the sweep's tables are not all written) without --resume or --force is
     refused (RunError)."""
-    check_sweep_options(resume, force)
     points = points_dir(out)
     finished = out.exists() and all(p.exists() for p in tables_of(out))
     if not (resume or force or finished) and points.is_dir() and any(points.iterdir()):
