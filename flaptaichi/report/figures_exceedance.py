@@ -130,7 +130,7 @@ def exceedance_sections(mcs: Sequence[Any], rare: Sequence[Any], emit: Callable[
         theirs = conditions(r_item.attrs, limit=r.limit_state)
         cfg = stored_config(r_item.attrs)
         if cfg is None or not is_estimate(r) or not _same_conditions(mine, theirs):
-            left_out.append((f"`{r_item.path.name}`", r.method, one_line(theirs).replace("|", "/")))
+            left_out.append((f"`{r_item.path.name}`", r.method, one_line(theirs)))
             continue
         points.append((r.limit_state, LIMIT_STATES[r.limit_state].threshold(cfg.limits), r,
                        f"{r.method} [{r_item.path.name}]"))
@@ -142,7 +142,7 @@ def exceedance_sections(mcs: Sequence[Any], rare: Sequence[Any], emit: Callable[
         theirs["limit state"] = threshold_range_text(limit, columns["threshold"])
         if not _same_conditions(mine, theirs):
             left_out.append((f"`{t_item.path.name}`", f"{attrs['method']} at thresholds",
-                             one_line(theirs).replace("|", "/")))
+                             one_line(theirs)))
             continue
         tail_curves.append((limit, columns["threshold"], columns["failure_probability"], columns["pf_lower"],
                             columns["pf_upper"], f"{attrs['method']} tail [{t_item.path.name}]: "
